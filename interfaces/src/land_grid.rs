@@ -1,0 +1,213 @@
+//! [`LandGrid`]: a zero-copy view of a `map.bin`, answering "is this land?".
+//!
+//! The view borrows the file's bytes and never copies the bit grid: the controller can point
+//! it at a flash-mapped file. Every query is total: a position off the grid, or a NaN, is land,
+//! because a vessel must never be told that unknown water is safe.
+
+use crate::grid_walk::walk_cells;
+use crate::map_file::{MapDecodeError, MapHeader};
+
+/// One cell of the grid: column from the west edge, row from the south edge.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub struct Cell {
+    /// Column, 0 at the west edge.
+    pub col: u32,
+    /// Row, 0 at the south edge.
+    pub row: u32,
+}
+
+/// The land raster of a `map.bin`, borrowed from its bytes.
+#[derive(Debug, Clone, Copy)]
+pub struct LandGrid<'a> {
+    header: MapHeader,
+    bits: &'a [u8],
+}
+
+impl<'a> LandGrid<'a> {
+    /// Decodes and checks a whole `map.bin` (see [`crate::map_file`] for the format).
+    pub fn from_bytes(bytes: &'a [u8]) -> Result<Self, MapDecodeError> {
+        let (header, bits) = MapHeader::decode(bytes)?;
+        Ok(Self { header, bits })
+    }
+
+    /// The file's header.
+    pub fn header(&self) -> &MapHeader {
+        &self.header
+    }
+
+    /// Columns.
+    pub fn width(&self) -> u32 {
+        self.header.width
+    }
+
+    /// Rows.
+    pub fn height(&self) -> u32 {
+        self.header.height
+    }
+
+    /// Side of a cell, metres.
+    pub fn cell_m(&self) -> f32 {
+        self.header.cell_m
+    }
+
+    /// The cell holding the point `(x, y)` (metres in the local frame), or `None` off the grid.
+    pub fn cell_at(&self, x: f32, y: f32) -> Option<Cell> {
+        let (u, v) = self.to_cells(x, y);
+        // Also false for NaN.
+        if !(u >= 0.0 && v >= 0.0 && u < self.header.width as f64 && v < self.header.height as f64)
+        {
+            return None;
+        }
+        Some(Cell {
+            col: u as u32,
+            row: v as u32,
+        })
+    }
+
+    /// The centre of a cell, metres in the local frame.
+    pub fn cell_centre(&self, c: Cell) -> (f32, f32) {
+        let s = self.header.cell_m;
+        (
+            self.header.origin[0] + (c.col as f32 + 0.5) * s,
+            self.header.origin[1] + (c.row as f32 + 0.5) * s,
+        )
+    }
+
+    /// Whether cell `(col, row)` is land; a cell off the grid is land.
+    pub fn is_land_cell(&self, col: i64, row: i64) -> bool {
+        if col < 0 || row < 0 || col >= i64::from(self.width()) || row >= i64::from(self.height())
+        {
+            return true;
+        }
+        let at = row as usize * self.header.row_stride() + col as usize / 8;
+        // `at` is in bounds for a decoded file; `get` keeps the query total all the same.
+        self.bits
+            .get(at)
+            .is_none_or(|byte| byte & (1 << (col % 8)) != 0)
+    }
+
+    /// Whether the point `(x, y)` (metres) is land; off the grid and NaN are land.
+    ///
+    /// ```
+    /// # use vnplv_interfaces::{LandGrid, LonLat, MapHeader};
+    /// # let header = MapHeader { reference: LonLat { lon: 0.0, lat: 0.0 }, bbox: [-1.0, -1.0, 1.0, 1.0],
+    /// #     origin: [0.0, 0.0], cell_m: 10.0, width: 2, height: 1 };
+    /// # let payload = [0b10u8];
+    /// # let mut file = header.encode(&payload).unwrap().to_vec();
+    /// # file.extend_from_slice(&payload);
+    /// let grid = LandGrid::from_bytes(&file).unwrap(); // 2 × 1 cells of 10 m: water, land
+    /// assert!(!grid.is_land(5.0, 5.0));
+    /// assert!(grid.is_land(15.0, 5.0));
+    /// assert!(grid.is_land(-1.0, 5.0) && grid.is_land(f32::NAN, 0.0));
+    /// ```
+    pub fn is_land(&self, x: f32, y: f32) -> bool {
+        match self.cell_at(x, y) {
+            Some(c) => self.is_land_cell(i64::from(c.col), i64::from(c.row)),
+            None => true,
+        }
+    }
+
+    /// Whether the straight segment from `a` to `b` (metres) stays in water: no cell it touches
+    /// is land (see [`crate::grid_walk`]).
+    pub fn segment_is_water(&self, a: (f32, f32), b: (f32, f32)) -> bool {
+        let a = self.to_cells(a.0, a.1);
+        let b = self.to_cells(b.0, b.1);
+        walk_cells(a, b, |c, r| !self.is_land_cell(c, r))
+    }
+
+    /// Number of land cells.
+    pub fn land_cells(&self) -> u64 {
+        let stride = self.header.row_stride();
+        let tail_bits = self.header.width as usize % 8;
+        self.bits
+            .chunks(stride)
+            .map(|row| {
+                row.iter()
+                    .enumerate()
+                    .map(|(i, b)| {
+                        // Padding bits past the width are not cells.
+                        let b = if i + 1 == stride && tail_bits != 0 {
+                            b & ((1u8 << tail_bits) - 1)
+                        } else {
+                            *b
+                        };
+                        u64::from(b.count_ones())
+                    })
+                    .sum::<u64>()
+            })
+            .sum()
+    }
+
+    /// The payload bits, as the spec lays them out.
+    pub fn bits(&self) -> &'a [u8] {
+        self.bits
+    }
+
+    fn to_cells(&self, x: f32, y: f32) -> (f64, f64) {
+        let s = f64::from(self.header.cell_m);
+        (
+            (f64::from(x) - f64::from(self.header.origin[0])) / s,
+            (f64::from(y) - f64::from(self.header.origin[1])) / s,
+        )
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::LonLat;
+    use proptest::prelude::*;
+    use std::vec::Vec;
+
+    /// A 12 × 4 grid of 10 m cells, origin (−60, −20): a land column at col 6, open in row 3.
+    fn file() -> Vec<u8> {
+        let header = MapHeader {
+            reference: LonLat { lon: 0.0, lat: 0.0 },
+            bbox: [-0.001, -0.001, 0.001, 0.001],
+            origin: [-60.0, -20.0],
+            cell_m: 10.0,
+            width: 12,
+            height: 4,
+        };
+        let mut payload = std::vec![0u8; header.payload_len()];
+        for row in 0..3 {
+            payload[row * 2] |= 1 << 6;
+        }
+        let mut f = header.encode(&payload).unwrap().to_vec();
+        f.extend_from_slice(&payload);
+        f
+    }
+
+    #[test]
+    fn cells_and_points_agree() {
+        let f = file();
+        let g = LandGrid::from_bytes(&f).unwrap();
+        assert_eq!(g.land_cells(), 3);
+        assert_eq!(g.cell_at(5.0, -15.0), Some(Cell { col: 6, row: 0 }));
+        assert_eq!(g.cell_centre(Cell { col: 6, row: 0 }), (5.0, -15.0));
+        assert!(g.is_land(5.0, -15.0) && g.is_land_cell(6, 2) && !g.is_land_cell(6, 3));
+        assert!(!g.is_land(-55.0, -15.0));
+        assert_eq!(g.cell_at(60.0, 0.0), None);
+        assert!(g.is_land(60.0, 0.0) && g.is_land_cell(-1, 0) && g.is_land_cell(0, 4));
+    }
+
+    #[test]
+    fn segments_through_the_wall_are_not_water() {
+        let f = file();
+        let g = LandGrid::from_bytes(&f).unwrap();
+        assert!(!g.segment_is_water((-50.0, -15.0), (50.0, -15.0)));
+        assert!(g.segment_is_water((-50.0, 15.0), (50.0, 15.0)));
+        // Cuts the corner of the wall's top cell (6, 2): not water.
+        assert!(!g.segment_is_water((-50.0, 19.0), (15.0, 9.0)));
+        assert!(!g.segment_is_water((f32::NAN, 0.0), (0.0, 0.0)));
+    }
+
+    proptest! {
+        #[test]
+        fn queries_are_total(x in any::<f32>(), y in any::<f32>(), c in any::<i64>(), r in any::<i64>()) {
+            let f = file();
+            let g = LandGrid::from_bytes(&f).unwrap();
+            let _ = (g.is_land(x, y), g.is_land_cell(c, r), g.segment_is_water((x, y), (y, x)));
+        }
+    }
+}

@@ -1,0 +1,47 @@
+//! The contracts every vnplv crate shares, written for the vessel's onboard computer.
+//!
+//! `vnplv-interfaces` is `#![no_std]` and never allocates: the controller core links it on a
+//! target without an operating system, and the offline tools, the simulator and the trainer
+//! link the very same code, so a coordinate, an action or a map cell means one thing
+//! everywhere. Everything here is either plain data or a view over borrowed bytes
+//! (`&[u8]` in, typed values out), and every decoder returns a typed error instead of
+//! panicking, whatever the input.
+//!
+//! | module | what it defines |
+//! | --- | --- |
+//! | [`frame`] | the local tangent frame: WGS84 lon/lat ⇄ metres about a reference point |
+//! | [`action`] | the eight compass moves of the paper and their unit vectors |
+//! | [`outcome`] | the five outcomes of a step and how an episode ends |
+//! | [`checksum`] | the CRC-32 that guards every file read onboard |
+//! | [`map_file`] | the `map.bin` format: header layout, encoder, one-page spec |
+//! | [`land_grid`] | [`LandGrid`], the zero-copy view of a decoded `map.bin` |
+//! | [`grid_walk`] | the exact list of cells a segment crosses, for land-safe lines |
+//!
+//! ```
+//! use vnplv_interfaces::{Action, LocalFrame, LonLat};
+//!
+//! let frame = LocalFrame::new(LonLat { lon: -63.59, lat: 44.655 }).unwrap();
+//! let p = frame.to_local(LonLat { lon: -63.58, lat: 44.655 });
+//! assert!((p.x - 792.9).abs() < 0.5 && p.y.abs() < 1.0); // 0.01° of longitude here ≈ 793 m
+//! assert_eq!(Action::NE.unit(), (core::f32::consts::FRAC_1_SQRT_2, core::f32::consts::FRAC_1_SQRT_2));
+//! ```
+#![no_std]
+#![forbid(unsafe_code)]
+#![warn(missing_docs)]
+
+#[cfg(test)]
+extern crate std;
+
+pub mod action;
+pub mod checksum;
+pub mod frame;
+pub mod grid_walk;
+pub mod land_grid;
+pub mod map_file;
+pub mod outcome;
+
+pub use action::{Action, InvalidAction};
+pub use frame::{FrameError, Local, LocalFrame, LonLat};
+pub use land_grid::{Cell, LandGrid};
+pub use map_file::{MapDecodeError, MapHeader, MapHeaderError};
+pub use outcome::{EpisodeEnd, InvalidOutcome, Outcome};

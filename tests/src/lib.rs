@@ -1,0 +1,22 @@
+//! Cross-crate and cross-process tests of vnplv.
+//!
+//! The tests under `tests/` drive the built binaries as a user would: the `vnplv` command on
+//! the shipped Halifax data and on the paper's own land layer, and (as the closed loop lands)
+//! the simulator and controller processes over iceoryx2, with faults injected. This library
+//! holds the helpers they share.
+#![forbid(unsafe_code)]
+#![warn(missing_docs)]
+
+use std::path::PathBuf;
+
+/// The workspace root, found from this crate's manifest directory.
+pub fn workspace_root() -> PathBuf {
+    let here = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
+    here.parent().map(PathBuf::from).unwrap_or(here)
+}
+
+/// The paper's reference data, `../shared/data/paper-halifax/` beside the workspace, if present.
+pub fn paper_data() -> Option<PathBuf> {
+    let p = workspace_root().join("../shared/data/paper-halifax");
+    p.join("HalifaxBuffer50m2.shp").is_file().then_some(p)
+}
