@@ -43,5 +43,5 @@ pub mod outcome;
 pub use action::{Action, InvalidAction};
 pub use frame::{FrameError, Local, LocalFrame, LonLat};
 pub use land_grid::{Cell, LandGrid};
-pub use map_file::{MapDecodeError, MapHeader, MapHeaderError};
+pub use map_file::{MapDecodeError, MapEncodeError, MapHeader, MapHeaderError};
 pub use outcome::{EpisodeEnd, InvalidOutcome, Outcome};

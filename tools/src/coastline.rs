@@ -1,0 +1,218 @@
+//! Land layers on disk: GeoJSON (lon/lat, RFC 7946) and ESRI Shapefiles (any CRS its `.prj`
+//! names that [`crate::crs`] can invert), read as lon/lat polygons; GeoJSON written back.
+
+use std::path::{Path, PathBuf};
+
+use geo::{BoundingRect, MapCoords, MultiPolygon, Polygon};
+use geojson::{Feature, FeatureCollection, GeoJson, Geometry, GeometryValue, JsonObject};
+
+use crate::bbox::BBox;
+use crate::crs::{Crs, CrsError};
+
+/// Why a land layer could not be read or written.
+#[derive(Debug, thiserror::Error)]
+pub enum CoastlineError {
+    /// The file could not be read or written.
+    #[error("{path}: {source}")]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// What failed.
+        source: std::io::Error,
+    },
+    /// The extension is neither GeoJSON nor Shapefile.
+    #[error("{0}: unknown land layer format (expected .geojson, .json or .shp)")]
+    UnknownFormat(PathBuf),
+    /// Not valid GeoJSON.
+    #[error("{path}: not valid GeoJSON: {reason}")]
+    GeoJson {
+        /// The file.
+        path: PathBuf,
+        /// The parser's message.
+        reason: String,
+    },
+    /// Not a readable Shapefile.
+    #[error("{path}: not a readable Shapefile: {reason}")]
+    Shapefile {
+        /// The file.
+        path: PathBuf,
+        /// The reader's message.
+        reason: String,
+    },
+    /// The `.prj` names a CRS that cannot be used.
+    #[error("{path}: {source}")]
+    Crs {
+        /// The `.prj` file.
+        path: PathBuf,
+        /// Why.
+        source: CrsError,
+    },
+    /// No `.prj` and coordinates that are not lon/lat.
+    #[error("{0}: no .prj beside the Shapefile and its coordinates are not lon/lat degrees")]
+    NoPrj(PathBuf),
+    /// The layer holds no polygon.
+    #[error("{0}: holds no polygon")]
+    NoPolygons(PathBuf),
+    /// Some coordinate is outside lon/lat range after conversion.
+    #[error("{0}: coordinates fall outside lon -180..180 / lat -90..90 (wrong CRS?)")]
+    NotLonLat(PathBuf),
+}
+
+/// Land polygons in lon/lat degrees, and the box they span.
+#[derive(Debug, Clone)]
+pub struct LandLayer {
+    /// The polygons, each one read from the file (not merged).
+    pub polygons: Vec<Polygon<f64>>,
+    /// Their bounding box.
+    pub extent: Option<BBox>,
+}
+
+/// Reads a land layer, choosing the format by extension.
+pub fn read_land(path: &Path) -> Result<LandLayer, CoastlineError> {
+    let ext = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(str::to_ascii_lowercase);
+    let polygons = match ext.as_deref() {
+        Some("geojson" | "json") => read_geojson(path)?,
+        Some("shp") => read_shapefile(path)?,
+        _ => return Err(CoastlineError::UnknownFormat(path.to_path_buf())),
+    };
+    if polygons.is_empty() {
+        return Err(CoastlineError::NoPolygons(path.to_path_buf()));
+    }
+    let mp = MultiPolygon::new(polygons);
+    let extent = mp
+        .bounding_rect()
+        .and_then(|r| BBox::new(r.min().x, r.min().y, r.max().x, r.max().y).ok());
+    let in_range = mp.bounding_rect().is_some_and(|r| {
+        r.min().x >= -180.0 && r.max().x <= 180.0 && r.min().y >= -90.0 && r.max().y <= 90.0
+    });
+    if !in_range {
+        return Err(CoastlineError::NotLonLat(path.to_path_buf()));
+    }
+    Ok(LandLayer {
+        polygons: mp.0,
+        extent,
+    })
+}
+
+fn read_geojson(path: &Path) -> Result<Vec<Polygon<f64>>, CoastlineError> {
+    let text = std::fs::read_to_string(path).map_err(|source| CoastlineError::Io {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    let bad = |reason: String| CoastlineError::GeoJson {
+        path: path.to_path_buf(),
+        reason,
+    };
+    let gj: GeoJson = text.parse().map_err(|e: geojson::Error| bad(e.to_string()))?;
+    let geometries: Vec<Geometry> = match gj {
+        GeoJson::Geometry(g) => vec![g],
+        GeoJson::Feature(f) => f.geometry.into_iter().collect(),
+        GeoJson::FeatureCollection(fc) => {
+            fc.features.into_iter().filter_map(|f| f.geometry).collect()
+        }
+    };
+    let mut out = Vec::new();
+    for g in geometries {
+        match g.value {
+            GeometryValue::Polygon { .. } => {
+                out.push(Polygon::try_from(&g.value).map_err(|e| bad(e.to_string()))?)
+            }
+            GeometryValue::MultiPolygon { .. } => out.extend(
+                MultiPolygon::try_from(&g.value)
+                    .map_err(|e| bad(e.to_string()))?
+                    .0,
+            ),
+            _ => {}
+        }
+    }
+    Ok(out)
+}
+
+fn read_shapefile(path: &Path) -> Result<Vec<Polygon<f64>>, CoastlineError> {
+    let bad = |reason: String| CoastlineError::Shapefile {
+        path: path.to_path_buf(),
+        reason,
+    };
+    let shapes = shapefile::read_shapes(path).map_err(|e| match e {
+        shapefile::Error::IoError(source) => CoastlineError::Io {
+            path: path.to_path_buf(),
+            source,
+        },
+        other => bad(other.to_string()),
+    })?;
+    let mut polygons = Vec::new();
+    for shape in shapes {
+        let mp: MultiPolygon<f64> = match shape {
+            shapefile::Shape::Polygon(p) => p.try_into(),
+            shapefile::Shape::PolygonM(p) => p.try_into(),
+            shapefile::Shape::PolygonZ(p) => p.try_into(),
+            _ => continue,
+        }
+        .map_err(|e: shapefile::Error| bad(e.to_string()))?;
+        polygons.extend(mp.0);
+    }
+    let prj = path.with_extension("prj");
+    let crs = match std::fs::read_to_string(&prj) {
+        Ok(wkt) => Crs::from_wkt(&wkt).map_err(|source| CoastlineError::Crs {
+            path: prj.clone(),
+            source,
+        })?,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
+            let lon_lat = MultiPolygon::new(polygons.clone())
+                .bounding_rect()
+                .is_some_and(|r| r.min().x >= -180.0 && r.max().x <= 180.0 && r.max().y.abs() <= 90.0);
+            if !lon_lat {
+                return Err(CoastlineError::NoPrj(path.to_path_buf()));
+            }
+            Crs::Geographic
+        }
+        Err(source) => return Err(CoastlineError::Io { path: prj, source }),
+    };
+    Ok(polygons
+        .into_iter()
+        .map(|p| {
+            p.map_coords(|c| {
+                let (x, y) = crs.to_lon_lat(c.x, c.y);
+                geo::Coord { x, y }
+            })
+        })
+        .collect())
+}
+
+/// Writes lon/lat polygons as a GeoJSON FeatureCollection, one Feature a polygon, each with
+/// `properties`.
+pub fn write_geojson(
+    path: &Path,
+    land: &MultiPolygon<f64>,
+    properties: JsonObject,
+) -> Result<(), CoastlineError> {
+    let features = land
+        .0
+        .iter()
+        .map(|p| Feature {
+            geometry: Some(Geometry::new(GeometryValue::from(&round_coords(p)))),
+            properties: Some(properties.clone()),
+            ..Default::default()
+        })
+        .collect();
+    let fc = FeatureCollection {
+        bbox: None,
+        features,
+        foreign_members: None,
+    };
+    std::fs::write(path, fc.to_string()).map_err(|source| CoastlineError::Io {
+        path: path.to_path_buf(),
+        source,
+    })
+}
+
+/// Rounds to 1e-7° (1 cm): more digits are noise and only make the shipped files bigger.
+fn round_coords(p: &Polygon<f64>) -> Polygon<f64> {
+    p.map_coords(|c| geo::Coord {
+        x: (c.x * 1e7).round() / 1e7,
+        y: (c.y * 1e7).round() / 1e7,
+    })
+}

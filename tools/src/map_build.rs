@@ -1,0 +1,284 @@
+//! `vnplv map build`: a coastline to `map.bin`, `land.geojson`, `map.png` and `map.json`.
+//!
+//! Land is clipped to the box (plus a margin, so that the buffer of land just outside the box
+//! still reaches in), projected to the map's local frame, buffered by the safety margin in
+//! metres with geo's `Buffer`, clipped to the grid and rasterised. The buffered polygons are
+//! written too: the simulator builds its colliders from them, so "hit land" in physics and
+//! "land" in the raster come from the same shapes.
+
+use std::path::{Path, PathBuf};
+
+use geo::{Buffer, BooleanOps, Coord, MapCoords, MultiPolygon, Polygon, Rect, unary_union};
+use serde::Serialize;
+use vnplv_interfaces::{FrameError, Local, LocalFrame, LonLat, MapEncodeError, MapHeader};
+
+use crate::bbox::BBox;
+use crate::coastline::{CoastlineError, read_land, write_geojson};
+use crate::picture::{PictureError, map_picture, save_png};
+use crate::raster::{BitGrid, GridSpec};
+
+/// What `map build` needs.
+#[derive(Debug, Clone)]
+pub struct BuildOptions {
+    /// The land layer (GeoJSON or Shapefile).
+    pub coastline: PathBuf,
+    /// The map's box.
+    pub bbox: BBox,
+    /// Safety buffer around land, metres.
+    pub buffer_m: f64,
+    /// Cell side, metres.
+    pub cell_m: f64,
+    /// The output folder.
+    pub out: PathBuf,
+}
+
+/// Why a map could not be built.
+#[derive(Debug, thiserror::Error)]
+pub enum MapBuildError {
+    /// The land layer could not be read or written.
+    #[error(transparent)]
+    Coastline(#[from] CoastlineError),
+    /// The box and the land layer do not overlap.
+    #[error("box {bbox} lies outside the coastline data (which spans {extent})")]
+    OutsideData {
+        /// The requested box.
+        bbox: BBox,
+        /// What the data covers.
+        extent: BBox,
+    },
+    /// Every cell is land.
+    #[error("box {0} has no navigable water once land is buffered")]
+    NoWater(BBox),
+    /// A numeric option is out of range.
+    #[error("{0}")]
+    BadOption(&'static str),
+    /// The grid would be too large.
+    #[error("a {width} x {height} grid is too large (at most 32768 cells a side)")]
+    TooLarge {
+        /// Columns.
+        width: u64,
+        /// Rows.
+        height: u64,
+    },
+    /// A coordinate could not be converted.
+    #[error("local frame: {0}")]
+    Frame(#[from] FrameError),
+    /// The header could not be encoded.
+    #[error(transparent)]
+    Encode(#[from] MapEncodeError),
+    /// The picture could not be made.
+    #[error(transparent)]
+    Picture(#[from] PictureError),
+    /// An output file could not be written.
+    #[error("{path}: {source}")]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// What failed.
+        source: std::io::Error,
+    },
+}
+
+/// `map.json`: what a map is, in numbers.
+#[derive(Debug, Clone, Serialize, PartialEq)]
+pub struct MapSummary {
+    /// File format of `map.bin`.
+    pub format: String,
+    /// The box, `[west, south, east, north]` degrees.
+    pub bbox: [f64; 4],
+    /// Where the local frame is tangent, `[lon, lat]`.
+    pub reference: [f64; 2],
+    /// Grid south-west corner, metres in the local frame.
+    pub origin_m: [f64; 2],
+    /// Cell side, metres.
+    pub cell_m: f64,
+    /// Columns.
+    pub width: u32,
+    /// Rows.
+    pub height: u32,
+    /// Safety buffer around land, metres.
+    pub buffer_m: f64,
+    /// Cells whose centre is on land before buffering.
+    pub land_cells: u64,
+    /// Cells the buffer adds.
+    pub buffer_cells: u64,
+    /// Navigable cells.
+    pub water_cells: u64,
+    /// Navigable share of the grid.
+    pub water_fraction: f64,
+    /// Buffered land polygons in `land.geojson`.
+    pub land_polygons: usize,
+    /// The coastline file's name.
+    pub coastline: String,
+}
+
+/// Builds the map folder; returns its summary (also written as `map.json`).
+pub fn build(opts: &BuildOptions, progress: &mut dyn FnMut(&str)) -> Result<MapSummary, MapBuildError> {
+    if !(opts.cell_m.is_finite() && opts.cell_m >= 1.0) {
+        return Err(MapBuildError::BadOption("--cell-m must be at least 1 metre"));
+    }
+    if !(opts.buffer_m.is_finite() && opts.buffer_m >= 0.0 && opts.buffer_m <= 5_000.0) {
+        return Err(MapBuildError::BadOption("--buffer-m must be within 0..5000 metres"));
+    }
+    progress("reading coastline");
+    let layer = read_land(&opts.coastline)?;
+    let bbox = opts.bbox;
+    match layer.extent {
+        Some(extent) if !extent.intersects(bbox) => {
+            return Err(MapBuildError::OutsideData { bbox, extent });
+        }
+        _ => {}
+    }
+    let frame = LocalFrame::new(bbox.centre())?;
+    let spec = grid_spec(&frame, bbox, opts.cell_m)?;
+
+    progress("clipping and projecting land");
+    // Land this far outside the box can still buffer into the grid.
+    let metres_per_deg = 111_000.0 * bbox.centre().lat.to_radians().cos();
+    let pad = (opts.buffer_m + 4.0 * opts.cell_m) / metres_per_deg + 0.002;
+    let clip = bbox.padded(pad).to_polygon();
+    let clipped: Vec<Polygon<f64>> = layer
+        .polygons
+        .iter()
+        .flat_map(|p| p.intersection(&clip).0)
+        .collect();
+    let land_geo = unary_union(&clipped);
+    let land_m = land_geo.map_coords(|c| {
+        let l = frame.to_local(LonLat { lon: c.x, lat: c.y });
+        Coord { x: l.x, y: l.y }
+    });
+
+    progress("buffering land");
+    let grid_rect = Rect::new(
+        Coord {
+            x: spec.origin[0],
+            y: spec.origin[1],
+        },
+        Coord {
+            x: spec.origin[0] + f64::from(spec.width) * spec.cell_m,
+            y: spec.origin[1] + f64::from(spec.height) * spec.cell_m,
+        },
+    )
+    .to_polygon();
+    let buffered = if opts.buffer_m > 0.0 {
+        land_m.buffer(opts.buffer_m)
+    } else {
+        land_m.clone()
+    };
+    let buffered = buffered.intersection(&grid_rect);
+
+    progress("rasterising");
+    let mut land_bits = BitGrid::new(spec);
+    let mut buffered_bits = BitGrid::new(spec);
+    land_m.0.iter().for_each(|p| land_bits.fill_polygon(p));
+    buffered.0.iter().for_each(|p| buffered_bits.fill_polygon(p));
+    // Thin slivers of land can fall between cell centres the buffer covers; land is always
+    // inside its own buffer.
+    for (b, l) in buffered_bits.bits.iter_mut().zip(&land_bits.bits) {
+        *b |= l;
+    }
+    let cells = u64::from(spec.width) * u64::from(spec.height);
+    let land_cells = land_bits.count();
+    let blocked = buffered_bits.count();
+    if blocked >= cells {
+        return Err(MapBuildError::NoWater(bbox));
+    }
+
+    progress("writing outputs");
+    std::fs::create_dir_all(&opts.out).map_err(|source| MapBuildError::Io {
+        path: opts.out.clone(),
+        source,
+    })?;
+    let header = MapHeader {
+        reference: frame.reference(),
+        bbox: bbox.to_array(),
+        origin: [spec.origin[0] as f32, spec.origin[1] as f32],
+        cell_m: spec.cell_m as f32,
+        width: spec.width,
+        height: spec.height,
+    };
+    let mut bytes = header.encode(&buffered_bits.bits)?.to_vec();
+    bytes.extend_from_slice(&buffered_bits.bits);
+    write(&opts.out.join("map.bin"), &bytes)?;
+
+    let buffered_geo = to_lon_lat(&frame, &buffered)?;
+    let mut props = geojson::JsonObject::new();
+    props.insert("kind".into(), "land+buffer".into());
+    props.insert("buffer_m".into(), opts.buffer_m.into());
+    write_geojson(&opts.out.join("land.geojson"), &buffered_geo, props)?;
+
+    save_png(&map_picture(&land_bits, &buffered_bits)?, &opts.out.join("map.png"))?;
+
+    let summary = MapSummary {
+        format: "vnplv map.bin v1".into(),
+        bbox: bbox.to_array(),
+        reference: [frame.reference().lon, frame.reference().lat],
+        origin_m: spec.origin,
+        cell_m: spec.cell_m,
+        width: spec.width,
+        height: spec.height,
+        buffer_m: opts.buffer_m,
+        land_cells,
+        buffer_cells: blocked - land_cells,
+        water_cells: cells - blocked,
+        water_fraction: (cells - blocked) as f64 / cells as f64,
+        land_polygons: buffered.0.len(),
+        coastline: file_name(&opts.coastline),
+    };
+    let json = serde_json::to_string_pretty(&summary).unwrap_or_default();
+    write(&opts.out.join("map.json"), json.as_bytes())?;
+    Ok(summary)
+}
+
+/// The grid: the metre rectangle enclosing the box's projection, in whole cells.
+pub fn grid_spec(frame: &LocalFrame, bbox: BBox, cell_m: f64) -> Result<GridSpec, MapBuildError> {
+    const SAMPLES: usize = 64;
+    let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
+    for i in 0..=SAMPLES {
+        let t = i as f64 / SAMPLES as f64;
+        let lon = bbox.west + t * (bbox.east - bbox.west);
+        let lat = bbox.south + t * (bbox.north - bbox.south);
+        for p in [
+            LonLat { lon, lat: bbox.south },
+            LonLat { lon, lat: bbox.north },
+            LonLat { lon: bbox.west, lat },
+            LonLat { lon: bbox.east, lat },
+        ] {
+            let l = frame.to_local(p);
+            lo = [lo[0].min(l.x), lo[1].min(l.y)];
+            hi = [hi[0].max(l.x), hi[1].max(l.y)];
+        }
+    }
+    let width = ((hi[0] - lo[0]) / cell_m).ceil() as u64;
+    let height = ((hi[1] - lo[1]) / cell_m).ceil() as u64;
+    if width == 0 || height == 0 || width > 32_768 || height > 32_768 {
+        return Err(MapBuildError::TooLarge { width, height });
+    }
+    Ok(GridSpec {
+        origin: lo,
+        cell_m,
+        width: width as u32,
+        height: height as u32,
+    })
+}
+
+/// Metres back to lon/lat.
+pub fn to_lon_lat(frame: &LocalFrame, mp: &MultiPolygon<f64>) -> Result<MultiPolygon<f64>, FrameError> {
+    mp.try_map_coords(|c| {
+        let g = frame.to_geo(Local { x: c.x, y: c.y })?;
+        Ok(Coord { x: g.lon, y: g.lat })
+    })
+}
+
+fn write(path: &Path, bytes: &[u8]) -> Result<(), MapBuildError> {
+    std::fs::write(path, bytes).map_err(|source| MapBuildError::Io {
+        path: path.to_path_buf(),
+        source,
+    })
+}
+
+fn file_name(p: &Path) -> String {
+    p.file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default()
+}
