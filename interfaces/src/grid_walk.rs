@@ -19,7 +19,9 @@ use libm::floor;
 /// assert_eq!(cells, [(0, 0), (1, 0), (1, 1), (2, 1)]);
 /// ```
 pub fn walk_cells(a: (f64, f64), b: (f64, f64), mut visit: impl FnMut(i64, i64) -> bool) -> bool {
-    let finite = [a.0, a.1, b.0, b.1].iter().all(|v| v.is_finite() && v.abs() < 1e15);
+    let finite = [a.0, a.1, b.0, b.1]
+        .iter()
+        .all(|v| v.is_finite() && v.abs() < 1e15);
     if !finite {
         return false;
     }

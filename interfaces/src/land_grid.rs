@@ -52,7 +52,7 @@ impl<'a> LandGrid<'a> {
 
     /// The cell holding the point `(x, y)` (metres in the local frame), or `None` off the grid.
     pub fn cell_at(&self, x: f32, y: f32) -> Option<Cell> {
-        let (u, v) = self.to_cells(x, y);
+        let (u, v) = self.cells_of(x, y);
         // Also false for NaN.
         if !(u >= 0.0 && v >= 0.0 && u < self.header.width as f64 && v < self.header.height as f64)
         {
@@ -75,8 +75,7 @@ impl<'a> LandGrid<'a> {
 
     /// Whether cell `(col, row)` is land; a cell off the grid is land.
     pub fn is_land_cell(&self, col: i64, row: i64) -> bool {
-        if col < 0 || row < 0 || col >= i64::from(self.width()) || row >= i64::from(self.height())
-        {
+        if col < 0 || row < 0 || col >= i64::from(self.width()) || row >= i64::from(self.height()) {
             return true;
         }
         let at = row as usize * self.header.row_stride() + col as usize / 8;
@@ -110,8 +109,8 @@ impl<'a> LandGrid<'a> {
     /// Whether the straight segment from `a` to `b` (metres) stays in water: no cell it touches
     /// is land (see [`crate::grid_walk`]).
     pub fn segment_is_water(&self, a: (f32, f32), b: (f32, f32)) -> bool {
-        let a = self.to_cells(a.0, a.1);
-        let b = self.to_cells(b.0, b.1);
+        let a = self.cells_of(a.0, a.1);
+        let b = self.cells_of(b.0, b.1);
         walk_cells(a, b, |c, r| !self.is_land_cell(c, r))
     }
 
@@ -143,7 +142,7 @@ impl<'a> LandGrid<'a> {
         self.bits
     }
 
-    fn to_cells(&self, x: f32, y: f32) -> (f64, f64) {
+    fn cells_of(&self, x: f32, y: f32) -> (f64, f64) {
         let s = f64::from(self.header.cell_m);
         (
             (f64::from(x) - f64::from(self.header.origin[0])) / s,

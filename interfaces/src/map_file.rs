@@ -148,7 +148,10 @@ impl core::fmt::Display for MapDecodeError {
             }
             MapDecodeError::BadMagic => f.write_str("not a map.bin (bad magic)"),
             MapDecodeError::UnsupportedVersion(v) => {
-                write!(f, "map.bin version {v} is not supported (this reader knows {VERSION})")
+                write!(
+                    f,
+                    "map.bin version {v} is not supported (this reader knows {VERSION})"
+                )
             }
             MapDecodeError::BadHeaderLength(n) => {
                 write!(f, "map.bin header length {n}, expected {HEADER_LEN}")

@@ -134,7 +134,11 @@ impl BBox {
 
 impl std::fmt::Display for BBox {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        write!(f, "{},{},{},{}", self.west, self.south, self.east, self.north)
+        write!(
+            f,
+            "{},{},{},{}",
+            self.west, self.south, self.east, self.north
+        )
     }
 }
 
@@ -148,10 +152,16 @@ mod tests {
         assert_eq!(b.to_array(), [-63.69, 44.58, -63.49, 44.73]);
         assert!((b.centre().lon + 63.59).abs() < 1e-12);
         assert!(matches!("1,2,3".parse::<BBox>(), Err(BBoxError::Format(_))));
-        assert!(matches!("a,2,3,4".parse::<BBox>(), Err(BBoxError::Format(_))));
+        assert!(matches!(
+            "a,2,3,4".parse::<BBox>(),
+            Err(BBoxError::Format(_))
+        ));
         assert_eq!("3,2,1,4".parse::<BBox>(), Err(BBoxError::Order));
         assert_eq!("0,0,181,1".parse::<BBox>(), Err(BBoxError::OutOfRange));
         assert_eq!("0,0,5,1".parse::<BBox>(), Err(BBoxError::TooLarge));
-        assert!(matches!("0,0,NaN,1".parse::<BBox>(), Err(BBoxError::Format(_))));
+        assert!(matches!(
+            "0,0,NaN,1".parse::<BBox>(),
+            Err(BBoxError::Format(_))
+        ));
     }
 }

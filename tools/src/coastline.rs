@@ -13,12 +13,12 @@ use crate::crs::{Crs, CrsError};
 #[derive(Debug, thiserror::Error)]
 pub enum CoastlineError {
     /// The file could not be read or written.
-    #[error("{path}: {source}")]
+    #[error("{path}: {err}")]
     Io {
         /// The file.
         path: PathBuf,
         /// What failed.
-        source: std::io::Error,
+        err: std::io::Error,
     },
     /// The extension is neither GeoJSON nor Shapefile.
     #[error("{0}: unknown land layer format (expected .geojson, .json or .shp)")]
@@ -40,12 +40,12 @@ pub enum CoastlineError {
         reason: String,
     },
     /// The `.prj` names a CRS that cannot be used.
-    #[error("{path}: {source}")]
+    #[error("{path}: {err}")]
     Crs {
         /// The `.prj` file.
         path: PathBuf,
         /// Why.
-        source: CrsError,
+        err: CrsError,
     },
     /// No `.prj` and coordinates that are not lon/lat.
     #[error("{0}: no .prj beside the Shapefile and its coordinates are not lon/lat degrees")]
@@ -98,15 +98,17 @@ pub fn read_land(path: &Path) -> Result<LandLayer, CoastlineError> {
 }
 
 fn read_geojson(path: &Path) -> Result<Vec<Polygon<f64>>, CoastlineError> {
-    let text = std::fs::read_to_string(path).map_err(|source| CoastlineError::Io {
+    let text = std::fs::read_to_string(path).map_err(|err| CoastlineError::Io {
         path: path.to_path_buf(),
-        source,
+        err,
     })?;
     let bad = |reason: String| CoastlineError::GeoJson {
         path: path.to_path_buf(),
         reason,
     };
-    let gj: GeoJson = text.parse().map_err(|e: geojson::Error| bad(e.to_string()))?;
+    let gj: GeoJson = text
+        .parse()
+        .map_err(|e: geojson::Error| bad(e.to_string()))?;
     let geometries: Vec<Geometry> = match gj {
         GeoJson::Geometry(g) => vec![g],
         GeoJson::Feature(f) => f.geometry.into_iter().collect(),
@@ -137,9 +139,12 @@ fn read_shapefile(path: &Path) -> Result<Vec<Polygon<f64>>, CoastlineError> {
         reason,
     };
     let shapes = shapefile::read_shapes(path).map_err(|e| match e {
-        shapefile::Error::IoError(source) => CoastlineError::Io {
+        shapefile::Error::IoError(e) if e.kind() == std::io::ErrorKind::UnexpectedEof => {
+            bad("the file is truncated".into())
+        }
+        shapefile::Error::IoError(err) => CoastlineError::Io {
             path: path.to_path_buf(),
-            source,
+            err,
         },
         other => bad(other.to_string()),
     })?;
@@ -156,20 +161,22 @@ fn read_shapefile(path: &Path) -> Result<Vec<Polygon<f64>>, CoastlineError> {
     }
     let prj = path.with_extension("prj");
     let crs = match std::fs::read_to_string(&prj) {
-        Ok(wkt) => Crs::from_wkt(&wkt).map_err(|source| CoastlineError::Crs {
+        Ok(wkt) => Crs::from_wkt(&wkt).map_err(|err| CoastlineError::Crs {
             path: prj.clone(),
-            source,
+            err,
         })?,
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
             let lon_lat = MultiPolygon::new(polygons.clone())
                 .bounding_rect()
-                .is_some_and(|r| r.min().x >= -180.0 && r.max().x <= 180.0 && r.max().y.abs() <= 90.0);
+                .is_some_and(|r| {
+                    r.min().x >= -180.0 && r.max().x <= 180.0 && r.max().y.abs() <= 90.0
+                });
             if !lon_lat {
                 return Err(CoastlineError::NoPrj(path.to_path_buf()));
             }
             Crs::Geographic
         }
-        Err(source) => return Err(CoastlineError::Io { path: prj, source }),
+        Err(err) => return Err(CoastlineError::Io { path: prj, err }),
     };
     Ok(polygons
         .into_iter()
@@ -203,9 +210,9 @@ pub fn write_geojson(
         features,
         foreign_members: None,
     };
-    std::fs::write(path, fc.to_string()).map_err(|source| CoastlineError::Io {
+    std::fs::write(path, fc.to_string()).map_err(|err| CoastlineError::Io {
         path: path.to_path_buf(),
-        source,
+        err,
     })
 }
 

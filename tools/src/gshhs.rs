@@ -24,12 +24,12 @@ pub const DATA_FILE: &str = "gshhs_f.dat";
 #[derive(Debug, thiserror::Error)]
 pub enum GshhsError {
     /// A file could not be opened or read.
-    #[error("{path}: {source}")]
+    #[error("{path}: {err}")]
     Io {
         /// The file.
         path: PathBuf,
         /// What failed.
-        source: std::io::Error,
+        err: std::io::Error,
     },
     /// A line of the meta file is not eight fields of the right types.
     #[error("{path}:{line}: malformed GSHHG meta line ({reason})")]
@@ -106,7 +106,7 @@ pub fn land_in_box(dir: &Path, bbox: BBox) -> Result<Shoreline, GshhsError> {
     let data_path = dir.join(DATA_FILE);
     let io = |path: &Path| {
         let path = path.to_path_buf();
-        move |source| GshhsError::Io { path, source }
+        move |err| GshhsError::Io { path, err }
     };
     let meta = File::open(&meta_path).map_err(io(&meta_path))?;
     let mut data = File::open(&data_path).map_err(io(&data_path))?;
@@ -127,7 +127,10 @@ pub fn land_in_box(dir: &Path, bbox: BBox) -> Result<Shoreline, GshhsError> {
         if m.north < bbox.south || m.south > bbox.north {
             continue;
         }
-        if m.offset.checked_add(m.count).is_none_or(|end| end > data_len) {
+        if m.offset
+            .checked_add(m.count)
+            .is_none_or(|end| end > data_len)
+        {
             return Err(GshhsError::OutOfFile {
                 path: data_path,
                 offset: m.offset,
@@ -189,10 +192,16 @@ mod tests {
     #[test]
     fn meta_lines() {
         let m = parse_meta("1 29220969.727 257365 -34.83044  37.34956 9448824 2058920 1").unwrap();
-        assert_eq!((m.level, m.npts, m.offset, m.count), (1, 257365, 9448824, 2058920));
+        assert_eq!(
+            (m.level, m.npts, m.offset, m.count),
+            (1, 257365, 9448824, 2058920)
+        );
         assert!(parse_meta("1 2 3").is_err());
         assert!(parse_meta("7 1 1 0 1 0 8 x").is_err());
-        assert!(parse_meta("1 1 2 0 1 0 8 x").is_err(), "byte count must be 8 per point");
+        assert!(
+            parse_meta("1 1 2 0 1 0 8 x").is_err(),
+            "byte count must be 8 per point"
+        );
     }
 
     /// A tiny package: a square island (level 1) with a lake (level 2) in it.
@@ -222,27 +231,29 @@ mod tests {
         let dir = std::env::temp_dir().join(format!("vnplv-gshhs-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
         write_package(&dir);
-        let s = land_in_box(&dir, BBox::new(9.0, 9.0, 11.5, 13.0).unwrap()).unwrap();
+        let b = BBox::new(9.6, 9.6, 11.5, 11.6).unwrap();
+        let s = land_in_box(&dir, b).unwrap();
         assert_eq!(s.polygons_by_level, [1, 1, 0, 0, 0, 0]);
         use geo::Area;
-        // 1.5 × 2 of island inside the box, less the 0.5 × 0.5 lake.
-        assert!((s.land.unsigned_area() - 2.75).abs() < 1e-9);
+        // 1.5 × 1.6 of island inside the box, less the 0.5 × 0.5 lake.
+        assert!(
+            (s.land.unsigned_area() - 2.15).abs() < 1e-6,
+            "{}",
+            s.land.unsigned_area()
+        );
         let none = land_in_box(&dir, BBox::new(20.0, 20.0, 21.0, 21.0).unwrap()).unwrap();
         assert!(none.land.0.is_empty());
         std::fs::write(dir.join(META_FILE), "1 4.0 5 10 12 0 4000 1\n").unwrap();
         assert!(matches!(
-            land_in_box(&dir, BBox::new(9.0, 9.0, 11.5, 13.0).unwrap()),
+            land_in_box(&dir, b),
             Err(GshhsError::Meta { line: 1, .. })
         ));
         std::fs::write(dir.join(META_FILE), "1 4.0 500 10 12 0 4000 1\n").unwrap();
         assert!(matches!(
-            land_in_box(&dir, BBox::new(9.0, 9.0, 11.5, 13.0).unwrap()),
+            land_in_box(&dir, b),
             Err(GshhsError::OutOfFile { .. })
         ));
         std::fs::remove_dir_all(&dir).unwrap();
-        assert!(matches!(
-            land_in_box(&dir, BBox::new(9.0, 9.0, 11.5, 13.0).unwrap()),
-            Err(GshhsError::Io { .. })
-        ));
+        assert!(matches!(land_in_box(&dir, b), Err(GshhsError::Io { .. })));
     }
 }

@@ -8,7 +8,7 @@
 
 use std::path::{Path, PathBuf};
 
-use geo::{Buffer, BooleanOps, Coord, MapCoords, MultiPolygon, Polygon, Rect, unary_union};
+use geo::{BooleanOps, Buffer, Coord, MapCoords, MultiPolygon, Polygon, Rect, unary_union};
 use serde::Serialize;
 use vnplv_interfaces::{FrameError, Local, LocalFrame, LonLat, MapEncodeError, MapHeader};
 
@@ -70,12 +70,12 @@ pub enum MapBuildError {
     #[error(transparent)]
     Picture(#[from] PictureError),
     /// An output file could not be written.
-    #[error("{path}: {source}")]
+    #[error("{path}: {err}")]
     Io {
         /// The file.
         path: PathBuf,
         /// What failed.
-        source: std::io::Error,
+        err: std::io::Error,
     },
 }
 
@@ -113,12 +113,19 @@ pub struct MapSummary {
 }
 
 /// Builds the map folder; returns its summary (also written as `map.json`).
-pub fn build(opts: &BuildOptions, progress: &mut dyn FnMut(&str)) -> Result<MapSummary, MapBuildError> {
+pub fn build(
+    opts: &BuildOptions,
+    progress: &mut dyn FnMut(&str),
+) -> Result<MapSummary, MapBuildError> {
     if !(opts.cell_m.is_finite() && opts.cell_m >= 1.0) {
-        return Err(MapBuildError::BadOption("--cell-m must be at least 1 metre"));
+        return Err(MapBuildError::BadOption(
+            "--cell-m must be at least 1 metre",
+        ));
     }
     if !(opts.buffer_m.is_finite() && opts.buffer_m >= 0.0 && opts.buffer_m <= 5_000.0) {
-        return Err(MapBuildError::BadOption("--buffer-m must be within 0..5000 metres"));
+        return Err(MapBuildError::BadOption(
+            "--buffer-m must be within 0..5000 metres",
+        ));
     }
     progress("reading coastline");
     let layer = read_land(&opts.coastline)?;
@@ -171,7 +178,10 @@ pub fn build(opts: &BuildOptions, progress: &mut dyn FnMut(&str)) -> Result<MapS
     let mut land_bits = BitGrid::new(spec);
     let mut buffered_bits = BitGrid::new(spec);
     land_m.0.iter().for_each(|p| land_bits.fill_polygon(p));
-    buffered.0.iter().for_each(|p| buffered_bits.fill_polygon(p));
+    buffered
+        .0
+        .iter()
+        .for_each(|p| buffered_bits.fill_polygon(p));
     // Thin slivers of land can fall between cell centres the buffer covers; land is always
     // inside its own buffer.
     for (b, l) in buffered_bits.bits.iter_mut().zip(&land_bits.bits) {
@@ -185,9 +195,9 @@ pub fn build(opts: &BuildOptions, progress: &mut dyn FnMut(&str)) -> Result<MapS
     }
 
     progress("writing outputs");
-    std::fs::create_dir_all(&opts.out).map_err(|source| MapBuildError::Io {
+    std::fs::create_dir_all(&opts.out).map_err(|err| MapBuildError::Io {
         path: opts.out.clone(),
-        source,
+        err,
     })?;
     let header = MapHeader {
         reference: frame.reference(),
@@ -207,7 +217,10 @@ pub fn build(opts: &BuildOptions, progress: &mut dyn FnMut(&str)) -> Result<MapS
     props.insert("buffer_m".into(), opts.buffer_m.into());
     write_geojson(&opts.out.join("land.geojson"), &buffered_geo, props)?;
 
-    save_png(&map_picture(&land_bits, &buffered_bits)?, &opts.out.join("map.png"))?;
+    save_png(
+        &map_picture(&land_bits, &buffered_bits)?,
+        &opts.out.join("map.png"),
+    )?;
 
     let summary = MapSummary {
         format: "vnplv map.bin v1".into(),
@@ -239,10 +252,22 @@ pub fn grid_spec(frame: &LocalFrame, bbox: BBox, cell_m: f64) -> Result<GridSpec
         let lon = bbox.west + t * (bbox.east - bbox.west);
         let lat = bbox.south + t * (bbox.north - bbox.south);
         for p in [
-            LonLat { lon, lat: bbox.south },
-            LonLat { lon, lat: bbox.north },
-            LonLat { lon: bbox.west, lat },
-            LonLat { lon: bbox.east, lat },
+            LonLat {
+                lon,
+                lat: bbox.south,
+            },
+            LonLat {
+                lon,
+                lat: bbox.north,
+            },
+            LonLat {
+                lon: bbox.west,
+                lat,
+            },
+            LonLat {
+                lon: bbox.east,
+                lat,
+            },
         ] {
             let l = frame.to_local(p);
             lo = [lo[0].min(l.x), lo[1].min(l.y)];
@@ -263,7 +288,10 @@ pub fn grid_spec(frame: &LocalFrame, bbox: BBox, cell_m: f64) -> Result<GridSpec
 }
 
 /// Metres back to lon/lat.
-pub fn to_lon_lat(frame: &LocalFrame, mp: &MultiPolygon<f64>) -> Result<MultiPolygon<f64>, FrameError> {
+pub fn to_lon_lat(
+    frame: &LocalFrame,
+    mp: &MultiPolygon<f64>,
+) -> Result<MultiPolygon<f64>, FrameError> {
     mp.try_map_coords(|c| {
         let g = frame.to_geo(Local { x: c.x, y: c.y })?;
         Ok(Coord { x: g.lon, y: g.lat })
@@ -271,9 +299,9 @@ pub fn to_lon_lat(frame: &LocalFrame, mp: &MultiPolygon<f64>) -> Result<MultiPol
 }
 
 fn write(path: &Path, bytes: &[u8]) -> Result<(), MapBuildError> {
-    std::fs::write(path, bytes).map_err(|source| MapBuildError::Io {
+    std::fs::write(path, bytes).map_err(|err| MapBuildError::Io {
         path: path.to_path_buf(),
-        source,
+        err,
     })
 }
 

@@ -81,7 +81,10 @@ pub fn compare(map: &Path, other: &Path) -> Result<Comparison, CompareError> {
             if !inside {
                 continue;
             }
-            match (grid.is_land_cell(i64::from(col), i64::from(row)), theirs.get(col, row)) {
+            match (
+                grid.is_land_cell(i64::from(col), i64::from(row)),
+                theirs.get(col, row),
+            ) {
                 (true, true) => both_land += 1,
                 (false, false) => both_water += 1,
                 (true, false) => mine_only += 1,

@@ -8,28 +8,28 @@ use vnplv_interfaces::{FrameError, LandGrid, LocalFrame, MapDecodeError};
 #[derive(Debug, thiserror::Error)]
 pub enum MapOpenError {
     /// `map.bin` could not be read.
-    #[error("{path}: {source}")]
+    #[error("{path}: {err}")]
     Io {
         /// The file.
         path: PathBuf,
         /// What failed.
-        source: std::io::Error,
+        err: std::io::Error,
     },
     /// `map.bin` is not valid.
-    #[error("{path}: {source}")]
+    #[error("{path}: {err}")]
     Decode {
         /// The file.
         path: PathBuf,
         /// Why.
-        source: MapDecodeError,
+        err: MapDecodeError,
     },
     /// The header's reference point gives no frame (cannot happen for a decoded file).
-    #[error("{path}: {source}")]
+    #[error("{path}: {err}")]
     Frame {
         /// The file.
         path: PathBuf,
         /// Why.
-        source: FrameError,
+        err: FrameError,
     },
 }
 
@@ -49,30 +49,30 @@ impl MapFile {
         } else {
             path.to_path_buf()
         };
-        let bytes = std::fs::read(&path).map_err(|source| MapOpenError::Io {
+        let bytes = std::fs::read(&path).map_err(|err| MapOpenError::Io {
             path: path.clone(),
-            source,
+            err,
         })?;
-        LandGrid::from_bytes(&bytes).map_err(|source| MapOpenError::Decode {
+        LandGrid::from_bytes(&bytes).map_err(|err| MapOpenError::Decode {
             path: path.clone(),
-            source,
+            err,
         })?;
         Ok(MapFile { path, bytes })
     }
 
     /// The land grid (decoded again: a header and a checksum, well under a millisecond).
     pub fn grid(&self) -> Result<LandGrid<'_>, MapOpenError> {
-        LandGrid::from_bytes(&self.bytes).map_err(|source| MapOpenError::Decode {
+        LandGrid::from_bytes(&self.bytes).map_err(|err| MapOpenError::Decode {
             path: self.path.clone(),
-            source,
+            err,
         })
     }
 
     /// The map's local frame.
     pub fn frame(&self) -> Result<LocalFrame, MapOpenError> {
-        LocalFrame::new(self.grid()?.header().reference).map_err(|source| MapOpenError::Frame {
+        LocalFrame::new(self.grid()?.header().reference).map_err(|err| MapOpenError::Frame {
             path: self.path.clone(),
-            source,
+            err,
         })
     }
 

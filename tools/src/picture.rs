@@ -45,7 +45,8 @@ pub fn map_picture(land: &BitGrid, buffered: &BitGrid) -> Result<Pixmap, Picture
             } else {
                 WATER
             };
-            px[y * w as usize + col as usize] = ColorU8::from_rgba(c[0], c[1], c[2], 255).premultiply();
+            px[y * w as usize + col as usize] =
+                ColorU8::from_rgba(c[0], c[1], c[2], 255).premultiply();
         }
     }
     Ok(pm)

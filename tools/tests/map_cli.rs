@@ -1,0 +1,258 @@
+//! The `vnplv map` commands as a user runs them: on the shipped Halifax data, on the paper's own
+//! land layer, and on bad input.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn vnplv(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_vnplv"))
+        .args(args)
+        .output()
+        .expect("run vnplv")
+}
+
+fn root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
+}
+
+fn halifax() -> PathBuf {
+    root().join("data/halifax")
+}
+
+fn paper_shapefile() -> Option<PathBuf> {
+    let p = root().join("../shared/data/paper-halifax/HalifaxBuffer50m2.shp");
+    p.is_file().then_some(p)
+}
+
+fn scratch(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("vnplv-map-cli-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// A failed command says one line on stderr, exits non-zero and never panics.
+fn assert_clean_failure(out: &Output, needle: &str) {
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        !out.status.success(),
+        "expected failure, got success: {err}"
+    );
+    assert!(!err.contains("panicked"), "panicked: {err}");
+    let lines: Vec<&str> = err
+        .lines()
+        .filter(|l| !l.starts_with("map build: "))
+        .collect();
+    assert_eq!(lines.len(), 1, "expected one line of error, got: {err}");
+    assert!(
+        lines[0].contains(needle),
+        "{:?} does not mention {needle:?}",
+        lines[0]
+    );
+}
+
+#[test]
+fn the_shipped_map_is_what_map_build_makes() {
+    let out = scratch("rebuild");
+    let o = vnplv(&[
+        "map",
+        "build",
+        "--coastline",
+        halifax().join("coastline.geojson").to_str().unwrap(),
+        "--bbox",
+        "-63.69,44.58,-63.49,44.73",
+        "--buffer-m",
+        "50",
+        "--cell-m",
+        "20",
+        "--out",
+        out.to_str().unwrap(),
+        "--json",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let summary: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(summary["width"], 795);
+    assert_eq!(summary["height"], 834);
+    for f in ["map.bin", "map.json", "land.geojson", "map.png"] {
+        assert_eq!(
+            std::fs::read(out.join(f)).unwrap(),
+            std::fs::read(halifax().join(f)).unwrap(),
+            "{f} differs from the shipped one: regenerate data/halifax (see its README)"
+        );
+    }
+    std::fs::remove_dir_all(out).unwrap();
+}
+
+#[test]
+fn halifax_agrees_with_the_papers_land_layer() {
+    let Some(shp) = paper_shapefile() else {
+        eprintln!("skipped: ../shared/data/paper-halifax is not beside the workspace");
+        return;
+    };
+    let o = vnplv(&[
+        "map",
+        "compare",
+        "--map",
+        halifax().to_str().unwrap(),
+        "--shapefile",
+        shp.to_str().unwrap(),
+        "--json",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let c: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let (water, land, agree) = (
+        c["water_iou"].as_f64().unwrap(),
+        c["land_iou"].as_f64().unwrap(),
+        c["agree"].as_f64().unwrap(),
+    );
+    // Pinned: measured 0.834 / 0.966 / 0.971; an independent measurement gave 0.83 / 0.97 / 97%.
+    assert!(water >= 0.80, "water IoU {water}");
+    assert!((water - 0.834).abs() < 0.01, "water IoU moved: {water}");
+    assert!((land - 0.966).abs() < 0.01, "land IoU moved: {land}");
+    assert!((agree - 0.971).abs() < 0.01, "agreement moved: {agree}");
+}
+
+#[test]
+fn the_papers_shapefile_builds_a_map_too() {
+    let Some(shp) = paper_shapefile() else {
+        eprintln!("skipped: ../shared/data/paper-halifax is not beside the workspace");
+        return;
+    };
+    let out = scratch("paper");
+    // The paper's layer is buffered already: no second buffer.
+    let o = vnplv(&[
+        "map",
+        "build",
+        "--coastline",
+        shp.to_str().unwrap(),
+        "--bbox",
+        "-63.69,44.58,-63.49,44.73",
+        "--buffer-m",
+        "0",
+        "--out",
+        out.to_str().unwrap(),
+        "--json",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let s: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let water = s["water_fraction"].as_f64().unwrap();
+    assert!((0.10..0.25).contains(&water), "water fraction {water}");
+    // Compared with itself it agrees everywhere.
+    let o = vnplv(&[
+        "map",
+        "compare",
+        "--map",
+        out.to_str().unwrap(),
+        "--shapefile",
+        shp.to_str().unwrap(),
+        "--json",
+    ]);
+    let c: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert!(c["agree"].as_f64().unwrap() > 0.999, "{c}");
+    std::fs::remove_dir_all(out).unwrap();
+}
+
+#[test]
+fn bad_input_gives_one_line_and_a_nonzero_exit() {
+    let dir = scratch("bad");
+    let coast = halifax().join("coastline.geojson");
+    let coast = coast.to_str().unwrap();
+    let out = dir.join("out");
+    let out = out.to_str().unwrap();
+    let build = |coastline: &str, bbox: &str| {
+        vnplv(&[
+            "map",
+            "build",
+            "--coastline",
+            coastline,
+            "--bbox",
+            bbox,
+            "--out",
+            out,
+        ])
+    };
+    let missing = dir.join("nope.geojson");
+    assert_clean_failure(
+        &build(missing.to_str().unwrap(), "-63.69,44.58,-63.49,44.73"),
+        "No such file",
+    );
+    let text = dir.join("land.txt");
+    std::fs::write(&text, "hello").unwrap();
+    assert_clean_failure(
+        &build(text.to_str().unwrap(), "-63.69,44.58,-63.49,44.73"),
+        "unknown land layer format",
+    );
+    let broken = dir.join("broken.geojson");
+    std::fs::write(&broken, "{\"type\": \"FeatureCollection\", \"features\": [").unwrap();
+    assert_clean_failure(
+        &build(broken.to_str().unwrap(), "-63.69,44.58,-63.49,44.73"),
+        "not valid GeoJSON",
+    );
+    let fake_shp = dir.join("fake.shp");
+    std::fs::write(&fake_shp, [0u8; 50]).unwrap();
+    assert_clean_failure(
+        &build(fake_shp.to_str().unwrap(), "-63.69,44.58,-63.49,44.73"),
+        "fake.shp",
+    );
+    assert_clean_failure(
+        &build(coast, "10,10,10.1,10.1"),
+        "outside the coastline data",
+    );
+    // Entirely inland, west of the harbour: no water once buffered.
+    assert_clean_failure(
+        &build(coast, "-63.68,44.60,-63.66,44.62"),
+        "no navigable water",
+    );
+    let o = build(coast, "1,2,3");
+    assert!(!o.status.success() && !String::from_utf8_lossy(&o.stderr).contains("panicked"));
+    let o = vnplv(&[
+        "map",
+        "compare",
+        "--map",
+        dir.to_str().unwrap(),
+        "--shapefile",
+        coast,
+    ]);
+    assert_clean_failure(&o, "map.bin");
+    let junk_map = dir.join("junk.bin");
+    std::fs::write(&junk_map, b"VNPLVMAP but not really").unwrap();
+    let o = vnplv(&[
+        "map",
+        "compare",
+        "--map",
+        junk_map.to_str().unwrap(),
+        "--shapefile",
+        coast,
+    ]);
+    assert_clean_failure(&o, "truncated");
+    let o = vnplv(&[
+        "map",
+        "import-gshhs",
+        "--gshhs",
+        dir.to_str().unwrap(),
+        "--bbox",
+        "-63.69,44.58,-63.49,44.73",
+        "--out",
+        out,
+    ]);
+    assert_clean_failure(&o, "gshhs_f.dat");
+    std::fs::remove_dir_all(dir).unwrap();
+}
+
+#[test]
+fn every_command_has_help() {
+    for args in [
+        &["--help"][..],
+        &["map", "--help"],
+        &["map", "import-gshhs", "--help"],
+        &["map", "build", "--help"],
+        &["map", "compare", "--help"],
+    ] {
+        let o = vnplv(args);
+        assert!(o.status.success(), "{args:?}");
+        assert!(
+            String::from_utf8_lossy(&o.stdout).contains("Usage"),
+            "{args:?}"
+        );
+    }
+}
