@@ -42,11 +42,12 @@ pub fn walk_cells(a: (f64, f64), b: (f64, f64), mut visit: impl FnMut(i64, i64) 
     if !visit(cx, cy) {
         return false;
     }
-    // Each step moves at least one cell closer on one axis, so this bounds the walk even if
-    // rounding made it miss the end cell; the end cell is visited below regardless.
-    let steps = (ex - cx).unsigned_abs() + (ey - cy).unsigned_abs();
+    // The walk ends at the last boundary crossed at or before the end point (t ≤ 1): a segment
+    // ending exactly on a cell edge touches the cell beyond, and nothing further. The count
+    // bounds the loop even if rounding misplaced a crossing; the end cell is visited below.
+    let steps = (ex - cx).unsigned_abs() + (ey - cy).unsigned_abs() + 4;
     for _ in 0..steps {
-        if (cx, cy) == (ex, ey) {
+        if (cx, cy) == (ex, ey) || tx.min(ty) > 1.0 {
             break;
         }
         if tx < ty {
@@ -106,6 +107,18 @@ mod tests {
     fn westward_and_southward_walks() {
         assert_eq!(cells((2.5, 0.5), (0.5, 0.5)), [(2, 0), (1, 0), (0, 0)]);
         assert_eq!(cells((0.5, 0.5), (0.5, -1.5)), [(0, 0), (0, -1), (0, -2)]);
+    }
+
+    #[test]
+    fn a_segment_ending_on_a_corner_goes_no_further() {
+        // Found by the route tests: the walk ran past (3, 1) into row −1.
+        let v = cells((1.0, 3.0), (3.0, 1.0));
+        assert!(
+            v.iter()
+                .all(|&(c, r)| (1..=3).contains(&c) && (0..=3).contains(&r)),
+            "{v:?}"
+        );
+        assert!(v.contains(&(3, 1)) && v.contains(&(2, 2)));
     }
 
     #[test]

@@ -20,6 +20,7 @@ pub struct Cell {
 #[derive(Debug, Clone, Copy)]
 pub struct LandGrid<'a> {
     header: MapHeader,
+    checksum: u32,
     bits: &'a [u8],
 }
 
@@ -27,7 +28,16 @@ impl<'a> LandGrid<'a> {
     /// Decodes and checks a whole `map.bin` (see [`crate::map_file`] for the format).
     pub fn from_bytes(bytes: &'a [u8]) -> Result<Self, MapDecodeError> {
         let (header, bits) = MapHeader::decode(bytes)?;
-        Ok(Self { header, bits })
+        Ok(Self {
+            header,
+            checksum: crate::map_file::stored_checksum(bytes),
+            bits,
+        })
+    }
+
+    /// The file's checksum field: what a `waypoints.bin` planned on this map records.
+    pub fn checksum(&self) -> u32 {
+        self.checksum
     }
 
     /// The file's header.

@@ -16,6 +16,9 @@
 //! | [`map_file`] | the `map.bin` format: header layout, encoder, one-page spec |
 //! | [`land_grid`] | [`LandGrid`], the zero-copy view of a decoded `map.bin` |
 //! | [`grid_walk`] | the exact list of cells a segment crosses, for land-safe lines |
+//! | [`waypoint_file`] | the `waypoints.bin` format: the planner's next-hop table, one-page spec |
+//! | [`rdp`] | Ramer–Douglas–Peucker that never cuts across land |
+//! | [`route`] | the route query shared by the tools and the controller |
 //!
 //! ```
 //! use vnplv_interfaces::{Action, LocalFrame, LonLat};
@@ -39,9 +42,19 @@ pub mod grid_walk;
 pub mod land_grid;
 pub mod map_file;
 pub mod outcome;
+pub mod rdp;
+pub mod route;
+pub mod waypoint_file;
+
+#[cfg(test)]
+mod fixtures;
 
 pub use action::{Action, InvalidAction};
 pub use frame::{FrameError, Local, LocalFrame, LonLat};
 pub use land_grid::{Cell, LandGrid};
 pub use map_file::{MapDecodeError, MapEncodeError, MapHeader, MapHeaderError};
 pub use outcome::{EpisodeEnd, InvalidOutcome, Outcome};
+pub use route::{RouteBuffers, RouteError, RoutePlanner, RouteSetupError, RouteSummary};
+pub use waypoint_file::{
+    NextHop, Node, NodeIndex, WaypointDecodeError, WaypointHeader, WaypointTable,
+};

@@ -337,6 +337,13 @@ impl core::fmt::Display for MapEncodeError {
 
 impl core::error::Error for MapEncodeError {}
 
+/// The checksum field of a file that [`MapHeader::decode`] accepted (0 for a shorter slice).
+pub(crate) fn stored_checksum(bytes: &[u8]) -> u32 {
+    bytes
+        .first_chunk::<HEADER_LEN>()
+        .map_or(0, |h| u32_at(h, CRC_AT))
+}
+
 fn u16_at(h: &[u8; HEADER_LEN], at: usize) -> u16 {
     u16::from_le_bytes([h[at], h[at + 1]])
 }

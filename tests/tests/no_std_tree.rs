@@ -14,6 +14,10 @@ const ALLOWED: &[&str] = &[
     "libm",
     "crc",
     "crc-catalog",
+    "heapless",
+    "hash32",
+    "byteorder",
+    "stable_deref_trait",
 ];
 
 /// `(crate, features)` for every crate in `package`'s normal tree without default features.

@@ -1,0 +1,392 @@
+//! The route query: (origin, destination) in metres → land-safe waypoints, without a heap.
+//!
+//! 1. Each end is snapped to the nearest planner node joined to it by a straight line of water
+//!    (searched over the lattice cells around it); the origin's node must also reach the
+//!    destination's, so a vessel in a pocket of water is told "no route", not given a route
+//!    from a node it cannot get to.
+//! 2. Next hops are followed from node to node into a fixed-capacity buffer.
+//! 3. The path — origin, nodes, destination — is simplified by land-safe
+//!    Ramer–Douglas–Peucker ([`crate::rdp`]) with the table's ε.
+//!
+//! The offline `vnplv route` and the onboard controller both call [`RoutePlanner::route`].
+
+use heapless::Vec;
+
+use crate::rdp::{SimplifyError, simplify_in_water};
+use crate::waypoint_file::{NextHop, WaypointTable};
+use crate::{LandGrid, NodeIndex};
+
+/// Lattice cells searched around an end point for a node to snap to, in each direction.
+pub const SNAP_RADIUS_CELLS: i32 = 3;
+
+/// Why a table cannot be used with a map.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum RouteSetupError {
+    /// The table was planned on another map.
+    MapMismatch {
+        /// The map checksum the table records.
+        table: u32,
+        /// The map's own checksum.
+        map: u32,
+    },
+}
+
+impl core::fmt::Display for RouteSetupError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match self {
+            RouteSetupError::MapMismatch { table, map } => write!(
+                f,
+                "waypoint table was planned on map {table:#010x}, not on this map ({map:#010x}); run vnplv plan again"
+            ),
+        }
+    }
+}
+
+impl core::error::Error for RouteSetupError {}
+
+/// Why no route was found.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum RouteError {
+    /// A coordinate is NaN or infinite.
+    NotFinite,
+    /// The origin lies on (buffered) land or off the map.
+    OriginOnLand,
+    /// The destination lies on (buffered) land or off the map.
+    DestinationOnLand,
+    /// No planner node within reach of the origin by a straight line of water.
+    OriginUnreachable,
+    /// No planner node within reach of the destination by a straight line of water.
+    DestinationUnreachable,
+    /// The nodes near the origin cannot reach those near the destination.
+    NoRoute,
+    /// The path has more points than the buffers hold.
+    BufferTooSmall {
+        /// Points the path needs.
+        needed: usize,
+        /// The buffers' capacity.
+        capacity: usize,
+    },
+    /// Next hops did not lead to the destination: the table is corrupt.
+    BrokenTable,
+}
+
+impl core::fmt::Display for RouteError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match self {
+            RouteError::NotFinite => f.write_str("a coordinate is NaN or infinite"),
+            RouteError::OriginOnLand => f.write_str("the origin is on land or off the map"),
+            RouteError::DestinationOnLand => {
+                f.write_str("the destination is on land or off the map")
+            }
+            RouteError::OriginUnreachable => {
+                f.write_str("no planner node is in clear water reach of the origin")
+            }
+            RouteError::DestinationUnreachable => {
+                f.write_str("no planner node is in clear water reach of the destination")
+            }
+            RouteError::NoRoute => f.write_str("no water route joins origin and destination"),
+            RouteError::BufferTooSmall { needed, capacity } => {
+                write!(f, "route needs {needed} points, buffers hold {capacity}")
+            }
+            RouteError::BrokenTable => f.write_str("next hops do not reach the destination"),
+        }
+    }
+}
+
+impl core::error::Error for RouteError {}
+
+impl From<SimplifyError> for RouteError {
+    fn from(e: SimplifyError) -> Self {
+        match e {
+            SimplifyError::Capacity { points, capacity } => RouteError::BufferTooSmall {
+                needed: points,
+                capacity,
+            },
+        }
+    }
+}
+
+/// What a route query found, besides its waypoints.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RouteSummary {
+    /// The node the origin snapped to.
+    pub origin_node: NodeIndex,
+    /// The node the destination snapped to.
+    pub destination_node: NodeIndex,
+    /// Length of the simplified route, metres.
+    pub length_m: f32,
+    /// Length of the unsimplified path (origin, nodes, destination), metres.
+    pub path_length_m: f32,
+}
+
+/// The fixed-capacity buffers of a route query: the full path, the simplifier's stack, and
+/// the waypoints. `N` bounds the path's points; a table of `n` nodes needs at most `n + 2`.
+#[derive(Debug, Clone, Default)]
+pub struct RouteBuffers<const N: usize> {
+    path: Vec<[f32; 2], N>,
+    stack: Vec<(u16, u16), N>,
+    waypoints: Vec<[f32; 2], N>,
+}
+
+impl<const N: usize> RouteBuffers<N> {
+    /// Empty buffers.
+    pub const fn new() -> Self {
+        Self {
+            path: Vec::new(),
+            stack: Vec::new(),
+            waypoints: Vec::new(),
+        }
+    }
+
+    /// The waypoints of the last successful query: origin first, destination last.
+    pub fn waypoints(&self) -> &[[f32; 2]] {
+        &self.waypoints
+    }
+
+    /// The unsimplified path of the last successful query.
+    pub fn path(&self) -> &[[f32; 2]] {
+        &self.path
+    }
+}
+
+/// A waypoint table checked against its map, ready for queries.
+#[derive(Debug, Clone, Copy)]
+pub struct RoutePlanner<'a> {
+    table: WaypointTable<'a>,
+    grid: LandGrid<'a>,
+}
+
+impl<'a> RoutePlanner<'a> {
+    /// Pairs a table with the map it was planned on.
+    pub fn new(table: WaypointTable<'a>, grid: LandGrid<'a>) -> Result<Self, RouteSetupError> {
+        let (t, m) = (table.header().map_checksum, grid.checksum());
+        if t != m {
+            return Err(RouteSetupError::MapMismatch { table: t, map: m });
+        }
+        Ok(Self { table, grid })
+    }
+
+    /// The table.
+    pub fn table(&self) -> &WaypointTable<'a> {
+        &self.table
+    }
+
+    /// The land grid.
+    pub fn grid(&self) -> &LandGrid<'a> {
+        &self.grid
+    }
+
+    /// The route from `from` to `to` (metres in the map's frame), into `buf`.
+    pub fn route<const N: usize>(
+        &self,
+        from: [f32; 2],
+        to: [f32; 2],
+        buf: &mut RouteBuffers<N>,
+    ) -> Result<RouteSummary, RouteError> {
+        buf.path.clear();
+        buf.waypoints.clear();
+        if !from.iter().chain(&to).all(|v| v.is_finite()) {
+            return Err(RouteError::NotFinite);
+        }
+        if self.grid.is_land(from[0], from[1]) {
+            return Err(RouteError::OriginOnLand);
+        }
+        if self.grid.is_land(to[0], to[1]) {
+            return Err(RouteError::DestinationOnLand);
+        }
+        let dest = self
+            .snap(to, None)
+            .ok_or(RouteError::DestinationUnreachable)?;
+        let origin = match self.snap(from, Some(dest)) {
+            Some(o) => o,
+            None if self.snap(from, None).is_some() => return Err(RouteError::NoRoute),
+            None => return Err(RouteError::OriginUnreachable),
+        };
+        let hops = self.count_hops(origin, dest)?;
+        let needed = hops + 3;
+        if needed > N {
+            return Err(RouteError::BufferTooSmall {
+                needed,
+                capacity: N,
+            });
+        }
+        let full = RouteError::BufferTooSmall {
+            needed,
+            capacity: N,
+        };
+        buf.path.push(from).map_err(|_| full)?;
+        let mut at = origin;
+        loop {
+            let n = self.table.node(at);
+            buf.path.push([n.x, n.y]).map_err(|_| full)?;
+            match self.table.next_hop(at, dest) {
+                NextHop::Here => break,
+                NextHop::Step(a) => {
+                    at = self.table.neighbour(at, a).ok_or(RouteError::BrokenTable)?
+                }
+                NextHop::Unreachable => return Err(RouteError::BrokenTable),
+            }
+        }
+        buf.path.push(to).map_err(|_| full)?;
+        simplify_in_water(
+            &buf.path,
+            self.table.header().epsilon_m,
+            &self.grid,
+            &mut buf.stack,
+            &mut buf.waypoints,
+        )?;
+        Ok(RouteSummary {
+            origin_node: origin,
+            destination_node: dest,
+            length_m: polyline_length(&buf.waypoints),
+            path_length_m: polyline_length(&buf.path),
+        })
+    }
+
+    /// Steps from `origin` to `dest` by next hops; more than the node count means a loop.
+    fn count_hops(&self, origin: NodeIndex, dest: NodeIndex) -> Result<usize, RouteError> {
+        let mut at = origin;
+        for hops in 0..=usize::from(self.table.node_count()) {
+            match self.table.next_hop(at, dest) {
+                NextHop::Here => return Ok(hops),
+                NextHop::Step(a) => {
+                    at = self.table.neighbour(at, a).ok_or(RouteError::BrokenTable)?
+                }
+                NextHop::Unreachable => return Err(RouteError::NoRoute),
+            }
+        }
+        Err(RouteError::BrokenTable)
+    }
+
+    /// The nearest node joined to `p` by a straight line of water (and, if `reach` is given,
+    /// with a route to it), among the lattice cells around `p`.
+    pub fn snap(&self, p: [f32; 2], reach: Option<NodeIndex>) -> Option<NodeIndex> {
+        let (c0, r0) = self.table.approx_cell(p[0], p[1])?;
+        let mut best: Option<(f32, NodeIndex)> = None;
+        for dr in -SNAP_RADIUS_CELLS..=SNAP_RADIUS_CELLS {
+            for dc in -SNAP_RADIUS_CELLS..=SNAP_RADIUS_CELLS {
+                let Some(i) = self.table.node_at(c0 + dc, r0 + dr) else {
+                    continue;
+                };
+                let n = self.table.node(i);
+                let d2 = (n.x - p[0]) * (n.x - p[0]) + (n.y - p[1]) * (n.y - p[1]);
+                if best.is_some_and(|(b, _)| b <= d2) {
+                    continue;
+                }
+                let reaches =
+                    reach.is_none_or(|t| self.table.next_hop(i, t) != NextHop::Unreachable);
+                if reaches && self.grid.segment_is_water((p[0], p[1]), (n.x, n.y)) {
+                    best = Some((d2, i));
+                }
+            }
+        }
+        best.map(|(_, i)| i)
+    }
+}
+
+/// Length of a polyline, metres.
+pub fn polyline_length(points: &[[f32; 2]]) -> f32 {
+    points
+        .windows(2)
+        .map(|w| libm::hypotf(w[1][0] - w[0][0], w[1][1] - w[0][1]))
+        .sum()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::fixtures;
+    use std::vec::Vec;
+
+    /// A 100 m square in 10 m cells with a land wall at x 40..60 for y < 80; lattice nodes every
+    /// 20 m, none on the wall.
+    fn world() -> (Vec<u8>, Vec<u8>) {
+        let map = fixtures::map(10, 10, |c, r| (4..6).contains(&c) && r < 8);
+        let table = fixtures::table(&map, 5, 5, |c, r| c != 2 || r == 4);
+        (map, table)
+    }
+
+    #[test]
+    fn routes_around_the_wall() {
+        let (map, table) = world();
+        let grid = LandGrid::from_bytes(&map).unwrap();
+        let planner = RoutePlanner::new(WaypointTable::from_bytes(&table).unwrap(), grid).unwrap();
+        let mut buf = RouteBuffers::<32>::new();
+        let s = planner.route([12.0, 8.0], [88.0, 8.0], &mut buf).unwrap();
+        let w = buf.waypoints();
+        assert_eq!(w.first(), Some(&[12.0, 8.0]));
+        assert_eq!(w.last(), Some(&[88.0, 8.0]));
+        assert!(w.len() >= 3, "must go over the wall: {w:?}");
+        for seg in w.windows(2) {
+            assert!(
+                grid.segment_is_water((seg[0][0], seg[0][1]), (seg[1][0], seg[1][1])),
+                "{seg:?}"
+            );
+        }
+        assert!(s.length_m <= s.path_length_m + 1e-3);
+        assert!(
+            s.length_m > 2.0 * 72.0,
+            "over the wall top at y 80: {}",
+            s.length_m
+        );
+        assert_eq!(planner.table().node(s.origin_node).col, 0);
+    }
+
+    #[test]
+    fn each_failure_has_its_error() {
+        let (map, table) = world();
+        let grid = LandGrid::from_bytes(&map).unwrap();
+        let planner = RoutePlanner::new(WaypointTable::from_bytes(&table).unwrap(), grid).unwrap();
+        let mut buf = RouteBuffers::<32>::new();
+        assert_eq!(
+            planner.route([f32::NAN, 0.0], [88.0, 8.0], &mut buf),
+            Err(RouteError::NotFinite)
+        );
+        assert_eq!(
+            planner.route([45.0, 8.0], [88.0, 8.0], &mut buf),
+            Err(RouteError::OriginOnLand)
+        );
+        assert_eq!(
+            planner.route([12.0, 8.0], [45.0, 8.0], &mut buf),
+            Err(RouteError::DestinationOnLand)
+        );
+        assert_eq!(
+            planner.route([12.0, 8.0], [500.0, 8.0], &mut buf),
+            Err(RouteError::DestinationOnLand)
+        );
+        let mut tiny = RouteBuffers::<4>::new();
+        assert!(matches!(
+            planner.route([12.0, 8.0], [88.0, 8.0], &mut tiny),
+            Err(RouteError::BufferTooSmall { capacity: 4, .. })
+        ));
+        assert!(buf.waypoints().is_empty());
+    }
+
+    #[test]
+    fn separate_waters_have_no_route() {
+        // The wall reaches the top: two basins.
+        let map = fixtures::map(10, 10, |c, _| (4..6).contains(&c));
+        let table = fixtures::table(&map, 5, 5, |c, _| c != 2);
+        let grid = LandGrid::from_bytes(&map).unwrap();
+        let planner = RoutePlanner::new(WaypointTable::from_bytes(&table).unwrap(), grid).unwrap();
+        let mut buf = RouteBuffers::<32>::new();
+        assert_eq!(
+            planner.route([12.0, 8.0], [88.0, 8.0], &mut buf),
+            Err(RouteError::NoRoute)
+        );
+        assert!(planner.route([12.0, 8.0], [12.0, 88.0], &mut buf).is_ok());
+    }
+
+    #[test]
+    fn a_table_for_another_map_is_refused() {
+        let (map, table) = world();
+        let other = fixtures::map(10, 10, |_, _| false);
+        let grid = LandGrid::from_bytes(&other).unwrap();
+        let t = WaypointTable::from_bytes(&table).unwrap();
+        assert!(matches!(
+            RoutePlanner::new(t, grid),
+            Err(RouteSetupError::MapMismatch { .. })
+        ));
+        let _ = map;
+    }
+}

@@ -1,0 +1,697 @@
+//! The `waypoints.bin` format: the planner's all-pairs next-hop table, readable in place.
+//!
+//! # Spec (version 1)
+//!
+//! A 64-byte header, then four sections back to back. Little-endian throughout.
+//!
+//! | offset | size | type | field | rule |
+//! | ---: | ---: | --- | --- | --- |
+//! | 0 | 8 | `[u8; 8]` | magic | `VNPLVWPT` |
+//! | 8 | 2 | `u16` | version | `1` |
+//! | 10 | 2 | `u16` | header length | `64` |
+//! | 12 | 4 | `u32` | flags | bit 0: the lengths section is present; other bits 0 |
+//! | 16 | 4 | `u32` | node count `n` | 1 ..= 65534 |
+//! | 20 | 2 | `u16` | lattice columns `w` | ≥ 1 |
+//! | 22 | 2 | `u16` | lattice rows `h` | ≥ 1, `w × h ≥ n` |
+//! | 24 | 4 | `u32` | map checksum | the checksum field of the `map.bin` the table was planned on |
+//! | 28 | 4 | `f32` | lattice origin x | metres: where node (0, 0) of the lattice lies, roughly |
+//! | 32 | 4 | `f32` | lattice origin y | metres |
+//! | 36 | 4 | `f32` | lattice step x | metres a column, > 0 |
+//! | 40 | 4 | `f32` | lattice step y | metres a row, > 0 |
+//! | 44 | 4 | `f32` | simplification ε | metres, ≥ 0: the RDP tolerance routes use |
+//! | 48 | 4 | `f32` | length unit | metres per unit of the lengths section, > 0 |
+//! | 52 | 8 | `f64` | lattice spacing | degrees (informational: the planner grid the table was made on) |
+//! | 60 | 4 | `u32` | checksum | CRC-32 ([`crate::checksum`]) of bytes 0..60 then every section |
+//!
+//! Sections:
+//!
+//! 1. **Nodes**, `n × 12` bytes: for node `i`, `x: f32`, `y: f32` (metres in the map's local
+//!    frame), `col: u16`, `row: u16` (its lattice cell; columns run east, rows north). Two
+//!    nodes never share a lattice cell.
+//! 2. **Lattice**, `w × h × 2` bytes: row-major from row 0, the `u16` index of the node in each
+//!    lattice cell, or `0xFFFF` for a cell with no node (land). It agrees with section 1.
+//! 3. **Next hops**, `n × ⌈n / 2⌉` bytes: row `i` (from node `i`) holds a 4-bit code per
+//!    destination `j`, two per byte, even `j` in the low nibble. Codes 0..=7 are the
+//!    [`Action`] whose lattice step leads to the next node of a best path from `i` to `j`;
+//!    [`CODE_HERE`] is `i == j`; [`CODE_NONE`] means `j` cannot be reached from `i`. Following
+//!    codes from any `i` reaches `j` in fewer than `n` steps.
+//! 4. **Lengths** (flag bit 0), `n × n × 2` bytes: row-major `u16`, the length of the next-hop
+//!    path from `i` to `j` in length units, rounded; `0xFFFF` for no route.
+//!
+//! The file is exactly header + sections; anything shorter is truncated, longer oversized.
+//! A table refers to one map: a reader compares the map checksum with its `map.bin` before
+//! trusting any coordinate.
+
+use crate::Action;
+use crate::checksum::crc32;
+
+/// The first eight bytes of every `waypoints.bin`.
+pub const MAGIC: [u8; 8] = *b"VNPLVWPT";
+/// The version this crate writes and reads.
+pub const VERSION: u16 = 1;
+/// Header length in bytes.
+pub const HEADER_LEN: usize = 64;
+/// Most nodes a table may hold: node indices are `u16` and `0xFFFF` marks an empty cell.
+pub const MAX_NODES: u32 = 65_534;
+/// Next-hop code of a node to itself.
+pub const CODE_HERE: u8 = 8;
+/// Next-hop code of an unreachable destination.
+pub const CODE_NONE: u8 = 15;
+/// The lattice's empty-cell mark.
+pub const NO_NODE: u16 = 0xFFFF;
+/// The lengths section's no-route mark.
+pub const NO_LENGTH: u16 = 0xFFFF;
+const FLAG_LENGTHS: u32 = 1;
+
+/// Index of a node of the table.
+pub type NodeIndex = u16;
+const CRC_AT: usize = 60;
+const NODE_LEN: usize = 12;
+
+/// The decoded header of a `waypoints.bin`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct WaypointHeader {
+    /// Nodes.
+    pub nodes: u32,
+    /// Lattice columns and rows.
+    pub lattice: [u16; 2],
+    /// The checksum field of the `map.bin` the table belongs to.
+    pub map_checksum: u32,
+    /// Roughly where lattice cell (0, 0) lies, metres.
+    pub lattice_origin: [f32; 2],
+    /// Metres per lattice column and row.
+    pub lattice_step: [f32; 2],
+    /// RDP tolerance of routes, metres.
+    pub epsilon_m: f32,
+    /// Metres per unit of the lengths section.
+    pub length_unit_m: f32,
+    /// The planner grid's spacing, degrees.
+    pub grid_deg: f64,
+    /// Whether the lengths section is present.
+    pub has_lengths: bool,
+}
+
+/// Why bytes are not a valid `waypoints.bin`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum WaypointDecodeError {
+    /// Fewer bytes than header + sections need.
+    Truncated {
+        /// Bytes the file must have.
+        needed: usize,
+        /// Bytes it has.
+        got: usize,
+    },
+    /// More bytes than header + sections.
+    Oversized {
+        /// Bytes the file must have.
+        expected: usize,
+        /// Bytes it has.
+        got: usize,
+    },
+    /// The first eight bytes are not [`MAGIC`].
+    BadMagic,
+    /// A version this reader does not know.
+    UnsupportedVersion(u16),
+    /// The header-length field is not [`HEADER_LEN`].
+    BadHeaderLength(u16),
+    /// Unknown flag bits are set.
+    UnknownFlags(u32),
+    /// A header field breaks its rule.
+    BadHeader(&'static str),
+    /// The stored checksum is not the checksum of the bytes.
+    BadChecksum {
+        /// The checksum field.
+        stored: u32,
+        /// The checksum of the bytes read.
+        computed: u32,
+    },
+    /// A node lies outside the lattice, or the lattice names a node that is not there.
+    InconsistentLattice {
+        /// The first node or lattice cell at fault.
+        index: u32,
+    },
+}
+
+impl core::fmt::Display for WaypointDecodeError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match self {
+            Self::Truncated { needed, got } => {
+                write!(f, "waypoints.bin truncated: {got} bytes, needs {needed}")
+            }
+            Self::Oversized { expected, got } => {
+                write!(
+                    f,
+                    "waypoints.bin oversized: {got} bytes, expected {expected}"
+                )
+            }
+            Self::BadMagic => f.write_str("not a waypoints.bin (bad magic)"),
+            Self::UnsupportedVersion(v) => write!(
+                f,
+                "waypoints.bin version {v} is not supported (this reader knows {VERSION})"
+            ),
+            Self::BadHeaderLength(n) => {
+                write!(f, "waypoints.bin header length {n}, expected {HEADER_LEN}")
+            }
+            Self::UnknownFlags(v) => write!(f, "waypoints.bin has unknown flags {v:#x}"),
+            Self::BadHeader(why) => write!(f, "waypoints.bin header: {why}"),
+            Self::BadChecksum { stored, computed } => write!(
+                f,
+                "waypoints.bin checksum mismatch: stored {stored:#010x}, computed {computed:#010x}"
+            ),
+            Self::InconsistentLattice { index } => {
+                write!(f, "waypoints.bin lattice and nodes disagree at {index}")
+            }
+        }
+    }
+}
+
+impl core::error::Error for WaypointDecodeError {}
+
+/// The lengths of the four sections of a table with this header.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct SectionLengths {
+    /// Node records.
+    pub nodes: usize,
+    /// Lattice cells.
+    pub lattice: usize,
+    /// Next-hop codes.
+    pub next: usize,
+    /// Path lengths (0 when absent).
+    pub lengths: usize,
+}
+
+impl SectionLengths {
+    /// All four together.
+    pub const fn total(&self) -> usize {
+        self.nodes + self.lattice + self.next + self.lengths
+    }
+}
+
+impl WaypointHeader {
+    /// Checks every field against the spec's rules.
+    pub fn validate(&self) -> Result<(), &'static str> {
+        if self.nodes == 0 || self.nodes > MAX_NODES {
+            return Err("node count must be 1..=65534");
+        }
+        let [w, h] = self.lattice;
+        if w == 0 || h == 0 || u32::from(w) * u32::from(h) < self.nodes {
+            return Err("lattice is empty or smaller than the node count");
+        }
+        let finite = self.lattice_origin.iter().all(|v| v.is_finite());
+        if !finite {
+            return Err("lattice origin is not finite");
+        }
+        if !self.lattice_step.iter().all(|v| v.is_finite() && *v > 0.0) {
+            return Err("lattice step must be finite and positive");
+        }
+        if !(self.epsilon_m.is_finite() && self.epsilon_m >= 0.0) {
+            return Err("epsilon must be finite and non-negative");
+        }
+        if !(self.length_unit_m.is_finite() && self.length_unit_m > 0.0) {
+            return Err("length unit must be finite and positive");
+        }
+        if !(self.grid_deg.is_finite() && self.grid_deg > 0.0) {
+            return Err("grid spacing must be finite and positive");
+        }
+        Ok(())
+    }
+
+    /// The section lengths this header implies.
+    pub const fn sections(&self) -> SectionLengths {
+        let n = self.nodes as usize;
+        SectionLengths {
+            nodes: n * NODE_LEN,
+            lattice: self.lattice[0] as usize * self.lattice[1] as usize * 2,
+            next: n * n.div_ceil(2),
+            lengths: if self.has_lengths { n * n * 2 } else { 0 },
+        }
+    }
+
+    /// The header bytes for this header and its sections (in order), checksum included.
+    pub fn encode(&self, sections: &[&[u8]]) -> Result<[u8; HEADER_LEN], WaypointEncodeError> {
+        self.validate().map_err(WaypointEncodeError::BadHeader)?;
+        let s = self.sections();
+        let expected = [s.nodes, s.lattice, s.next, s.lengths];
+        let given = [0, 1, 2, 3].map(|i| sections.get(i).map_or(0, |p| p.len()));
+        if sections.len() > 4 || expected != given {
+            return Err(WaypointEncodeError::SectionLengths);
+        }
+        let mut h = [0u8; HEADER_LEN];
+        h[0..8].copy_from_slice(&MAGIC);
+        h[8..10].copy_from_slice(&VERSION.to_le_bytes());
+        h[10..12].copy_from_slice(&(HEADER_LEN as u16).to_le_bytes());
+        let flags = if self.has_lengths { FLAG_LENGTHS } else { 0 };
+        h[12..16].copy_from_slice(&flags.to_le_bytes());
+        h[16..20].copy_from_slice(&self.nodes.to_le_bytes());
+        h[20..22].copy_from_slice(&self.lattice[0].to_le_bytes());
+        h[22..24].copy_from_slice(&self.lattice[1].to_le_bytes());
+        h[24..28].copy_from_slice(&self.map_checksum.to_le_bytes());
+        h[28..32].copy_from_slice(&self.lattice_origin[0].to_le_bytes());
+        h[32..36].copy_from_slice(&self.lattice_origin[1].to_le_bytes());
+        h[36..40].copy_from_slice(&self.lattice_step[0].to_le_bytes());
+        h[40..44].copy_from_slice(&self.lattice_step[1].to_le_bytes());
+        h[44..48].copy_from_slice(&self.epsilon_m.to_le_bytes());
+        h[48..52].copy_from_slice(&self.length_unit_m.to_le_bytes());
+        h[52..60].copy_from_slice(&self.grid_deg.to_le_bytes());
+        let mut parts: [&[u8]; 5] = [&[]; 5];
+        parts[0] = &h[..CRC_AT];
+        for (i, p) in sections.iter().enumerate() {
+            parts[i + 1] = p;
+        }
+        let crc = crc32(&parts);
+        h[CRC_AT..].copy_from_slice(&crc.to_le_bytes());
+        Ok(h)
+    }
+}
+
+/// Why a table could not be encoded.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum WaypointEncodeError {
+    /// A header field breaks its rule.
+    BadHeader(&'static str),
+    /// The sections are not the lengths the header implies.
+    SectionLengths,
+}
+
+impl core::fmt::Display for WaypointEncodeError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match self {
+            Self::BadHeader(why) => write!(f, "cannot encode waypoint header: {why}"),
+            Self::SectionLengths => f.write_str("waypoint sections do not match the header"),
+        }
+    }
+}
+
+impl core::error::Error for WaypointEncodeError {}
+
+/// One node of the table.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Node {
+    /// Metres east in the map's frame.
+    pub x: f32,
+    /// Metres north.
+    pub y: f32,
+    /// Lattice column.
+    pub col: u16,
+    /// Lattice row.
+    pub row: u16,
+}
+
+/// Where the next hop from one node toward another leads.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum NextHop {
+    /// The two nodes are the same.
+    Here,
+    /// Take this lattice step.
+    Step(Action),
+    /// The destination cannot be reached.
+    Unreachable,
+}
+
+/// A decoded `waypoints.bin`, borrowed from its bytes.
+#[derive(Debug, Clone, Copy)]
+pub struct WaypointTable<'a> {
+    header: WaypointHeader,
+    nodes: &'a [u8],
+    lattice: &'a [u8],
+    next: &'a [u8],
+    lengths: &'a [u8],
+}
+
+impl<'a> WaypointTable<'a> {
+    /// Decodes and checks a whole file, lattice consistency included.
+    pub fn from_bytes(bytes: &'a [u8]) -> Result<Self, WaypointDecodeError> {
+        let Some(h) = bytes.first_chunk::<HEADER_LEN>() else {
+            return Err(WaypointDecodeError::Truncated {
+                needed: HEADER_LEN,
+                got: bytes.len(),
+            });
+        };
+        if h[0..8] != MAGIC {
+            return Err(WaypointDecodeError::BadMagic);
+        }
+        let version = u16_at(h, 8);
+        if version != VERSION {
+            return Err(WaypointDecodeError::UnsupportedVersion(version));
+        }
+        let header_len = u16_at(h, 10);
+        if usize::from(header_len) != HEADER_LEN {
+            return Err(WaypointDecodeError::BadHeaderLength(header_len));
+        }
+        let flags = u32_at(h, 12);
+        if flags & !FLAG_LENGTHS != 0 {
+            return Err(WaypointDecodeError::UnknownFlags(flags));
+        }
+        let header = WaypointHeader {
+            nodes: u32_at(h, 16),
+            lattice: [u16_at(h, 20), u16_at(h, 22)],
+            map_checksum: u32_at(h, 24),
+            lattice_origin: [f32_at(h, 28), f32_at(h, 32)],
+            lattice_step: [f32_at(h, 36), f32_at(h, 40)],
+            epsilon_m: f32_at(h, 44),
+            length_unit_m: f32_at(h, 48),
+            grid_deg: f64::from_bits(u64::from(u32_at(h, 52)) | (u64::from(u32_at(h, 56)) << 32)),
+            has_lengths: flags & FLAG_LENGTHS != 0,
+        };
+        header.validate().map_err(WaypointDecodeError::BadHeader)?;
+        let s = header.sections();
+        let total = HEADER_LEN + s.total();
+        if bytes.len() < total {
+            return Err(WaypointDecodeError::Truncated {
+                needed: total,
+                got: bytes.len(),
+            });
+        }
+        if bytes.len() > total {
+            return Err(WaypointDecodeError::Oversized {
+                expected: total,
+                got: bytes.len(),
+            });
+        }
+        let stored = u32_at(h, CRC_AT);
+        let computed = crc32(&[&h[..CRC_AT], &bytes[HEADER_LEN..]]);
+        if stored != computed {
+            return Err(WaypointDecodeError::BadChecksum { stored, computed });
+        }
+        let (nodes, rest) = bytes[HEADER_LEN..].split_at(s.nodes);
+        let (lattice, rest) = rest.split_at(s.lattice);
+        let (next, lengths) = rest.split_at(s.next);
+        let table = Self {
+            header,
+            nodes,
+            lattice,
+            next,
+            lengths,
+        };
+        table.check_lattice()?;
+        Ok(table)
+    }
+
+    fn check_lattice(&self) -> Result<(), WaypointDecodeError> {
+        let [w, h] = self.header.lattice;
+        for i in 0..self.node_count() {
+            let n = self.node(i);
+            let ok = n.col < w
+                && n.row < h
+                && self.node_at(i32::from(n.col), i32::from(n.row)) == Some(i)
+                && n.x.is_finite()
+                && n.y.is_finite();
+            if !ok {
+                return Err(WaypointDecodeError::InconsistentLattice {
+                    index: u32::from(i),
+                });
+            }
+        }
+        let named = self
+            .lattice
+            .chunks_exact(2)
+            .filter(|c| u16::from_le_bytes([c[0], c[1]]) != NO_NODE)
+            .count();
+        if named != self.header.nodes as usize {
+            return Err(WaypointDecodeError::InconsistentLattice {
+                index: self.header.nodes,
+            });
+        }
+        Ok(())
+    }
+
+    /// The header.
+    pub fn header(&self) -> &WaypointHeader {
+        &self.header
+    }
+
+    /// Number of nodes (fits `u16` by the spec).
+    pub fn node_count(&self) -> u16 {
+        self.header.nodes as u16
+    }
+
+    /// Node `i`. An index past the end gives a node with NaN coordinates and no lattice cell,
+    /// so the query stays total.
+    pub fn node(&self, i: u16) -> Node {
+        let at = usize::from(i) * NODE_LEN;
+        let Some(b) = self.nodes.get(at..at + NODE_LEN) else {
+            return Node {
+                x: f32::NAN,
+                y: f32::NAN,
+                col: u16::MAX,
+                row: u16::MAX,
+            };
+        };
+        Node {
+            x: f32::from_le_bytes([b[0], b[1], b[2], b[3]]),
+            y: f32::from_le_bytes([b[4], b[5], b[6], b[7]]),
+            col: u16::from_le_bytes([b[8], b[9]]),
+            row: u16::from_le_bytes([b[10], b[11]]),
+        }
+    }
+
+    /// The node in lattice cell `(col, row)`, if any.
+    pub fn node_at(&self, col: i32, row: i32) -> Option<u16> {
+        let [w, h] = self.header.lattice;
+        if col < 0 || row < 0 || col >= i32::from(w) || row >= i32::from(h) {
+            return None;
+        }
+        let at = (row as usize * usize::from(w) + col as usize) * 2;
+        let b = self.lattice.get(at..at + 2)?;
+        let v = u16::from_le_bytes([b[0], b[1]]);
+        (v != NO_NODE && u32::from(v) < self.header.nodes).then_some(v)
+    }
+
+    /// The neighbour of node `i` one lattice step in direction `a`, if it is a node.
+    pub fn neighbour(&self, i: u16, a: Action) -> Option<u16> {
+        let n = self.node(i);
+        let (dx, dy) = a.offset();
+        self.node_at(
+            i32::from(n.col) + i32::from(dx),
+            i32::from(n.row) + i32::from(dy),
+        )
+    }
+
+    /// The raw 4-bit next-hop code from `from` toward `to`.
+    pub fn code(&self, from: u16, to: u16) -> u8 {
+        let n = self.header.nodes as usize;
+        if usize::from(from) >= n || usize::from(to) >= n {
+            return CODE_NONE;
+        }
+        let at = usize::from(from) * n.div_ceil(2) + usize::from(to) / 2;
+        match self.next.get(at) {
+            Some(b) if to % 2 == 0 => b & 0x0F,
+            Some(b) => b >> 4,
+            None => CODE_NONE,
+        }
+    }
+
+    /// The next hop from `from` toward `to`.
+    pub fn next_hop(&self, from: u16, to: u16) -> NextHop {
+        match self.code(from, to) {
+            CODE_HERE if from == to => NextHop::Here,
+            c => match Action::try_from(c) {
+                Ok(a) if self.neighbour(from, a).is_some() => NextHop::Step(a),
+                _ => NextHop::Unreachable,
+            },
+        }
+    }
+
+    /// The length of the next-hop path in metres, if the table stores lengths and a route exists.
+    pub fn path_length_m(&self, from: u16, to: u16) -> Option<f32> {
+        let n = self.header.nodes as usize;
+        if usize::from(from) >= n || usize::from(to) >= n {
+            return None;
+        }
+        let at = (usize::from(from) * n + usize::from(to)) * 2;
+        let b = self.lengths.get(at..at + 2)?;
+        let v = u16::from_le_bytes([b[0], b[1]]);
+        (v != NO_LENGTH).then(|| f32::from(v) * self.header.length_unit_m)
+    }
+
+    /// The lattice cell nearest to `(x, y)` metres by the header's affine approximation,
+    /// clamped into the lattice; `None` for non-finite input.
+    pub fn approx_cell(&self, x: f32, y: f32) -> Option<(i32, i32)> {
+        let h = &self.header;
+        let c = libm::roundf((x - h.lattice_origin[0]) / h.lattice_step[0]);
+        let r = libm::roundf((y - h.lattice_origin[1]) / h.lattice_step[1]);
+        if !(c.is_finite() && r.is_finite()) {
+            return None;
+        }
+        let clamp = |v: f32, n: u16| v.clamp(0.0, f32::from(n) - 1.0) as i32;
+        Some((clamp(c, h.lattice[0]), clamp(r, h.lattice[1])))
+    }
+}
+
+fn u16_at(h: &[u8; HEADER_LEN], at: usize) -> u16 {
+    u16::from_le_bytes([h[at], h[at + 1]])
+}
+
+fn u32_at(h: &[u8; HEADER_LEN], at: usize) -> u32 {
+    u32::from_le_bytes([h[at], h[at + 1], h[at + 2], h[at + 3]])
+}
+
+fn f32_at(h: &[u8; HEADER_LEN], at: usize) -> f32 {
+    f32::from_bits(u32_at(h, at))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::fixtures;
+    use proptest::prelude::*;
+    use std::vec::Vec;
+
+    /// A 3 × 2 lattice with a node in every cell but (1, 1).
+    fn file() -> Vec<u8> {
+        let map = fixtures::map(6, 4, |_, _| false);
+        fixtures::table(&map, 3, 2, |c, r| (c, r) != (1, 1))
+    }
+
+    #[test]
+    fn decodes_nodes_lattice_and_hops() {
+        let f = file();
+        let t = WaypointTable::from_bytes(&f).unwrap();
+        assert_eq!(t.node_count(), 5);
+        assert_eq!(
+            t.node(3),
+            Node {
+                x: 10.0,
+                y: 30.0,
+                col: 0,
+                row: 1
+            }
+        );
+        assert_eq!(t.node_at(1, 1), None);
+        assert_eq!(t.node_at(2, 1), Some(4));
+        assert!(t.node(9).x.is_nan());
+        assert_eq!(t.next_hop(0, 0), NextHop::Here);
+        assert_eq!(t.next_hop(0, 2), NextHop::Step(Action::E));
+        assert_eq!(t.next_hop(3, 4), NextHop::Step(Action::SE));
+        assert_eq!(t.neighbour(0, Action::NE), None);
+        assert_eq!(t.next_hop(0, 99), NextHop::Unreachable);
+        assert_eq!(t.path_length_m(0, 1), None);
+        assert_eq!(t.approx_cell(51.0, -400.0), Some((2, 0)));
+        assert_eq!(t.approx_cell(f32::NAN, 0.0), None);
+    }
+
+    #[test]
+    fn header_bytes_are_exactly_the_spec() {
+        let f = file();
+        assert_eq!(&f[0..8], b"VNPLVWPT");
+        assert_eq!(f[8..12], [1, 0, 64, 0]);
+        assert_eq!(f[12..16], [0; 4]);
+        assert_eq!(f[16..20], [5, 0, 0, 0]);
+        assert_eq!(f[20..24], [3, 0, 2, 0]);
+        assert_eq!(f[36..40], 20.0f32.to_le_bytes());
+        assert_eq!(f[44..48], 5.0f32.to_le_bytes());
+        assert_eq!(f[52..60], 0.0002f64.to_le_bytes());
+        // 5 nodes × 12, 6 lattice cells × 2, 5 rows × 3 bytes of codes.
+        assert_eq!(f.len(), 64 + 60 + 12 + 15);
+        assert_eq!(
+            u32::from_le_bytes([f[60], f[61], f[62], f[63]]),
+            crc32(&[&f[..60], &f[64..]])
+        );
+    }
+
+    #[test]
+    fn rejects_each_malformation_with_its_error() {
+        let f = file();
+        let decode = |b: &[u8]| WaypointTable::from_bytes(b).map(|_| ());
+        assert_eq!(
+            decode(&f[..10]),
+            Err(WaypointDecodeError::Truncated {
+                needed: 64,
+                got: 10
+            })
+        );
+        assert!(matches!(
+            decode(&f[..f.len() - 1]),
+            Err(WaypointDecodeError::Truncated { .. })
+        ));
+        let mut long = f.clone();
+        long.push(0);
+        assert!(matches!(
+            decode(&long),
+            Err(WaypointDecodeError::Oversized { .. })
+        ));
+        let mut m = f.clone();
+        m[1] = b'X';
+        assert_eq!(decode(&m), Err(WaypointDecodeError::BadMagic));
+        let mut m = f.clone();
+        m[8] = 9;
+        assert_eq!(decode(&m), Err(WaypointDecodeError::UnsupportedVersion(9)));
+        let mut m = f.clone();
+        m[10] = 96;
+        assert_eq!(decode(&m), Err(WaypointDecodeError::BadHeaderLength(96)));
+        let mut m = f.clone();
+        m[12] = 2;
+        assert_eq!(decode(&m), Err(WaypointDecodeError::UnknownFlags(2)));
+        let mut m = f.clone();
+        m[16..20].copy_from_slice(&0u32.to_le_bytes());
+        assert!(matches!(decode(&m), Err(WaypointDecodeError::BadHeader(_))));
+        let mut m = f.clone();
+        m[36..40].copy_from_slice(&(-1.0f32).to_le_bytes());
+        assert!(matches!(decode(&m), Err(WaypointDecodeError::BadHeader(_))));
+        let mut m = f.clone();
+        m[70] ^= 1;
+        assert!(matches!(
+            decode(&m),
+            Err(WaypointDecodeError::BadChecksum { .. })
+        ));
+    }
+
+    #[test]
+    fn a_lattice_that_disagrees_with_its_nodes_is_refused() {
+        let f = file();
+        let t = WaypointTable::from_bytes(&f).unwrap();
+        let header = *t.header();
+        let (nodes, rest) = f[64..].split_at(60);
+        let (lattice, next) = rest.split_at(12);
+        let mut lattice = lattice.to_vec();
+        lattice.swap(0, 2);
+        lattice.swap(1, 3);
+        let mut g = header.encode(&[nodes, &lattice, next]).unwrap().to_vec();
+        g.extend_from_slice(nodes);
+        g.extend_from_slice(&lattice);
+        g.extend_from_slice(next);
+        assert_eq!(
+            WaypointTable::from_bytes(&g).map(|_| ()),
+            Err(WaypointDecodeError::InconsistentLattice { index: 0 })
+        );
+        assert_eq!(
+            header.encode(&[nodes, &lattice]),
+            Err(WaypointEncodeError::SectionLengths)
+        );
+    }
+
+    #[test]
+    fn every_single_bit_flip_is_caught() {
+        let f = file();
+        for byte in 0..f.len() {
+            for bit in 0..8 {
+                let mut m = f.clone();
+                m[byte] ^= 1 << bit;
+                assert!(WaypointTable::from_bytes(&m).is_err(), "flip {byte}:{bit}");
+            }
+        }
+    }
+
+    proptest! {
+        #[test]
+        fn arbitrary_bytes_never_panic(bytes in proptest::collection::vec(any::<u8>(), 0..300)) {
+            let _ = WaypointTable::from_bytes(&bytes);
+        }
+
+        #[test]
+        fn arbitrary_tails_behind_a_valid_header_never_panic(
+            cut in 0usize..151, tail in proptest::collection::vec(any::<u8>(), 0..200),
+        ) {
+            let mut bytes = file();
+            bytes.truncate(cut);
+            bytes.extend_from_slice(&tail);
+            if let Ok(t) = WaypointTable::from_bytes(&bytes) {
+                for i in 0..t.node_count() {
+                    for j in 0..t.node_count() {
+                        let _ = t.next_hop(i, j);
+                    }
+                }
+            }
+        }
+    }
+}
