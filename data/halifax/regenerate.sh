@@ -11,3 +11,4 @@ cargo build --release -p vnplv-tools
 vnplv=target/release/vnplv
 $vnplv map import-gshhs --gshhs "$work/whl" --bbox "$BOX" --out data/halifax/coastline.geojson
 $vnplv map build --coastline data/halifax/coastline.geojson --bbox "$BOX" --buffer-m 50 --cell-m 20 --out data/halifax
+$vnplv plan --map data/halifax --grid-deg 0.002

@@ -64,14 +64,15 @@ pub fn table(map_bytes: &[u8], w: u16, h: u16, water: impl Fn(u16, u16) -> bool)
             let (uc, ur) = cells[u];
             for a in Action::ALL {
                 let (dx, dy) = a.offset();
-                if let Some(v) = at(i32::from(uc) + i32::from(dx), i32::from(ur) + i32::from(dy)) {
-                    if code[v] == CODE_NONE
-                        && grid.segment_is_water(centre(cells[u]), centre(cells[v]))
-                    {
-                        // From v the step back to u is the opposite move.
-                        code[v] = Action::from_offset(-dx, -dy).unwrap() as u8;
-                        queue.push_back(v);
-                    }
+                let Some(v) = at(i32::from(uc) + i32::from(dx), i32::from(ur) + i32::from(dy))
+                else {
+                    continue;
+                };
+                if code[v] == CODE_NONE && grid.segment_is_water(centre(cells[u]), centre(cells[v]))
+                {
+                    // From v the step back to u is the opposite move.
+                    code[v] = Action::from_offset(-dx, -dy).unwrap() as u8;
+                    queue.push_back(v);
                 }
             }
         }

@@ -475,7 +475,7 @@ impl<'a> WaypointTable<'a> {
         }
         let at = usize::from(from) * n.div_ceil(2) + usize::from(to) / 2;
         match self.next.get(at) {
-            Some(b) if to % 2 == 0 => b & 0x0F,
+            Some(b) if to.is_multiple_of(2) => b & 0x0F,
             Some(b) => b >> 4,
             None => CODE_NONE,
         }

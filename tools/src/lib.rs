@@ -13,6 +13,11 @@
 //! | [`map_build`] | `vnplv map build` |
 //! | [`map_compare`] | `vnplv map compare` |
 //! | [`map_file_io`] | a `map.bin` read from disk and validated |
+//! | [`nav_graph`] | the planner's lattice graph with clearance-weighted edges |
+//! | [`floyd_warshall`] | all-pairs costs, blocked for the cache (and the naive oracle) |
+//! | [`next_hop`] | next-hop codes and path lengths from the costs |
+//! | [`plan`] | `vnplv plan`: `waypoints.bin` |
+//! | [`route_query`] | `vnplv route`: one query, in lon/lat, with a picture |
 //!
 //! Library errors are typed per operation; only the binary turns them into messages.
 #![forbid(unsafe_code)]
@@ -21,9 +26,14 @@
 pub mod bbox;
 pub mod coastline;
 pub mod crs;
+pub mod floyd_warshall;
 pub mod gshhs;
 pub mod map_build;
 pub mod map_compare;
 pub mod map_file_io;
+pub mod nav_graph;
+pub mod next_hop;
 pub mod picture;
+pub mod plan;
 pub mod raster;
+pub mod route_query;

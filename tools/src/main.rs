@@ -5,8 +5,10 @@ use std::process::ExitCode;
 
 use anyhow::{Context, Result};
 use clap::{Args, Parser, Subcommand};
+use vnplv_interfaces::LonLat;
 use vnplv_tools::bbox::BBox;
-use vnplv_tools::{coastline, gshhs, map_build, map_compare};
+use vnplv_tools::nav_graph::GraphOptions;
+use vnplv_tools::{coastline, gshhs, map_build, map_compare, plan, route_query};
 
 /// vnplv: maps, plans and missions for an autonomous surface vessel (VNPLV, arXiv 2003.10249).
 #[derive(Debug, Parser)]
@@ -21,6 +23,58 @@ enum Command {
     /// Build and check land maps (map.bin, land.geojson, map.png, map.json).
     #[command(subcommand)]
     Map(MapCommand),
+    /// Plan all pairs of a map (Floyd–Warshall) and write DIR/waypoints.bin.
+    Plan(Plan),
+    /// Ask the planner for one route and print its waypoints.
+    Route(Route),
+}
+
+#[derive(Debug, Args)]
+struct Plan {
+    /// Map folder holding map.bin; waypoints.bin is written beside it.
+    #[arg(long, value_name = "DIR")]
+    map: PathBuf,
+    /// Planner lattice spacing, degrees (the paper's 0.002: 100 x 75 over Halifax).
+    #[arg(long, default_value_t = 0.002, value_name = "DEG")]
+    grid_deg: f64,
+    /// Also store every pair's path length (n x n x 2 bytes more).
+    #[arg(long)]
+    lengths: bool,
+    /// Print the summary as JSON.
+    #[arg(long)]
+    json: bool,
+}
+
+#[derive(Debug, Args)]
+struct Route {
+    /// Map folder holding map.bin and waypoints.bin.
+    #[arg(long, value_name = "DIR")]
+    map: PathBuf,
+    /// Origin: lon,lat in degrees.
+    #[arg(long, value_name = "LON,LAT", allow_hyphen_values = true, value_parser = parse_lon_lat)]
+    from: LonLat,
+    /// Destination: lon,lat in degrees.
+    #[arg(long, value_name = "LON,LAT", allow_hyphen_values = true, value_parser = parse_lon_lat)]
+    to: LonLat,
+    /// Print the route as JSON.
+    #[arg(long)]
+    json: bool,
+    /// Draw the map, the planner path and the route into this PNG.
+    #[arg(long, value_name = "FILE")]
+    png: Option<PathBuf>,
+}
+
+fn parse_lon_lat(s: &str) -> Result<LonLat, String> {
+    let v: Vec<f64> = s
+        .split(',')
+        .map(|p| p.trim().parse::<f64>())
+        .collect::<Result<_, _>>()
+        .map_err(|_| format!("expected LON,LAT in degrees, got {s:?}"))?;
+    match v[..] {
+        [lon, lat] if lon.abs() <= 180.0 && lat.abs() <= 90.0 => Ok(LonLat { lon, lat }),
+        [_, _] => Err(format!("{s:?} is outside lon -180..180, lat -90..90")),
+        _ => Err(format!("expected LON,LAT in degrees, got {s:?}")),
+    }
 }
 
 #[derive(Debug, Subcommand)]
@@ -99,7 +153,67 @@ fn run(cli: Cli) -> Result<()> {
         Command::Map(MapCommand::ImportGshhs(a)) => import_gshhs(a),
         Command::Map(MapCommand::Build(a)) => build(a),
         Command::Map(MapCommand::Compare(a)) => compare(a),
+        Command::Plan(a) => plan_cmd(a),
+        Command::Route(a) => route_cmd(a),
     }
+}
+
+fn plan_cmd(a: Plan) -> Result<()> {
+    let map = vnplv_tools::map_file_io::MapFile::open(&a.map)?;
+    let opts = plan::PlanOptions {
+        graph: GraphOptions {
+            grid_deg: a.grid_deg,
+            ..GraphOptions::default()
+        },
+        lengths: a.lengths,
+        ..plan::PlanOptions::default()
+    };
+    eprintln!("planning all pairs on {}", map.path.display());
+    let (bytes, summary) = plan::plan(&map, opts)?;
+    let out = map.path.with_file_name("waypoints.bin");
+    std::fs::write(&out, &bytes).with_context(|| format!("{}", out.display()))?;
+    for p in &summary.pockets {
+        eprintln!(
+            "note: a pocket of {} water node(s) near {:.4},{:.4} is not connected to the main water",
+            p.nodes, p.at[0], p.at[1]
+        );
+    }
+    if a.json {
+        println!("{}", serde_json::to_string(&summary)?);
+    } else {
+        eprintln!(
+            "wrote {}: {} nodes, {} edges, Floyd-Warshall {:.0} ms, {} bytes",
+            out.display(),
+            summary.nodes,
+            summary.edges,
+            summary.floyd_ms,
+            summary.table_bytes
+        );
+    }
+    Ok(())
+}
+
+fn route_cmd(a: Route) -> Result<()> {
+    let r = route_query::route(&a.map, a.from, a.to, a.png.as_deref())?;
+    if a.json {
+        println!("{}", serde_json::to_string(&r)?);
+    } else {
+        println!(
+            "{} waypoints, {:.0} m ({:.4} deg); planner path {:.0} m over {} points",
+            r.waypoints.len(),
+            r.length_m,
+            r.length_deg,
+            r.path_length_m,
+            r.path_points
+        );
+        for w in &r.waypoints {
+            println!("{:.6},{:.6}", w[0], w[1]);
+        }
+    }
+    if let Some(p) = &a.png {
+        eprintln!("drew {}", p.display());
+    }
+    Ok(())
 }
 
 /// The package's data folder at or below `dir`.

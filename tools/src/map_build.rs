@@ -61,7 +61,7 @@ pub enum MapBuildError {
         height: u64,
     },
     /// A coordinate could not be converted.
-    #[error("local frame: {0}")]
+    #[error("local frame")]
     Frame(#[from] FrameError),
     /// The header could not be encoded.
     #[error(transparent)]

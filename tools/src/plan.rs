@@ -1,0 +1,221 @@
+//! `vnplv plan`: the navigation graph, Floyd–Warshall, and `waypoints.bin`.
+
+use std::time::Instant;
+
+use serde::Serialize;
+use vnplv_interfaces::waypoint_file::WaypointEncodeError;
+use vnplv_interfaces::{LonLat, WaypointHeader};
+
+use crate::bbox::BBox;
+use crate::floyd_warshall;
+use crate::map_file_io::{MapFile, MapOpenError};
+use crate::nav_graph::{GraphError, GraphOptions, NavGraph};
+use crate::next_hop::{next_hop_codes, path_lengths};
+
+/// The paper's RDP tolerance, degrees.
+pub const EPSILON_DEG: f64 = 0.001;
+/// Metres per unit of the lengths section: 4 m reaches 262 km in a `u16`.
+pub const LENGTH_UNIT_M: f32 = 4.0;
+
+/// What `vnplv plan` needs besides the map.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PlanOptions {
+    /// Lattice and weights.
+    pub graph: GraphOptions,
+    /// Store the path-length section.
+    pub lengths: bool,
+    /// RDP tolerance, degrees.
+    pub epsilon_deg: f64,
+}
+
+impl Default for PlanOptions {
+    fn default() -> Self {
+        Self {
+            graph: GraphOptions::default(),
+            lengths: false,
+            epsilon_deg: EPSILON_DEG,
+        }
+    }
+}
+
+/// Why no table could be planned.
+#[derive(Debug, thiserror::Error)]
+pub enum PlanError {
+    /// The map could not be read.
+    #[error(transparent)]
+    Map(#[from] MapOpenError),
+    /// The map's box is invalid.
+    #[error("the map's box is invalid")]
+    BadBox,
+    /// The graph could not be made.
+    #[error(transparent)]
+    Graph(#[from] GraphError),
+    /// The table could not be encoded.
+    #[error(transparent)]
+    Encode(#[from] WaypointEncodeError),
+    /// The RDP tolerance is not usable.
+    #[error("epsilon must be a non-negative number of degrees")]
+    BadEpsilon,
+}
+
+/// A pocket of water that no route from the main water reaches.
+#[derive(Debug, Clone, Serialize, PartialEq)]
+pub struct Pocket {
+    /// Nodes in it.
+    pub nodes: usize,
+    /// One of its nodes, `[lon, lat]`.
+    pub at: [f64; 2],
+}
+
+/// What `vnplv plan --json` prints.
+#[derive(Debug, Clone, Serialize, PartialEq)]
+pub struct PlanSummary {
+    /// Water nodes.
+    pub nodes: usize,
+    /// Directed edges.
+    pub edges: usize,
+    /// Floyd–Warshall wall time, milliseconds.
+    pub floyd_ms: f64,
+    /// Next-hop derivation time, milliseconds.
+    pub next_hop_ms: f64,
+    /// Size of `waypoints.bin`, bytes.
+    pub table_bytes: usize,
+    /// Lattice columns and rows.
+    pub lattice: [u16; 2],
+    /// Lattice spacing, degrees.
+    pub grid_deg: f64,
+    /// RDP tolerance, metres.
+    pub epsilon_m: f32,
+    /// Connected components of the water graph.
+    pub components: usize,
+    /// Water the largest component does not reach.
+    pub pockets: Vec<Pocket>,
+}
+
+/// Plans the table for `map`; returns the bytes of `waypoints.bin` and the summary.
+pub fn plan(map: &MapFile, opts: PlanOptions) -> Result<(Vec<u8>, PlanSummary), PlanError> {
+    let grid = map.grid()?;
+    let frame = map.frame()?;
+    let bbox = BBox::from_array(grid.header().bbox).map_err(|_| PlanError::BadBox)?;
+    if !(opts.epsilon_deg.is_finite() && opts.epsilon_deg >= 0.0) {
+        return Err(PlanError::BadEpsilon);
+    }
+    let graph = NavGraph::build(&grid, &frame, bbox, opts.graph)?;
+    let n = graph.nodes.len();
+    let t0 = Instant::now();
+    let dist = floyd_warshall::blocked(&graph.initial_costs(), n);
+    let floyd_ms = t0.elapsed().as_secs_f64() * 1e3;
+    let t1 = Instant::now();
+    let codes = next_hop_codes(&graph, &dist);
+    let next_hop_ms = t1.elapsed().as_secs_f64() * 1e3;
+    let lengths: Vec<u8> = if opts.lengths {
+        path_lengths(&graph, &dist, &codes, LENGTH_UNIT_M)
+            .iter()
+            .flat_map(|v| v.to_le_bytes())
+            .collect()
+    } else {
+        Vec::new()
+    };
+    let nodes: Vec<u8> = graph
+        .nodes
+        .iter()
+        .flat_map(|n| {
+            (n.x as f32)
+                .to_le_bytes()
+                .into_iter()
+                .chain((n.y as f32).to_le_bytes())
+                .chain(n.col.to_le_bytes())
+                .chain(n.row.to_le_bytes())
+        })
+        .collect();
+    let lattice: Vec<u8> = graph
+        .cell_node
+        .iter()
+        .flat_map(|v| v.to_le_bytes())
+        .collect();
+    let (origin, step) = lattice_affine(&graph);
+    let reference = frame.reference();
+    let header = WaypointHeader {
+        nodes: n as u32,
+        lattice: graph.lattice,
+        map_checksum: grid.checksum(),
+        lattice_origin: origin,
+        lattice_step: step,
+        epsilon_m: epsilon_m(reference, opts.epsilon_deg),
+        length_unit_m: LENGTH_UNIT_M,
+        grid_deg: graph.grid_deg,
+        has_lengths: opts.lengths,
+    };
+    let sections: [&[u8]; 4] = [&nodes, &lattice, &codes, &lengths];
+    let mut bytes = header.encode(&sections)?.to_vec();
+    for s in sections {
+        bytes.extend_from_slice(s);
+    }
+    let pockets = graph
+        .component_sizes
+        .iter()
+        .enumerate()
+        .skip(1)
+        .map(|(c, &size)| {
+            let i = graph
+                .component
+                .iter()
+                .position(|&k| k as usize == c)
+                .unwrap_or(0);
+            let g = &graph.nodes[i];
+            let at = frame
+                .to_geo(vnplv_interfaces::Local { x: g.x, y: g.y })
+                .map(|p| [p.lon, p.lat])
+                .unwrap_or([f64::NAN; 2]);
+            Pocket { nodes: size, at }
+        })
+        .collect();
+    let summary = PlanSummary {
+        nodes: n,
+        edges: graph.edge_count(),
+        floyd_ms,
+        next_hop_ms,
+        table_bytes: bytes.len(),
+        lattice: graph.lattice,
+        grid_deg: graph.grid_deg,
+        epsilon_m: header.epsilon_m,
+        components: graph.component_sizes.len(),
+        pockets,
+    };
+    Ok((bytes, summary))
+}
+
+/// ε in metres: 0.001° measured as the geometric mean of a degree of longitude and of latitude
+/// at the reference (the paper simplifies in degree space, where both count alike).
+pub fn epsilon_m(reference: LonLat, epsilon_deg: f64) -> f32 {
+    let lat = reference.lat.to_radians();
+    let m_lat = 111_132.95 - 559.82 * (2.0 * lat).cos();
+    let m_lon = 111_412.84 * lat.cos();
+    (epsilon_deg * (m_lat * m_lon).sqrt()) as f32
+}
+
+/// A least-squares affine fit of lattice cell → metres, for the table's header: the snap
+/// search starts from it and then measures true distances.
+fn lattice_affine(graph: &NavGraph) -> ([f32; 2], [f32; 2]) {
+    let fit = |pairs: &mut dyn Iterator<Item = (f64, f64)>| {
+        let (mut n, mut sx, mut sy, mut sxx, mut sxy) = (0.0, 0.0, 0.0, 0.0, 0.0);
+        for (x, y) in pairs {
+            n += 1.0;
+            sx += x;
+            sy += y;
+            sxx += x * x;
+            sxy += x * y;
+        }
+        let den = n * sxx - sx * sx;
+        let slope = if den.abs() > 0.0 {
+            (n * sxy - sx * sy) / den
+        } else {
+            1.0
+        };
+        let slope = if slope > 0.0 { slope } else { 1.0 };
+        (((sy - slope * sx) / n.max(1.0)) as f32, slope as f32)
+    };
+    let (ox, sx) = fit(&mut graph.nodes.iter().map(|n| (f64::from(n.col), n.x)));
+    let (oy, sy) = fit(&mut graph.nodes.iter().map(|n| (f64::from(n.row), n.y)));
+    ([ox, oy], [sx, sy])
+}

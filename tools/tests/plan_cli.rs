@@ -1,0 +1,161 @@
+//! `vnplv plan` and `vnplv route` as a user runs them.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn vnplv(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_vnplv"))
+        .args(args)
+        .output()
+        .expect("run vnplv")
+}
+
+fn halifax() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../data/halifax")
+}
+
+fn scratch(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("vnplv-plan-cli-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn one_line_failure(out: &Output) -> String {
+    let err = String::from_utf8_lossy(&out.stderr).into_owned();
+    assert!(!out.status.success(), "expected failure: {err}");
+    assert!(!err.contains("panicked"), "{err}");
+    let lines: Vec<&str> = err
+        .lines()
+        .filter(|l| !l.starts_with("planning "))
+        .collect();
+    assert_eq!(lines.len(), 1, "{err}");
+    lines[0].to_string()
+}
+
+#[test]
+fn plan_prints_its_numbers_and_route_uses_the_table() {
+    let dir = scratch("plan");
+    std::fs::copy(halifax().join("map.bin"), dir.join("map.bin")).unwrap();
+    let o = vnplv(&[
+        "plan",
+        "--map",
+        dir.to_str().unwrap(),
+        "--json",
+        "--lengths",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let s: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    for key in ["nodes", "edges", "floyd_ms", "table_bytes"] {
+        assert!(s[key].as_f64().unwrap() > 0.0, "{key} in {s}");
+    }
+    assert_eq!(s["lattice"], serde_json::json!([100, 75]));
+    let n = s["nodes"].as_u64().unwrap();
+    let bytes = std::fs::metadata(dir.join("waypoints.bin")).unwrap().len();
+    assert_eq!(bytes, s["table_bytes"].as_u64().unwrap());
+    assert!(bytes > n * n * 2, "lengths section present");
+    assert!(
+        !s["pockets"].as_array().unwrap().is_empty(),
+        "Halifax has pockets and says so"
+    );
+
+    let png = dir.join("route.png");
+    let o = vnplv(&[
+        "route",
+        "--map",
+        dir.to_str().unwrap(),
+        "--from",
+        "-63.633,44.695",
+        "--to",
+        "-63.51,44.5896",
+        "--json",
+        "--png",
+        png.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let r: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let w = r["waypoints"].as_array().unwrap();
+    assert!(w.len() >= 3);
+    let first = w[0].as_array().unwrap();
+    assert!((first[0].as_f64().unwrap() + 63.633).abs() < 1e-6);
+    // Bedford Basin to the harbour mouth through the Narrows: 15–20 km of water.
+    let m = r["length_m"].as_f64().unwrap();
+    assert!((15_000.0..20_000.0).contains(&m), "{m}");
+    assert!(r["length_deg"].as_f64().unwrap() > 0.1);
+    assert!(m <= r["path_length_m"].as_f64().unwrap());
+    assert!(std::fs::metadata(&png).unwrap().len() > 1000);
+    std::fs::remove_dir_all(dir).unwrap();
+}
+
+#[test]
+fn bad_input_gives_one_line_and_a_nonzero_exit() {
+    let dir = scratch("bad");
+    let h = halifax();
+    let h = h.to_str().unwrap();
+    let d = dir.to_str().unwrap();
+    assert!(one_line_failure(&vnplv(&["plan", "--map", d])).contains("map.bin"));
+    assert!(one_line_failure(&vnplv(&["plan", "--map", h, "--grid-deg=-1"])).contains("grid-deg"));
+    assert!(
+        one_line_failure(&vnplv(&["plan", "--map", h, "--grid-deg", "0.0002"]))
+            .contains("too many water nodes")
+    );
+    assert!(
+        one_line_failure(&vnplv(&["plan", "--map", h, "--grid-deg", "0.000001"]))
+            .contains("too large")
+    );
+    let route = |dir: &str, from: &str, to: &str| {
+        vnplv(&["route", "--map", dir, "--from", from, "--to", to])
+    };
+    let land = one_line_failure(&route(h, "-63.68,44.60", "-63.51,44.5896"));
+    assert!(land.contains("origin is on land"), "{land}");
+    let off = one_line_failure(&route(h, "-63.633,44.695", "-60.0,44.5"));
+    assert!(
+        off.contains("destination is on land or off the map"),
+        "{off}"
+    );
+    // The Northwest Arm's head is a pocket the planner reports.
+    let pocket = one_line_failure(&route(h, "-63.633,44.695", "-63.6060,44.6339"));
+    assert!(pocket.contains("no route"), "{pocket}");
+    std::fs::copy(halifax().join("map.bin"), dir.join("map.bin")).unwrap();
+    let missing = one_line_failure(&route(d, "-63.633,44.695", "-63.51,44.5896"));
+    assert!(
+        missing.contains("waypoints.bin") && missing.contains("vnplv plan"),
+        "{missing}"
+    );
+    std::fs::write(dir.join("waypoints.bin"), b"VNPLVWPT").unwrap();
+    assert!(one_line_failure(&route(d, "-63.633,44.695", "-63.51,44.5896")).contains("truncated"));
+    // A table planned on another map is refused.
+    let other = scratch("other");
+    let o = vnplv(&[
+        "map",
+        "build",
+        "--coastline",
+        &format!("{h}/coastline.geojson"),
+        "--bbox",
+        "-63.69,44.58,-63.49,44.73",
+        "--cell-m",
+        "25",
+        "--out",
+        other.to_str().unwrap(),
+    ]);
+    assert!(o.status.success());
+    std::fs::copy(halifax().join("waypoints.bin"), other.join("waypoints.bin")).unwrap();
+    let mismatch = one_line_failure(&route(
+        other.to_str().unwrap(),
+        "-63.633,44.695",
+        "-63.51,44.5896",
+    ));
+    assert!(mismatch.contains("planned on map"), "{mismatch}");
+    let o = vnplv(&["route", "--map", h, "--from", "1,2,3", "--to", "0,0"]);
+    assert!(!o.status.success() && !String::from_utf8_lossy(&o.stderr).contains("panicked"));
+    std::fs::remove_dir_all(dir).unwrap();
+    std::fs::remove_dir_all(other).unwrap();
+}
+
+#[test]
+fn plan_and_route_have_help() {
+    for args in [&["plan", "--help"][..], &["route", "--help"]] {
+        let o = vnplv(args);
+        assert!(o.status.success() && String::from_utf8_lossy(&o.stdout).contains("Usage"));
+    }
+}
