@@ -118,6 +118,18 @@ impl LocalFrame {
         self.reference
     }
 
+    /// Metres in one degree "as the paper counts degrees": the paper measures distances in
+    /// lon/lat space, where a degree of longitude and one of latitude count alike, so a degree
+    /// here is the geometric mean of the two at the reference latitude (about 94 km at Halifax).
+    /// Reports that quote degrees (moves, bins, ε) convert with this one number.
+    pub fn metres_per_degree(&self) -> f64 {
+        let lat = self.reference.lat.to_radians();
+        // Meridian and parallel arc lengths of a degree on WGS84 (series to second order).
+        let m_lat = 111_132.95 - 559.82 * cos(2.0 * lat) + 1.175 * cos(4.0 * lat);
+        let m_lon = 111_412.84 * cos(lat) - 93.5 * cos(3.0 * lat);
+        sqrt(m_lat * m_lon)
+    }
+
     /// Metres east and north of the reference point. Non-finite input gives non-finite output.
     pub fn to_local(&self, p: LonLat) -> Local {
         let q = ecef(p);
@@ -230,6 +242,25 @@ mod tests {
         // 0.001° is 79.3 m of longitude and 111.1 m of latitude at 44.655° N.
         assert!((e.x - 79.3).abs() < 0.1 && e.y.abs() < 0.01, "{e:?}");
         assert!((n.y - 111.1).abs() < 0.1 && n.x.abs() < 1e-9, "{n:?}");
+    }
+
+    #[test]
+    fn a_degree_is_the_mean_of_the_two_degrees() {
+        let f = LocalFrame::new(HALIFAX).unwrap();
+        let lat =
+            f.to_local(LonLat {
+                lon: HALIFAX.lon,
+                lat: HALIFAX.lat + 0.01,
+            })
+            .y * 100.0;
+        let lon =
+            f.to_local(LonLat {
+                lon: HALIFAX.lon + 0.01,
+                lat: HALIFAX.lat,
+            })
+            .x * 100.0;
+        let m = f.metres_per_degree();
+        assert!((m - (lat * lon).sqrt()).abs() < 5.0, "{m} vs {lat} x {lon}");
     }
 
     #[test]

@@ -19,6 +19,7 @@
 //! | [`waypoint_file`] | the `waypoints.bin` format: the planner's next-hop table, one-page spec |
 //! | [`rdp`] | Ramer–Douglas–Peucker that never cuts across land |
 //! | [`route`] | the route query shared by the tools and the controller |
+//! | [`messages`] | the fixed-size `Observation` and `Command` exchanged with the controller |
 //!
 //! ```
 //! use vnplv_interfaces::{Action, LocalFrame, LonLat};
@@ -41,6 +42,7 @@ pub mod frame;
 pub mod grid_walk;
 pub mod land_grid;
 pub mod map_file;
+pub mod messages;
 pub mod outcome;
 pub mod rdp;
 pub mod route;
@@ -53,6 +55,10 @@ pub use action::{Action, InvalidAction};
 pub use frame::{FrameError, Local, LocalFrame, LonLat};
 pub use land_grid::{Cell, LandGrid};
 pub use map_file::{MapDecodeError, MapEncodeError, MapHeader, MapHeaderError};
+pub use messages::{
+    ALL_STOP, Command, CommandError, Contact, ControllerStatus, MAX_CONTACTS, Observation,
+    ObservationError, Order,
+};
 pub use outcome::{EpisodeEnd, InvalidOutcome, Outcome};
 pub use route::{RouteBuffers, RouteError, RoutePlanner, RouteSetupError, RouteSummary};
 pub use waypoint_file::{

@@ -3,8 +3,8 @@
 use std::time::Instant;
 
 use serde::Serialize;
+use vnplv_interfaces::WaypointHeader;
 use vnplv_interfaces::waypoint_file::WaypointEncodeError;
-use vnplv_interfaces::{LonLat, WaypointHeader};
 
 use crate::bbox::BBox;
 use crate::floyd_warshall;
@@ -134,14 +134,13 @@ pub fn plan(map: &MapFile, opts: PlanOptions) -> Result<(Vec<u8>, PlanSummary), 
         .flat_map(|v| v.to_le_bytes())
         .collect();
     let (origin, step) = lattice_affine(&graph);
-    let reference = frame.reference();
     let header = WaypointHeader {
         nodes: n as u32,
         lattice: graph.lattice,
         map_checksum: grid.checksum(),
         lattice_origin: origin,
         lattice_step: step,
-        epsilon_m: epsilon_m(reference, opts.epsilon_deg),
+        epsilon_m: (opts.epsilon_deg * frame.metres_per_degree()) as f32,
         length_unit_m: LENGTH_UNIT_M,
         grid_deg: graph.grid_deg,
         has_lengths: opts.lengths,
@@ -183,15 +182,6 @@ pub fn plan(map: &MapFile, opts: PlanOptions) -> Result<(Vec<u8>, PlanSummary), 
         pockets,
     };
     Ok((bytes, summary))
-}
-
-/// ε in metres: 0.001° measured as the geometric mean of a degree of longitude and of latitude
-/// at the reference (the paper simplifies in degree space, where both count alike).
-pub fn epsilon_m(reference: LonLat, epsilon_deg: f64) -> f32 {
-    let lat = reference.lat.to_radians();
-    let m_lat = 111_132.95 - 559.82 * (2.0 * lat).cos();
-    let m_lon = 111_412.84 * lat.cos();
-    (epsilon_deg * (m_lat * m_lon).sqrt()) as f32
 }
 
 /// A least-squares affine fit of lattice cell → metres, for the table's header: the snap

@@ -1,0 +1,393 @@
+//! The fixed-size messages between the simulator (or the vessel's sensors) and the controller.
+//!
+//! Both are `#[repr(C)]` plain data with no implicit padding, so the same bytes mean the same
+//! thing in every process that shares them (over iceoryx2 shared memory, zero-copy). A
+//! receiver never trusts a message: [`Observation::validate`] and [`Command::validate`] check
+//! every field a peer could have got wrong, and the controller turns a failed check into an
+//! all-stop with a status code.
+//!
+//! # `Observation` (440 bytes, align 8)
+//!
+//! | offset | field | type | meaning |
+//! | ---: | --- | --- | --- |
+//! | 0 | `tick` | `u64` | decision number; strictly increasing within a run |
+//! | 8 | `mission` | `u32` | mission number, 0 for none |
+//! | 12 | `contact_count` | `u32` | valid entries of `contacts`, ≤ [`MAX_CONTACTS`] |
+//! | 16 | `position` | `[f32; 2]` | vessel, metres in the map's local frame (x east, y north) |
+//! | 24 | `velocity` | `[f32; 2]` | vessel, m/s |
+//! | 32 | `heading` | `f32` | radians, counter-clockwise from east |
+//! | 36 | `flags` | `u32` | reserved, 0 |
+//! | 40 | `origin` | `[f32; 2]` | the mission's origin, metres |
+//! | 48 | `destination` | `[f32; 2]` | the mission's destination, metres |
+//! | 56 | `contacts` | `[Contact; 16]` | other vessels in sensor range, nearest first |
+//!
+//! A [`Contact`] is 24 bytes: `position: [f32; 2]`, `velocity: [f32; 2]`, `radius: f32`,
+//! `id: u32`.
+//!
+//! # `Command` (32 bytes, align 8)
+//!
+//! | offset | field | type | meaning |
+//! | ---: | --- | --- | --- |
+//! | 0 | `tick` | `u64` | the tick of the observation it answers |
+//! | 8 | `mission` | `u32` | that observation's mission |
+//! | 12 | `action` | `u8` | [`crate::Action`] index 0..=7, or [`ALL_STOP`] |
+//! | 13 | `status` | `u8` | [`ControllerStatus`] |
+//! | 14 | `reserved` | `[u8; 2]` | 0 |
+//! | 16 | `goal` | `[f32; 2]` | the intermediary goal steered for, metres (diagnostic) |
+//! | 24 | `q` | `f32` | the chosen action's Q-value, NaN for none (diagnostic) |
+//! | 28 | `reserved2` | `u32` | 0 |
+
+use crate::{Action, InvalidAction};
+
+/// Most contacts an observation carries.
+pub const MAX_CONTACTS: usize = 16;
+/// The `action` byte of an all-stop command.
+pub const ALL_STOP: u8 = 0xFF;
+
+/// Another vessel seen by the sensor.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[repr(C)]
+pub struct Contact {
+    /// Metres in the local frame.
+    pub position: [f32; 2],
+    /// Metres per second.
+    pub velocity: [f32; 2],
+    /// Hull radius, metres.
+    pub radius: f32,
+    /// Track identifier, stable while the contact is tracked.
+    pub id: u32,
+}
+
+/// What the controller is told each tick.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[repr(C)]
+pub struct Observation {
+    /// Decision number, strictly increasing within a run.
+    pub tick: u64,
+    /// Mission number; 0 means no mission.
+    pub mission: u32,
+    /// Valid entries of `contacts`.
+    pub contact_count: u32,
+    /// Vessel position, metres.
+    pub position: [f32; 2],
+    /// Vessel velocity, metres per second.
+    pub velocity: [f32; 2],
+    /// Vessel heading, radians counter-clockwise from east.
+    pub heading: f32,
+    /// Reserved, 0.
+    pub flags: u32,
+    /// The mission's origin, metres.
+    pub origin: [f32; 2],
+    /// The mission's destination, metres.
+    pub destination: [f32; 2],
+    /// Other vessels in range, nearest first; entries past `contact_count` are ignored.
+    pub contacts: [Contact; MAX_CONTACTS],
+}
+
+/// Why an observation cannot be trusted.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ObservationError {
+    /// A vessel field is NaN or infinite.
+    NotFinite,
+    /// `contact_count` exceeds [`MAX_CONTACTS`].
+    TooManyContacts(u32),
+    /// A contact within `contact_count` has a non-finite field or a negative radius.
+    BadContact(u8),
+    /// Reserved flags are set.
+    ReservedFlags(u32),
+}
+
+impl core::fmt::Display for ObservationError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match self {
+            Self::NotFinite => f.write_str("observation has a NaN or infinite field"),
+            Self::TooManyContacts(n) => {
+                write!(f, "{n} contacts exceed the maximum of {MAX_CONTACTS}")
+            }
+            Self::BadContact(i) => write!(f, "contact {i} is not finite or has a negative radius"),
+            Self::ReservedFlags(v) => write!(f, "reserved observation flags {v:#x} are set"),
+        }
+    }
+}
+
+impl core::error::Error for ObservationError {}
+
+impl Observation {
+    /// Checks every field a sender could have got wrong.
+    pub fn validate(&self) -> Result<(), ObservationError> {
+        let finite = [
+            self.position[0],
+            self.position[1],
+            self.velocity[0],
+            self.velocity[1],
+            self.heading,
+            self.origin[0],
+            self.origin[1],
+            self.destination[0],
+            self.destination[1],
+        ]
+        .iter()
+        .all(|v| v.is_finite());
+        if !finite {
+            return Err(ObservationError::NotFinite);
+        }
+        if self.flags != 0 {
+            return Err(ObservationError::ReservedFlags(self.flags));
+        }
+        if self.contact_count as usize > MAX_CONTACTS {
+            return Err(ObservationError::TooManyContacts(self.contact_count));
+        }
+        for (i, c) in self.contacts().iter().enumerate() {
+            let ok = [
+                c.position[0],
+                c.position[1],
+                c.velocity[0],
+                c.velocity[1],
+                c.radius,
+            ]
+            .iter()
+            .all(|v| v.is_finite())
+                && c.radius >= 0.0;
+            if !ok {
+                return Err(ObservationError::BadContact(i as u8));
+            }
+        }
+        Ok(())
+    }
+
+    /// The valid contacts (at most [`MAX_CONTACTS`], even if `contact_count` says more).
+    pub fn contacts(&self) -> &[Contact] {
+        let n = (self.contact_count as usize).min(MAX_CONTACTS);
+        &self.contacts[..n]
+    }
+}
+
+/// What the controller says about its own state, sent with every command.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+#[repr(u8)]
+pub enum ControllerStatus {
+    /// Steering toward the goal.
+    Ok = 0,
+    /// No mission: holding still.
+    NoMission = 1,
+    /// The observation failed validation.
+    InvalidObservation = 2,
+    /// The tick did not increase, or the observation is older than allowed.
+    StaleObservation = 3,
+    /// The vessel is off the map or on land.
+    OffMap = 4,
+    /// No route joins the vessel to its destination.
+    NoRoute = 5,
+    /// Every action would enter land.
+    NoSafeAction = 6,
+    /// The destination is reached.
+    Arrived = 7,
+    /// The peer (simulator or sensors) has gone silent.
+    PeerLost = 8,
+}
+
+/// A byte that names no status.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct InvalidStatus(pub u8);
+
+impl core::fmt::Display for InvalidStatus {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        write!(f, "{} is not a controller status", self.0)
+    }
+}
+
+impl core::error::Error for InvalidStatus {}
+
+impl TryFrom<u8> for ControllerStatus {
+    type Error = InvalidStatus;
+
+    fn try_from(v: u8) -> Result<Self, Self::Error> {
+        const ALL: [ControllerStatus; 9] = [
+            ControllerStatus::Ok,
+            ControllerStatus::NoMission,
+            ControllerStatus::InvalidObservation,
+            ControllerStatus::StaleObservation,
+            ControllerStatus::OffMap,
+            ControllerStatus::NoRoute,
+            ControllerStatus::NoSafeAction,
+            ControllerStatus::Arrived,
+            ControllerStatus::PeerLost,
+        ];
+        ALL.get(usize::from(v)).copied().ok_or(InvalidStatus(v))
+    }
+}
+
+/// The controller's answer to one observation.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[repr(C)]
+pub struct Command {
+    /// The tick of the observation answered.
+    pub tick: u64,
+    /// That observation's mission.
+    pub mission: u32,
+    /// An [`Action`] index, or [`ALL_STOP`].
+    pub action: u8,
+    /// A [`ControllerStatus`].
+    pub status: u8,
+    /// Reserved, 0.
+    pub reserved: [u8; 2],
+    /// The intermediary goal steered for, metres (diagnostic).
+    pub goal: [f32; 2],
+    /// The chosen action's Q-value, NaN for none (diagnostic).
+    pub q: f32,
+    /// Reserved, 0.
+    pub reserved2: u32,
+}
+
+/// Why a command cannot be trusted.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum CommandError {
+    /// The action byte is neither an action nor [`ALL_STOP`].
+    BadAction(InvalidAction),
+    /// The status byte names no status.
+    BadStatus(InvalidStatus),
+    /// A reserved byte is set.
+    Reserved,
+}
+
+impl core::fmt::Display for CommandError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match self {
+            Self::BadAction(e) => write!(f, "command: {e}"),
+            Self::BadStatus(e) => write!(f, "command: {e}"),
+            Self::Reserved => f.write_str("command: reserved bytes are set"),
+        }
+    }
+}
+
+impl core::error::Error for CommandError {}
+
+/// A command's meaning once checked.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Order {
+    /// Sail this compass move.
+    Move(Action),
+    /// Stop the vessel.
+    AllStop,
+}
+
+impl Command {
+    /// An all-stop answering `obs`, with a reason.
+    pub fn all_stop(tick: u64, mission: u32, status: ControllerStatus) -> Command {
+        Command {
+            tick,
+            mission,
+            action: ALL_STOP,
+            status: status as u8,
+            reserved: [0; 2],
+            goal: [f32::NAN; 2],
+            q: f32::NAN,
+            reserved2: 0,
+        }
+    }
+
+    /// The order and status, after checking every byte a sender could have got wrong.
+    ///
+    /// ```
+    /// use vnplv_interfaces::messages::{Command, ControllerStatus, Order};
+    /// let c = Command::all_stop(7, 1, ControllerStatus::NoRoute);
+    /// assert_eq!(c.validate(), Ok((Order::AllStop, ControllerStatus::NoRoute)));
+    /// let bad = Command { action: 9, ..c };
+    /// assert!(bad.validate().is_err());
+    /// ```
+    pub fn validate(&self) -> Result<(Order, ControllerStatus), CommandError> {
+        if self.reserved != [0; 2] || self.reserved2 != 0 {
+            return Err(CommandError::Reserved);
+        }
+        let status = ControllerStatus::try_from(self.status).map_err(CommandError::BadStatus)?;
+        let order = if self.action == ALL_STOP {
+            Order::AllStop
+        } else {
+            Order::Move(Action::try_from(self.action).map_err(CommandError::BadAction)?)
+        };
+        Ok((order, status))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use core::mem::{align_of, offset_of, size_of};
+
+    #[test]
+    fn layouts_are_the_spec() {
+        assert_eq!(size_of::<Contact>(), 24);
+        assert_eq!(size_of::<Observation>(), 440);
+        assert_eq!(align_of::<Observation>(), 8);
+        assert_eq!(offset_of!(Observation, mission), 8);
+        assert_eq!(offset_of!(Observation, contact_count), 12);
+        assert_eq!(offset_of!(Observation, position), 16);
+        assert_eq!(offset_of!(Observation, velocity), 24);
+        assert_eq!(offset_of!(Observation, heading), 32);
+        assert_eq!(offset_of!(Observation, flags), 36);
+        assert_eq!(offset_of!(Observation, origin), 40);
+        assert_eq!(offset_of!(Observation, destination), 48);
+        assert_eq!(offset_of!(Observation, contacts), 56);
+        assert_eq!(size_of::<Command>(), 32);
+        assert_eq!(offset_of!(Command, action), 12);
+        assert_eq!(offset_of!(Command, status), 13);
+        assert_eq!(offset_of!(Command, goal), 16);
+        assert_eq!(offset_of!(Command, q), 24);
+    }
+
+    #[test]
+    fn observations_are_checked() {
+        let ok = Observation {
+            contact_count: 1,
+            ..Default::default()
+        };
+        assert_eq!(ok.validate(), Ok(()));
+        assert_eq!(ok.contacts().len(), 1);
+        let nan = Observation {
+            heading: f32::NAN,
+            ..ok
+        };
+        assert_eq!(nan.validate(), Err(ObservationError::NotFinite));
+        let many = Observation {
+            contact_count: 17,
+            ..ok
+        };
+        assert_eq!(many.validate(), Err(ObservationError::TooManyContacts(17)));
+        assert_eq!(many.contacts().len(), 16);
+        let mut bad = ok;
+        bad.contacts[0].radius = -1.0;
+        assert_eq!(bad.validate(), Err(ObservationError::BadContact(0)));
+        // Garbage past contact_count is ignored.
+        let mut tail = ok;
+        tail.contacts[5].position = [f32::NAN; 2];
+        assert_eq!(tail.validate(), Ok(()));
+        let flagged = Observation { flags: 4, ..ok };
+        assert_eq!(flagged.validate(), Err(ObservationError::ReservedFlags(4)));
+    }
+
+    #[test]
+    fn commands_are_checked() {
+        let mv = Command {
+            action: Action::SE as u8,
+            ..Command::all_stop(3, 2, ControllerStatus::Ok)
+        };
+        assert_eq!(
+            mv.validate(),
+            Ok((Order::Move(Action::SE), ControllerStatus::Ok))
+        );
+        for a in 8..=254u8 {
+            assert!(Command { action: a, ..mv }.validate().is_err());
+        }
+        for s in 9..=255u8 {
+            assert!(Command { status: s, ..mv }.validate().is_err());
+        }
+        assert_eq!(
+            Command {
+                reserved: [0, 1],
+                ..mv
+            }
+            .validate(),
+            Err(CommandError::Reserved)
+        );
+    }
+}
