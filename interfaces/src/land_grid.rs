@@ -124,6 +124,51 @@ impl<'a> LandGrid<'a> {
         walk_cells(a, b, |c, r| !self.is_land_cell(c, r))
     }
 
+    /// Whether every point within `margin_m` of the segment from `a` to `b` — a corridor with
+    /// rounded-off ends — stays in water, as far as the raster can tell: the segment, lengthened
+    /// by the margin at both ends, and its parallels at offsets up to ±`margin_m`, spaced at most
+    /// a cell apart so that no land cell fits between two of them, are all water. This is the
+    /// check for a hull that cannot follow a straight line exactly.
+    ///
+    /// ```
+    /// # use vnplv_interfaces::{LandGrid, LonLat, MapHeader};
+    /// # let header = MapHeader { reference: LonLat { lon: 0.0, lat: 0.0 }, bbox: [-1.0, -1.0, 1.0, 1.0],
+    /// #     origin: [0.0, 0.0], cell_m: 10.0, width: 10, height: 3 };
+    /// # let payload = [0u8, 0, 0, 0, 0xFF, 0x03]; // row 2 is land
+    /// # let mut file = header.encode(&payload).unwrap().to_vec();
+    /// # file.extend_from_slice(&payload);
+    /// let grid = LandGrid::from_bytes(&file).unwrap(); // 10 × 3 cells of 10 m, top row land
+    /// assert!(grid.segment_is_water((5.0, 15.0), (95.0, 15.0)));
+    /// assert!(!grid.corridor_is_water((5.0, 15.0), (95.0, 15.0), 6.0)); // 15 + 6 reaches row 2
+    /// assert!(grid.corridor_is_water((15.0, 10.0), (85.0, 10.0), 4.0));
+    /// ```
+    pub fn corridor_is_water(&self, a: (f32, f32), b: (f32, f32), margin_m: f32) -> bool {
+        if !(margin_m.is_finite() && margin_m >= 0.0) {
+            return false;
+        }
+        let (dx, dy) = (b.0 - a.0, b.1 - a.1);
+        let len = libm::hypotf(dx, dy);
+        // Along (u) and across (v) the segment; a point has no direction, any will do.
+        let (ux, uy) = if len > 0.0 {
+            (dx / len, dy / len)
+        } else {
+            (1.0, 0.0)
+        };
+        let (vx, vy) = (-uy, ux);
+        let a = (a.0 - ux * margin_m, a.1 - uy * margin_m);
+        let b = (b.0 + ux * margin_m, b.1 + uy * margin_m);
+        let lines = libm::ceilf(margin_m / self.header.cell_m).clamp(0.0, 64.0) as i32;
+        (-lines..=lines).all(|k| {
+            let off = if lines == 0 {
+                0.0
+            } else {
+                margin_m * k as f32 / lines as f32
+            };
+            let (ox, oy) = (vx * off, vy * off);
+            self.segment_is_water((a.0 + ox, a.1 + oy), (b.0 + ox, b.1 + oy))
+        })
+    }
+
     /// Number of land cells.
     pub fn land_cells(&self) -> u64 {
         let stride = self.header.row_stride();

@@ -27,8 +27,9 @@
 //! northernmost; each row is `⌈width / 8⌉` bytes, column `c` in bit `c % 8` (least significant
 //! first) of byte `c / 8`; bits past `width` are zero. A set bit is land, including the safety
 //! buffer around it; a clear bit is navigable water. Cell `(c, r)` covers
-//! `[x0 + c·s, x0 + (c+1)·s) × [y0 + r·s, y0 + (r+1)·s)` in metres, and its bit says whether
-//! its centre lies on land. Everything off the grid is treated as land.
+//! `[x0 + c·s, x0 + (c+1)·s) × [y0 + r·s, y0 + (r+1)·s)` in metres, and its bit is set when
+//! any part of that square is (buffered) land: a clear cell is water throughout, so a segment
+//! whose cells are all clear touches no land at all. Everything off the grid is land.
 //!
 //! The file is exactly header + payload: a reader rejects a shorter file as truncated and a
 //! longer one as oversized, so a file that was cut or appended to is never half-trusted.

@@ -41,10 +41,12 @@ impl core::error::Error for SimplifyError {}
 /// in order; the first and last points are always kept. `stack` is scratch.
 ///
 /// Two consecutive points of `path` are trusted to be joined by water (they are the planner's
-/// edges); any longer chord is checked against `grid`.
+/// edges); any longer chord is kept only if the corridor `clearance_m` either side of it is
+/// water ([`LandGrid::corridor_is_water`]).
 pub fn simplify_in_water<const N: usize>(
     path: &[[f32; 2]],
     epsilon_m: f32,
+    clearance_m: f32,
     grid: &LandGrid<'_>,
     stack: &mut Vec<(u16, u16), N>,
     out: &mut Vec<[f32; 2], N>,
@@ -78,7 +80,8 @@ pub fn simplify_in_water<const N: usize>(
         }
         let adjacent = b == a + 1;
         let keep_chord = adjacent
-            || (far.0 <= epsilon_m && grid.segment_is_water((pa[0], pa[1]), (pb[0], pb[1])));
+            || (far.0 <= epsilon_m
+                && grid.corridor_is_water((pa[0], pa[1]), (pb[0], pb[1]), clearance_m));
         if keep_chord {
             let _ = out.push(pb);
         } else {
@@ -121,12 +124,12 @@ mod tests {
         // Plain RDP with ε = 20 m would drop the middle point: it is 10 m off the chord.
         assert!(segment_distance(path[1], path[0], path[2]) < 20.0);
         assert!(!grid.segment_is_water((5.0, 5.0), (95.0, 95.0)));
-        simplify_in_water(&path, 20.0, &grid, &mut stack, &mut out).unwrap();
+        simplify_in_water(&path, 20.0, 0.0, &grid, &mut stack, &mut out).unwrap();
         assert_eq!(out.as_slice(), &path);
         // Without the land cell the chord is kept.
         let open = fixtures::map(10, 10, |_, _| false);
         let grid = LandGrid::from_bytes(&open).unwrap();
-        simplify_in_water(&path, 20.0, &grid, &mut stack, &mut out).unwrap();
+        simplify_in_water(&path, 20.0, 0.0, &grid, &mut stack, &mut out).unwrap();
         assert_eq!(out.as_slice(), &[path[0], path[2]]);
     }
 
@@ -144,16 +147,16 @@ mod tests {
         let mut stack = Vec::<(u16, u16), 5>::new();
         let mut out = Vec::<[f32; 2], 5>::new();
         // (10, 5) is 4.9 m off the chord to the peak: inside ε = 10 m, dropped.
-        simplify_in_water(&path, 10.0, &grid, &mut stack, &mut out).unwrap();
+        simplify_in_water(&path, 10.0, 0.0, &grid, &mut stack, &mut out).unwrap();
         assert_eq!(out.as_slice(), &[path[0], path[2], path[4]]);
-        simplify_in_water(&path, 1.0, &grid, &mut stack, &mut out).unwrap();
+        simplify_in_water(&path, 1.0, 0.0, &grid, &mut stack, &mut out).unwrap();
         assert_eq!(out.as_slice(), &path);
-        simplify_in_water(&path[..1], 1.0, &grid, &mut stack, &mut out).unwrap();
+        simplify_in_water(&path[..1], 1.0, 0.0, &grid, &mut stack, &mut out).unwrap();
         assert_eq!(out.as_slice(), &[path[0]]);
         let mut small = Vec::<[f32; 2], 4>::new();
         let mut small_stack = Vec::<(u16, u16), 4>::new();
         assert_eq!(
-            simplify_in_water(&path, 1.0, &grid, &mut small_stack, &mut small),
+            simplify_in_water(&path, 1.0, 0.0, &grid, &mut small_stack, &mut small),
             Err(SimplifyError::Capacity {
                 points: 5,
                 capacity: 4
@@ -168,7 +171,7 @@ mod tests {
         let path = [[5.0, 5.0]; 6];
         let mut stack = Vec::<(u16, u16), 6>::new();
         let mut out = Vec::<[f32; 2], 6>::new();
-        simplify_in_water(&path, 1.0, &grid, &mut stack, &mut out).unwrap();
+        simplify_in_water(&path, 1.0, 0.0, &grid, &mut stack, &mut out).unwrap();
         assert_eq!(out.as_slice(), &[[5.0, 5.0], [5.0, 5.0]]);
     }
 }

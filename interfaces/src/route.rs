@@ -6,7 +6,9 @@
 //!    from a node it cannot get to.
 //! 2. Next hops are followed from node to node into a fixed-capacity buffer.
 //! 3. The path — origin, nodes, destination — is simplified by land-safe
-//!    Ramer–Douglas–Peucker ([`crate::rdp`]) with the table's ε.
+//!    Ramer–Douglas–Peucker ([`crate::rdp`]) with the table's ε, keeping a chord only if half a
+//!    map cell of water lies either side of it ([`CLEARANCE_CELLS`]): a hull does not hold a
+//!    line exactly, and the planner's own edges keep the same clearance.
 //!
 //! The offline `vnplv route` and the onboard controller both call [`RoutePlanner::route`].
 
@@ -18,6 +20,8 @@ use crate::{LandGrid, NodeIndex};
 
 /// Lattice cells searched around an end point for a node to snap to, in each direction.
 pub const SNAP_RADIUS_CELLS: i32 = 3;
+/// Water either side of a simplified leg, in map cells.
+pub const CLEARANCE_CELLS: f32 = 0.5;
 
 /// Why a table cannot be used with a map.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -218,7 +222,10 @@ impl<'a> RoutePlanner<'a> {
         let mut at = origin;
         loop {
             let n = self.table.node(at);
-            buf.path.push([n.x, n.y]).map_err(|_| full)?;
+            // An end placed on a node would repeat it: a zero-length leg has no heading.
+            if buf.path.last() != Some(&[n.x, n.y]) {
+                buf.path.push([n.x, n.y]).map_err(|_| full)?;
+            }
             match self.table.next_hop(at, dest) {
                 NextHop::Here => break,
                 NextHop::Step(a) => {
@@ -227,10 +234,14 @@ impl<'a> RoutePlanner<'a> {
                 NextHop::Unreachable => return Err(RouteError::BrokenTable),
             }
         }
+        if buf.path.last() == Some(&to) && buf.path.len() > 1 {
+            buf.path.pop();
+        }
         buf.path.push(to).map_err(|_| full)?;
         simplify_in_water(
             &buf.path,
             self.table.header().epsilon_m,
+            CLEARANCE_CELLS * self.grid.cell_m(),
             &self.grid,
             &mut buf.stack,
             &mut buf.waypoints,

@@ -18,6 +18,7 @@
 //! | [`next_hop`] | next-hop codes and path lengths from the costs |
 //! | [`plan`] | `vnplv plan`: `waypoints.bin` |
 //! | [`route_query`] | `vnplv route`: one query, in lon/lat, with a picture |
+//! | [`eval_cmd`] | `vnplv eval`: RATD of a policy over missions per distance bin |
 //!
 //! Library errors are typed per operation; only the binary turns them into messages.
 #![forbid(unsafe_code)]
@@ -26,6 +27,7 @@
 pub mod bbox;
 pub mod coastline;
 pub mod crs;
+pub mod eval_cmd;
 pub mod floyd_warshall;
 pub mod gshhs;
 pub mod map_build;

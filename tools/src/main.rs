@@ -8,7 +8,7 @@ use clap::{Args, Parser, Subcommand};
 use vnplv_interfaces::LonLat;
 use vnplv_tools::bbox::BBox;
 use vnplv_tools::nav_graph::GraphOptions;
-use vnplv_tools::{coastline, gshhs, map_build, map_compare, plan, route_query};
+use vnplv_tools::{coastline, eval_cmd, gshhs, map_build, map_compare, plan, route_query};
 
 /// vnplv: maps, plans and missions for an autonomous surface vessel (VNPLV, arXiv 2003.10249).
 #[derive(Debug, Parser)]
@@ -27,6 +27,74 @@ enum Command {
     Plan(Plan),
     /// Ask the planner for one route and print its waypoints.
     Route(Route),
+    /// Evaluate a policy in the simulator: RATD per distance bin.
+    Eval(Eval),
+    /// Measure the stack's speed.
+    #[command(subcommand)]
+    Bench(BenchCommand),
+}
+
+#[derive(Debug, Subcommand)]
+enum BenchCommand {
+    /// Simulator decisions per second on one core among random traffic.
+    Sim(BenchSim),
+}
+
+#[derive(Debug, Args)]
+struct BenchSim {
+    /// Map folder.
+    #[arg(long, value_name = "DIR", default_value = "data/halifax")]
+    map: PathBuf,
+    /// Random vessels sailing.
+    #[arg(long, default_value_t = 20)]
+    obstacles: usize,
+    /// Decisions to time.
+    #[arg(long, default_value_t = 20_000)]
+    decisions: u64,
+    /// Seed of missions and traffic.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Print the result as JSON.
+    #[arg(long)]
+    json: bool,
+}
+
+#[derive(Debug, Args)]
+struct Eval {
+    /// Map folder holding map.bin, waypoints.bin and land.geojson.
+    #[arg(long, value_name = "DIR", default_value = "data/halifax")]
+    map: PathBuf,
+    /// greedy, random, or a policy file (policy.onnx).
+    #[arg(long, default_value = "greedy")]
+    policy: eval_cmd::PolicyChoice,
+    /// Missions per distance bin (0.01 … 0.32 degrees of water path).
+    #[arg(long, default_value_t = 10, value_name = "N")]
+    missions_per_bin: usize,
+    /// Seed of the missions and the traffic.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Other vessels.
+    #[arg(long, value_enum, default_value_t = eval_cmd::ObstacleMode::Moving)]
+    obstacles: eval_cmd::ObstacleMode,
+    /// The paper's data folder, for --obstacles paper.
+    #[arg(
+        long,
+        value_name = "DIR",
+        default_value = "../shared/data/paper-halifax"
+    )]
+    paper_data: PathBuf,
+    /// AIS CSV (mmsi,event_time,x,y) for --obstacles ais.
+    #[arg(long, value_name = "FILE")]
+    ais: Option<PathBuf>,
+    /// Worker threads (0: all cores).
+    #[arg(long, default_value_t = 0)]
+    threads: usize,
+    /// Print the report as JSON.
+    #[arg(long)]
+    json: bool,
+    /// Draw the map, routes and tracks (coloured by outcome) into this PNG.
+    #[arg(long, value_name = "FILE")]
+    png: Option<PathBuf>,
 }
 
 #[derive(Debug, Args)]
@@ -155,7 +223,80 @@ fn run(cli: Cli) -> Result<()> {
         Command::Map(MapCommand::Compare(a)) => compare(a),
         Command::Plan(a) => plan_cmd(a),
         Command::Route(a) => route_cmd(a),
+        Command::Eval(a) => eval(a),
+        Command::Bench(BenchCommand::Sim(a)) => bench_sim(a),
     }
+}
+
+fn bench_sim(a: BenchSim) -> Result<()> {
+    let data = vnplv_simulator::scene::MapData::load(&a.map)?;
+    let scene = data.scene()?;
+    eprintln!(
+        "timing {} decisions among {} vessels on one thread",
+        a.decisions, a.obstacles
+    );
+    let b = vnplv_simulator::bench::bench_sim(&scene, a.obstacles, a.decisions, a.seed)?;
+    if a.json {
+        println!("{}", serde_json::to_string(&b)?);
+    } else {
+        println!(
+            "{:.0} decisions/s ({:.0} physics steps/s) over {} decisions with {} vessels",
+            b.decisions_per_s, b.physics_steps_per_s, b.decisions, b.obstacles
+        );
+    }
+    Ok(())
+}
+
+fn eval(a: Eval) -> Result<()> {
+    let req = eval_cmd::EvalRequest {
+        map: a.map,
+        policy: a.policy,
+        missions_per_bin: a.missions_per_bin,
+        seed: a.seed,
+        obstacles: a.obstacles,
+        paper_data: a.paper_data,
+        ais: a.ais,
+        threads: a.threads,
+        png: a.png.clone(),
+    };
+    let bar = indicatif::ProgressBar::new(0).with_style(
+        indicatif::ProgressStyle::with_template(
+            "{msg} [{bar:30}] {pos}/{len} missions, {per_sec}, eta {eta}",
+        )
+        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+    );
+    bar.set_message("eval");
+    let (report, _) = eval_cmd::evaluate(&req, &|done, total| {
+        bar.set_length(total as u64);
+        bar.set_position(done as u64);
+    })?;
+    bar.finish_and_clear();
+    if a.json {
+        println!("{}", serde_json::to_string(&report)?);
+    } else {
+        println!("bin_deg  missions  arrived  RATD%");
+        for b in &report.ratd_by_bin {
+            let ratd = b.ratd.map_or("-".to_string(), |r| format!("{r:.1}"));
+            let short = if b.missions < b.requested {
+                format!("  (map holds {} of {})", b.missions, b.requested)
+            } else {
+                String::new()
+            };
+            println!(
+                "{:<8} {:>8} {:>8} {:>6}{short}",
+                b.bin_deg, b.missions, b.arrived, ratd
+            );
+        }
+        let o = report.outcomes;
+        println!(
+            "outcomes: arrive {}, land {}, obstacle {}, vanish {}, step limit {}",
+            o.arrive, o.land, o.obstacle, o.vanish, o.step_limit
+        );
+    }
+    if let Some(p) = &a.png {
+        eprintln!("drew {}", p.display());
+    }
+    Ok(())
 }
 
 fn plan_cmd(a: Plan) -> Result<()> {

@@ -2,9 +2,10 @@
 //!
 //! Land is clipped to the box (plus a margin, so that the buffer of land just outside the box
 //! still reaches in), projected to the map's local frame, buffered by the safety margin in
-//! metres with geo's `Buffer`, clipped to the grid and rasterised. The buffered polygons are
-//! written too: the simulator builds its colliders from them, so "hit land" in physics and
-//! "land" in the raster come from the same shapes.
+//! metres with geo's `Buffer`, clipped to the grid and rasterised: a cell is land when any part
+//! of it is buffered land. The buffered polygons are written too: the simulator builds its
+//! colliders from them, so "hit land" in physics and "land" in the raster come from the same
+//! shapes, and a straight segment the raster calls water never touches them.
 
 use std::path::{Path, PathBuf};
 
@@ -178,10 +179,10 @@ pub fn build(
     let mut land_bits = BitGrid::new(spec);
     let mut buffered_bits = BitGrid::new(spec);
     land_m.0.iter().for_each(|p| land_bits.fill_polygon(p));
-    buffered
-        .0
-        .iter()
-        .for_each(|p| buffered_bits.fill_polygon(p));
+    for p in &buffered.0 {
+        buffered_bits.fill_polygon(p);
+        buffered_bits.stroke_polygon(p);
+    }
     // Thin slivers of land can fall between cell centres the buffer covers; land is always
     // inside its own buffer.
     for (b, l) in buffered_bits.bits.iter_mut().zip(&land_bits.bits) {

@@ -1,14 +1,18 @@
 //! The planner's navigation graph: water cells of a lon/lat lattice over the map's box.
 //!
 //! A node sits in every lattice cell that holds water in `map.bin`: at the cell's centre when
-//! that is water, else at the water raster cell nearest the centre. (Taking only water centres,
-//! the paper's rule, cuts Bedford Basin off from the harbour at 0.002°: the channel between
-//! them is narrower than a lattice cell and runs diagonally through cells whose centres are on
-//! land.) Two nodes one step apart (8-connected) are joined when the straight segment between
-//! them stays in water by the raster's exact cell walk. An edge costs its length in metres times a
-//! clearance weight that keeps plans off the shore: ×3 when land lies in a lattice cell next to
-//! either end, ×1.5 when the nearest land is two cells away (the paper's weights).
+//! that is clear water — with half a map cell of water around it ([`CLEARANCE_CELLS`]) — else
+//! at the clear raster cell nearest the centre, else at the nearest water cell. (Taking only
+//! water centres, the paper's rule, cuts Bedford Basin off from the harbour at 0.002°: the
+//! channel between them is narrower than a lattice cell and runs diagonally through cells whose
+//! centres are on land.) Two nodes one step apart (8-connected) are joined when the straight
+//! segment between them stays in water by the raster's exact cell walk. An edge costs its
+//! length in metres times a clearance weight that keeps plans off the shore: ×3 when land lies
+//! in a lattice cell next to either end, or the corridor of the same clearance around the
+//! segment is not all water (a hull drifts a few metres off a straight line); ×1.5 when the
+//! nearest land is two lattice cells away (the paper's weights).
 
+use vnplv_interfaces::route::CLEARANCE_CELLS;
 use vnplv_interfaces::waypoint_file::NO_NODE;
 use vnplv_interfaces::{Action, LandGrid, LocalFrame, LonLat};
 
@@ -215,13 +219,20 @@ impl NavGraph {
                         // Both ways, so that the graph is undirected even where the cell walk
                         // grazes a corner differently from each end.
                         let (pa, pb) = ((n.x as f32, n.y as f32), (m.x as f32, m.y as f32));
-                        let clear = grid.segment_is_water(pa, pb) && grid.segment_is_water(pb, pa);
-                        clear.then(|| {
+                        let margin = CLEARANCE_CELLS * grid.cell_m();
+                        let water = grid.segment_is_water(pa, pb) && grid.segment_is_water(pb, pa);
+                        let roomy = grid.corridor_is_water(pa, pb, margin)
+                            && grid.corridor_is_water(pb, pa, margin);
+                        water.then(|| {
                             let length_m = (m.x - n.x).hypot(m.y - n.y) as f32;
+                            let mut w = weights[i].max(weights[usize::from(j)]);
+                            if !roomy {
+                                w = w.max(opts.near_weight);
+                            }
                             NavEdge {
                                 to: j,
                                 action: a,
-                                cost: length_m * weights[i].max(weights[usize::from(j)]),
+                                cost: length_m * w,
                                 length_m,
                             }
                         })
@@ -261,15 +272,21 @@ impl NavGraph {
     }
 }
 
-/// The centre if it is water, else the centre of the water raster cell nearest to it within
-/// the lattice cell spanned by corners `lo` and `hi` (metres), or `None` for an all-land cell.
+/// The centre if it is clear water, else the centre of the clear raster cell nearest to it
+/// within the lattice cell spanned by corners `lo` and `hi` (metres), else of the nearest water
+/// cell, or `None` for an all-land cell.
 fn water_point(
     grid: &LandGrid<'_>,
     centre: (f64, f64),
     lo: (f64, f64),
     hi: (f64, f64),
 ) -> Option<(f64, f64)> {
-    if !grid.is_land(centre.0 as f32, centre.1 as f32) {
+    let margin = CLEARANCE_CELLS * grid.cell_m();
+    let clear = |p: (f64, f64)| {
+        let q = (p.0 as f32, p.1 as f32);
+        grid.corridor_is_water(q, q, margin)
+    };
+    if clear(centre) {
         return Some(centre);
     }
     let h = grid.header();
@@ -279,7 +296,8 @@ fn water_point(
     let c1 = ((hi.0 - ox) / s).ceil().min(f64::from(h.width)) as i64;
     let r0 = ((lo.1 - oy) / s).floor().max(0.0) as i64;
     let r1 = ((hi.1 - oy) / s).ceil().min(f64::from(h.height)) as i64;
-    let mut best: Option<(f64, (f64, f64))> = None;
+    // Nearest clear cell, else nearest water cell.
+    let mut best: Option<(bool, f64, (f64, f64))> = None;
     for r in r0..r1 {
         for c in c0..c1 {
             let p = (ox + (c as f64 + 0.5) * s, oy + (r as f64 + 0.5) * s);
@@ -287,13 +305,14 @@ fn water_point(
             if !inside || grid.is_land_cell(c, r) {
                 continue;
             }
+            let cramped = !clear(p);
             let d = (p.0 - centre.0).powi(2) + (p.1 - centre.1).powi(2);
-            if best.is_none_or(|(b, _)| d < b) {
-                best = Some((d, p));
+            if best.is_none_or(|(bc, bd, _)| (cramped, d) < (bc, bd)) {
+                best = Some((cramped, d, p));
             }
         }
     }
-    best.map(|(_, p)| p)
+    best.map(|(_, _, p)| p)
 }
 
 /// Connected components by breadth-first search, renumbered largest first (the edges are

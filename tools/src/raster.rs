@@ -1,10 +1,13 @@
 //! Polygons in metres to a bit grid laid out as `map.bin`'s payload.
 //!
-//! A cell is land when its centre lies inside a polygon, the rule `LandGrid` documents. The
-//! fill is a scanline even-odd fill per polygon, exterior and holes together, OR-ed over the
-//! polygons so that overlapping polygons of a layer do not cancel. geo has no rasteriser, and
-//! the georust `geo-rasterize` crate marks every cell an edge touches, which is a different
-//! rule from the centre test the onboard code applies.
+//! Two rules, for two uses. [`BitGrid::fill_polygon`] marks the cells whose centre lies inside
+//! a polygon (a scanline even-odd fill per polygon, exterior and holes together, OR-ed over the
+//! polygons so overlapping ones do not cancel): the usual rule, used to compare with other
+//! rasters. [`BitGrid::stroke_polygon`] adds every cell the boundary passes through; both
+//! together mark every cell the polygon touches at all, the rule `map.bin` is built with, so
+//! that a segment through clear cells never meets land in the simulator's polygons. geo has no
+//! rasteriser, and the georust `geo-rasterize` crate's edge rule cannot be combined with an
+//! exact cell walk.
 
 use geo::{BoundingRect, Polygon};
 
@@ -68,6 +71,32 @@ impl BitGrid {
     /// Number of set cells.
     pub fn count(&self) -> u64 {
         self.bits.iter().map(|b| u64::from(b.count_ones())).sum()
+    }
+
+    /// Sets every cell that `poly`'s boundary passes through (the exact cell walk of each
+    /// edge); with [`BitGrid::fill_polygon`] this marks every cell the polygon touches at all.
+    pub fn stroke_polygon(&mut self, poly: &Polygon<f64>) {
+        let s = self.spec;
+        let to_cells = |c: geo::Coord<f64>| {
+            (
+                (c.x - s.origin[0]) / s.cell_m,
+                (c.y - s.origin[1]) / s.cell_m,
+            )
+        };
+        for ring in std::iter::once(poly.exterior()).chain(poly.interiors()) {
+            for seg in ring.lines() {
+                vnplv_interfaces::grid_walk::walk_cells(
+                    to_cells(seg.start),
+                    to_cells(seg.end),
+                    |c, r| {
+                        if c >= 0 && r >= 0 && c < i64::from(s.width) && r < i64::from(s.height) {
+                            self.set(c as u32, r as u32);
+                        }
+                        true
+                    },
+                );
+            }
+        }
     }
 
     /// Sets every cell whose centre lies inside `poly` (metres).

@@ -105,11 +105,13 @@ fn halifax_agrees_with_the_papers_land_layer() {
         c["land_iou"].as_f64().unwrap(),
         c["agree"].as_f64().unwrap(),
     );
-    // Pinned: measured 0.834 / 0.966 / 0.971; an independent measurement gave 0.83 / 0.97 / 97%.
+    // Pinned: measured 0.821 / 0.964 / 0.969 with cells that touch land counted as land; by
+    // cell centres it is 0.834 / 0.966 / 0.971, and an independent measurement with other tools
+    // gave 0.83 / 0.97 / 97%.
     assert!(water >= 0.80, "water IoU {water}");
-    assert!((water - 0.834).abs() < 0.01, "water IoU moved: {water}");
-    assert!((land - 0.966).abs() < 0.01, "land IoU moved: {land}");
-    assert!((agree - 0.971).abs() < 0.01, "agreement moved: {agree}");
+    assert!((water - 0.821).abs() < 0.01, "water IoU moved: {water}");
+    assert!((land - 0.964).abs() < 0.01, "land IoU moved: {land}");
+    assert!((agree - 0.969).abs() < 0.01, "agreement moved: {agree}");
 }
 
 #[test]

@@ -1,0 +1,286 @@
+//! Recorded traffic: AIS position reports replayed by linear interpolation, and the paper's
+//! static scenario vessels.
+//!
+//! AIS CSV: a header line, then `mmsi,event_time,x,y[,…]` with `event_time` ISO 8601 UTC
+//! (`2019-03-07T14:04:56.467Z`), `x` longitude and `y` latitude in degrees; further columns
+//! (sog, cog) are ignored. Static CSV: a header, then `id,lon,lat,radius_deg`.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+use vnplv_interfaces::{LocalFrame, LonLat};
+
+/// Why a traffic file was refused.
+#[derive(Debug, thiserror::Error, PartialEq)]
+pub enum TrafficFileError {
+    /// The file could not be read.
+    #[error("{path}: {reason}")]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// What failed.
+        reason: String,
+    },
+    /// A row is malformed.
+    #[error("{path}:{line}: {reason}")]
+    BadRow {
+        /// The file.
+        path: PathBuf,
+        /// 1-based line number.
+        line: usize,
+        /// What is wrong with it.
+        reason: String,
+    },
+    /// No row lies on the map.
+    #[error("{0}: no position lies within the map's box")]
+    OutsideMap(PathBuf),
+    /// The file holds no data row.
+    #[error("{0}: no data rows")]
+    Empty(PathBuf),
+}
+
+/// One vessel's reports, in the local frame, ordered by time.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Track {
+    /// MMSI.
+    pub mmsi: u32,
+    /// `(seconds from the file's first report, [x, y] metres)`, strictly increasing in time.
+    pub points: Vec<(f64, [f32; 2])>,
+}
+
+impl Track {
+    /// Position and velocity at `t` seconds (from the file's first report), interpolated; the
+    /// track is replayed in a loop over its own span so that a ferry keeps crossing.
+    pub fn at(&self, t: f64) -> ([f32; 2], [f32; 2]) {
+        let (Some(first), Some(last)) = (self.points.first(), self.points.last()) else {
+            return ([f32::NAN; 2], [0.0; 2]);
+        };
+        let span = last.0 - first.0;
+        if self.points.len() < 2 || span <= 0.0 {
+            return (first.1, [0.0; 2]);
+        }
+        let t = first.0 + (t - first.0).rem_euclid(span);
+        let i = self
+            .points
+            .partition_point(|p| p.0 <= t)
+            .clamp(1, self.points.len() - 1);
+        let (a, b) = (self.points[i - 1], self.points[i]);
+        let u = ((t - a.0) / (b.0 - a.0)) as f32;
+        let dt = (b.0 - a.0) as f32;
+        (
+            [
+                a.1[0] + u * (b.1[0] - a.1[0]),
+                a.1[1] + u * (b.1[1] - a.1[1]),
+            ],
+            [(b.1[0] - a.1[0]) / dt, (b.1[1] - a.1[1]) / dt],
+        )
+    }
+}
+
+/// Seconds since 1970 of an ISO 8601 UTC time `YYYY-MM-DDTHH:MM:SS[.fff][Z]`.
+pub fn parse_iso_time(s: &str) -> Option<f64> {
+    let s = s.trim().trim_end_matches('Z');
+    let (date, time) = s.split_once('T')?;
+    let mut d = date.split('-').map(|p| p.parse::<i64>().ok());
+    let (y, m, day) = (d.next()??, d.next()??, d.next()??);
+    let mut t = time.split(':');
+    let (hh, mm, ss) = (
+        t.next()?.parse::<i64>().ok()?,
+        t.next()?.parse::<i64>().ok()?,
+        t.next()?.parse::<f64>().ok()?,
+    );
+    let valid = (1..=12).contains(&m)
+        && (1..=31).contains(&day)
+        && (0..24).contains(&hh)
+        && (0..60).contains(&mm)
+        && (0.0..61.0).contains(&ss);
+    if !valid {
+        return None;
+    }
+    // Days from the civil date (Howard Hinnant's algorithm).
+    let y = if m <= 2 { y - 1 } else { y };
+    let era = y.div_euclid(400);
+    let yoe = y - era * 400;
+    let mp = (m + 9) % 12;
+    let doy = (153 * mp + 2) / 5 + day - 1;
+    let doe = yoe * 365 + yoe / 4 - yoe / 100 + doy;
+    let days = era * 146_097 + doe - 719_468;
+    Some((days * 86_400 + hh * 3_600 + mm * 60) as f64 + ss)
+}
+
+fn read(path: &Path) -> Result<String, TrafficFileError> {
+    std::fs::read_to_string(path).map_err(|e| TrafficFileError::Io {
+        path: path.to_path_buf(),
+        reason: e.to_string(),
+    })
+}
+
+/// Reads an AIS CSV into tracks in `frame`; only reports inside `bbox` (W, S, E, N) count.
+pub fn read_ais(
+    path: &Path,
+    frame: &LocalFrame,
+    bbox: [f64; 4],
+) -> Result<Vec<Track>, TrafficFileError> {
+    let text = read(path)?;
+    let bad = |line: usize, reason: &str| TrafficFileError::BadRow {
+        path: path.to_path_buf(),
+        line,
+        reason: reason.to_string(),
+    };
+    let mut rows: BTreeMap<u32, Vec<(f64, [f32; 2])>> = BTreeMap::new();
+    let (mut any, mut inside) = (false, false);
+    for (i, line) in text.lines().enumerate().skip(1) {
+        if line.trim().is_empty() {
+            continue;
+        }
+        any = true;
+        let f: Vec<&str> = line.split(',').collect();
+        if f.len() < 4 {
+            return Err(bad(i + 1, "expected mmsi,event_time,x,y"));
+        }
+        let mmsi: u32 = f[0]
+            .trim()
+            .parse()
+            .map_err(|_| bad(i + 1, "mmsi is not a number"))?;
+        let t = parse_iso_time(f[1]).ok_or_else(|| bad(i + 1, "event_time is not ISO 8601"))?;
+        let lon: f64 = f[2]
+            .trim()
+            .parse()
+            .map_err(|_| bad(i + 1, "x (longitude) is not a number"))?;
+        let lat: f64 = f[3]
+            .trim()
+            .parse()
+            .map_err(|_| bad(i + 1, "y (latitude) is not a number"))?;
+        if !(lon.is_finite() && lat.is_finite() && lon.abs() <= 180.0 && lat.abs() <= 90.0) {
+            return Err(bad(i + 1, "position is not a lon/lat"));
+        }
+        if lon < bbox[0] || lon > bbox[2] || lat < bbox[1] || lat > bbox[3] {
+            continue;
+        }
+        inside = true;
+        let l = frame.to_local(LonLat { lon, lat });
+        rows.entry(mmsi)
+            .or_default()
+            .push((t, [l.x as f32, l.y as f32]));
+    }
+    if !any {
+        return Err(TrafficFileError::Empty(path.to_path_buf()));
+    }
+    if !inside {
+        return Err(TrafficFileError::OutsideMap(path.to_path_buf()));
+    }
+    let t0 = rows
+        .values()
+        .flatten()
+        .map(|p| p.0)
+        .fold(f64::INFINITY, f64::min);
+    Ok(rows
+        .into_iter()
+        .map(|(mmsi, mut pts)| {
+            pts.sort_by(|a, b| a.0.total_cmp(&b.0));
+            pts.dedup_by(|b, a| b.0 <= a.0);
+            Track {
+                mmsi,
+                points: pts.into_iter().map(|(t, p)| (t - t0, p)).collect(),
+            }
+        })
+        .collect())
+}
+
+/// A vessel that does not move.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StaticVessel {
+    /// Metres in the frame.
+    pub position: [f32; 2],
+    /// Hull radius, metres.
+    pub radius: f32,
+}
+
+/// Reads the paper's static-scenario CSV (`id,lon,lat,radius_deg`).
+pub fn read_static(
+    path: &Path,
+    frame: &LocalFrame,
+    bbox: [f64; 4],
+    metres_per_degree: f32,
+) -> Result<Vec<StaticVessel>, TrafficFileError> {
+    let text = read(path)?;
+    let bad = |line: usize, reason: &str| TrafficFileError::BadRow {
+        path: path.to_path_buf(),
+        line,
+        reason: reason.to_string(),
+    };
+    let mut out = Vec::new();
+    let mut any = false;
+    for (i, line) in text.lines().enumerate().skip(1) {
+        if line.trim().is_empty() {
+            continue;
+        }
+        any = true;
+        let f: Vec<&str> = line.split(',').map(str::trim).collect();
+        let [_, lon, lat, r] = f[..] else {
+            return Err(bad(i + 1, "expected id,lon,lat,radius_deg"));
+        };
+        let num = |s: &str, what: &str| {
+            s.parse::<f64>()
+                .ok()
+                .filter(|v| v.is_finite())
+                .ok_or_else(|| bad(i + 1, what))
+        };
+        let (lon, lat, r) = (
+            num(lon, "lon is not a number")?,
+            num(lat, "lat is not a number")?,
+            num(r, "radius is not a number")?,
+        );
+        if r <= 0.0 {
+            return Err(bad(i + 1, "radius must be positive"));
+        }
+        if lon < bbox[0] || lon > bbox[2] || lat < bbox[1] || lat > bbox[3] {
+            continue;
+        }
+        let l = frame.to_local(LonLat { lon, lat });
+        out.push(StaticVessel {
+            position: [l.x as f32, l.y as f32],
+            radius: r as f32 * metres_per_degree,
+        });
+    }
+    if !any {
+        return Err(TrafficFileError::Empty(path.to_path_buf()));
+    }
+    if out.is_empty() {
+        return Err(TrafficFileError::OutsideMap(path.to_path_buf()));
+    }
+    Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn iso_times() {
+        assert_eq!(parse_iso_time("1970-01-01T00:00:00Z"), Some(0.0));
+        let t = parse_iso_time("2019-03-07T14:04:56.467Z").unwrap();
+        assert!((t - 1_551_967_496.467).abs() < 1e-3, "{t}");
+        assert_eq!(parse_iso_time("2019-13-07T14:04:56Z"), None);
+        assert_eq!(parse_iso_time("yesterday"), None);
+    }
+
+    #[test]
+    fn tracks_interpolate_and_loop() {
+        let tr = Track {
+            mmsi: 1,
+            points: vec![
+                (0.0, [0.0, 0.0]),
+                (10.0, [100.0, 0.0]),
+                (20.0, [100.0, 50.0]),
+            ],
+        };
+        let (p, v) = tr.at(5.0);
+        assert_eq!(p, [50.0, 0.0]);
+        assert_eq!(v, [10.0, 0.0]);
+        let (p, v) = tr.at(15.0);
+        assert_eq!(p, [100.0, 25.0]);
+        assert_eq!(v, [0.0, 5.0]);
+        assert_eq!(tr.at(25.0).0, tr.at(5.0).0);
+    }
+}

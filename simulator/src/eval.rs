@@ -1,0 +1,243 @@
+//! RATD evaluation: many missions, each in its own environment, in parallel, deterministic.
+
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+use rayon::prelude::*;
+use serde::Serialize;
+use vnplv_interfaces::EpisodeEnd;
+
+use crate::config::SimConfig;
+use crate::env::{Env, ResetError};
+use crate::mission::{BinFill, Mission};
+use crate::policy::Policy;
+use crate::scene::Scene;
+use crate::traffic::TrafficSource;
+
+/// How one mission went.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MissionResult {
+    /// The mission.
+    pub mission: Mission,
+    /// How it ended.
+    pub end: EpisodeEnd,
+    /// Decisions taken.
+    pub decisions: u64,
+    /// Sum of the rewards.
+    pub reward: f64,
+    /// The intermediary goals of its plan.
+    pub goals: Vec<[f32; 2]>,
+    /// The vessel's position after every physics step.
+    pub track: Vec<[f32; 2]>,
+    /// Other vessels' positions after every decision (when recorded).
+    pub obstacle_track: Vec<Vec<[f32; 2]>>,
+}
+
+/// What to run.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct EvalOptions {
+    /// The evaluation seed.
+    pub seed: u64,
+    /// Worker threads; 0 lets rayon choose.
+    pub threads: usize,
+    /// Keep obstacle tracks (for pictures).
+    pub record_obstacles: bool,
+}
+
+/// Why an evaluation could not run.
+#[derive(Debug, thiserror::Error)]
+pub enum EvalError {
+    /// A mission could not start.
+    #[error(transparent)]
+    Reset(#[from] ResetError),
+    /// The worker pool could not be built.
+    #[error("worker pool: {0}")]
+    Pool(String),
+}
+
+/// The seed of mission `id` under evaluation seed `seed` (SplitMix64 of the pair).
+pub fn mission_seed(seed: u64, id: u32) -> u64 {
+    let mut z = seed ^ (u64::from(id) << 32 | u64::from(id)).wrapping_mul(0x9E37_79B9_7F4A_7C15);
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^ (z >> 31)
+}
+
+/// Runs every mission with a policy from `make_policy` (one per worker), in parallel; results
+/// come back in mission order. `done` is told each time a mission finishes.
+pub fn run_missions<'s, P, F>(
+    scene: &'s Scene<'s>,
+    cfg: SimConfig,
+    source: &TrafficSource,
+    missions: &[Mission],
+    make_policy: F,
+    opts: EvalOptions,
+    done: &(dyn Fn(usize) + Sync),
+) -> Result<Vec<MissionResult>, EvalError>
+where
+    P: Policy,
+    F: Fn() -> P + Sync,
+{
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(opts.threads)
+        .build()
+        .map_err(|e| EvalError::Pool(e.to_string()))?;
+    let finished = AtomicUsize::new(0);
+    pool.install(|| {
+        missions
+            .par_iter()
+            .map_init(
+                || {
+                    let mut env = Env::new(scene, cfg, source.clone());
+                    env.record_obstacles(opts.record_obstacles);
+                    (env, make_policy())
+                },
+                |(env, policy), m| {
+                    let r = run_one(env, policy, m, mission_seed(opts.seed, m.id));
+                    done(finished.fetch_add(1, Ordering::Relaxed) + 1);
+                    r
+                },
+            )
+            .collect::<Result<Vec<_>, _>>()
+    })
+}
+
+/// Runs one mission to its end.
+pub fn run_one(
+    env: &mut Env<'_>,
+    policy: &mut impl Policy,
+    m: &Mission,
+    seed: u64,
+) -> Result<MissionResult, EvalError> {
+    let mut obs = env.reset(m, seed)?;
+    policy.begin(m, &obs);
+    let mut total = 0.0f64;
+    let end = loop {
+        let order = policy.act(&obs);
+        // `reset` succeeded and the loop stops at the end: a step cannot fail here.
+        let Ok(r) = env.step(order) else {
+            break env.end().unwrap_or(EpisodeEnd::StepLimit);
+        };
+        total += f64::from(r.reward);
+        obs = r.observation;
+        if let Some(e) = r.end {
+            break e;
+        }
+    };
+    Ok(MissionResult {
+        mission: m.clone(),
+        end,
+        decisions: env.tick(),
+        reward: total,
+        goals: env.goals().to_vec(),
+        track: env.track().to_vec(),
+        obstacle_track: env.obstacle_track().to_vec(),
+    })
+}
+
+/// One bin's row of the RATD table.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct BinReport {
+    /// The bin, degrees.
+    pub bin_deg: f64,
+    /// Missions run.
+    pub missions: usize,
+    /// Missions that arrived.
+    pub arrived: usize,
+    /// Rate of arrival to destination, percent (`null` for an empty bin).
+    pub ratd: Option<f64>,
+    /// Missions asked for; more than `missions` when the map could not fill the bin.
+    pub requested: usize,
+}
+
+/// How all missions ended.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
+pub struct Outcomes {
+    /// Arrived.
+    pub arrive: usize,
+    /// Hit land.
+    pub land: usize,
+    /// Hit another vessel.
+    pub obstacle: usize,
+    /// Lost the goal.
+    pub vanish: usize,
+    /// Ran out of decisions.
+    pub step_limit: usize,
+}
+
+/// `vnplv eval --json`.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Report {
+    /// The evaluation seed.
+    pub seed: u64,
+    /// RATD per bin.
+    pub ratd_by_bin: Vec<BinReport>,
+    /// Outcome counts.
+    pub outcomes: Outcomes,
+    /// Bins the map could not fill, degrees.
+    pub bins_short: Vec<f64>,
+    /// Digest of every trajectory (for determinism checks).
+    pub digest: String,
+}
+
+/// The RATD table of `results`, bins as `fills` say.
+pub fn report(seed: u64, fills: &[BinFill], results: &[MissionResult]) -> Report {
+    let mut outcomes = Outcomes::default();
+    for r in results {
+        match r.end {
+            EpisodeEnd::Arrived => outcomes.arrive += 1,
+            EpisodeEnd::HitLand => outcomes.land += 1,
+            EpisodeEnd::HitObstacle => outcomes.obstacle += 1,
+            EpisodeEnd::Vanished => outcomes.vanish += 1,
+            EpisodeEnd::StepLimit => outcomes.step_limit += 1,
+        }
+    }
+    let ratd_by_bin = fills
+        .iter()
+        .map(|f| {
+            let in_bin: Vec<&MissionResult> = results
+                .iter()
+                .filter(|r| r.mission.bin_deg == f.bin_deg)
+                .collect();
+            let arrived = in_bin.iter().filter(|r| r.end.is_success()).count();
+            BinReport {
+                bin_deg: f.bin_deg,
+                missions: in_bin.len(),
+                arrived,
+                ratd: (!in_bin.is_empty()).then(|| 100.0 * arrived as f64 / in_bin.len() as f64),
+                requested: f.requested,
+            }
+        })
+        .collect();
+    Report {
+        seed,
+        ratd_by_bin,
+        outcomes,
+        bins_short: fills
+            .iter()
+            .filter(|f| !f.full())
+            .map(|f| f.bin_deg)
+            .collect(),
+        digest: format!("{:016x}", digest(results)),
+    }
+}
+
+/// FNV-1a over every mission's end, decisions and track bits.
+pub fn digest(results: &[MissionResult]) -> u64 {
+    let mut h = 0xCBF2_9CE4_8422_2325u64;
+    let mut eat = |bytes: &[u8]| {
+        for b in bytes {
+            h ^= u64::from(*b);
+            h = h.wrapping_mul(0x0100_0000_01B3);
+        }
+    };
+    for r in results {
+        eat(&r.mission.id.to_le_bytes());
+        eat(&[r.end as u8]);
+        eat(&r.decisions.to_le_bytes());
+        for p in &r.track {
+            eat(&p[0].to_bits().to_le_bytes());
+            eat(&p[1].to_bits().to_le_bytes());
+        }
+    }
+    h
+}

@@ -1,0 +1,131 @@
+//! Missions: an origin and a destination in reachable water, sampled per distance bin.
+//!
+//! The paper bins missions by distance: 0.01, 0.02, 0.04, 0.08, 0.16 and 0.32°. The box of a
+//! harbour is only about 0.25° across, so a mission's distance is the length of its shortest
+//! water path (the planner's next-hop path between the two nodes), in the paper's degrees
+//! ([`vnplv_interfaces::LocalFrame::metres_per_degree`]). A mission belongs to bin `b` when that
+//! length lies within ±25% of `b` — wide enough to fill the short bins quickly, narrow enough
+//! that neighbouring bins (a factor of 2 apart) never overlap. A bin the map cannot fill is
+//! reported with the missions it did get, never silently left empty.
+
+use rand::{RngExt, SeedableRng};
+use rand_pcg::Pcg64Mcg;
+use serde::Serialize;
+use vnplv_interfaces::{NextHop, NodeIndex, WaypointTable};
+
+use crate::scene::Scene;
+
+/// The paper's distance bins, degrees.
+pub const BINS_DEG: [f64; 6] = [0.01, 0.02, 0.04, 0.08, 0.16, 0.32];
+/// A mission is in bin `b` when its water-path length is within `b × (1 ± BIN_TOLERANCE)`.
+pub const BIN_TOLERANCE: f64 = 0.25;
+/// Random pairs tried per requested mission before a bin is declared short.
+pub const TRIES_PER_MISSION: usize = 4_000;
+
+/// One mission.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Mission {
+    /// Mission number, from 1.
+    pub id: u32,
+    /// Start, metres.
+    pub origin: [f32; 2],
+    /// Destination, metres.
+    pub destination: [f32; 2],
+    /// The bin it was drawn for, degrees (0 when drawn for no bin).
+    pub bin_deg: f64,
+    /// Its water-path length, metres.
+    pub path_length_m: f32,
+    /// Intermediary goals to use instead of the planner's route (the trainer's short episodes);
+    /// `None` plans the route with the waypoint table, as the controller does.
+    pub goals: Option<Vec<[f32; 2]>>,
+}
+
+/// How a bin was filled.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct BinFill {
+    /// The bin, degrees.
+    pub bin_deg: f64,
+    /// Missions asked for.
+    pub requested: usize,
+    /// Missions found.
+    pub missions: usize,
+}
+
+impl BinFill {
+    /// Whether the map gave every mission asked for.
+    pub fn full(&self) -> bool {
+        self.missions == self.requested
+    }
+}
+
+/// The length of the next-hop path between two nodes, metres, if they are joined.
+pub fn path_length_m(table: &WaypointTable<'_>, from: NodeIndex, to: NodeIndex) -> Option<f32> {
+    if let Some(l) = table.path_length_m(from, to) {
+        return Some(l);
+    }
+    let (mut at, mut length) = (from, 0.0f32);
+    for _ in 0..=table.node_count() {
+        match table.next_hop(at, to) {
+            NextHop::Here => return Some(length),
+            NextHop::Unreachable => return None,
+            NextHop::Step(a) => {
+                let next = table.neighbour(at, a)?;
+                let (p, q) = (table.node(at), table.node(next));
+                length += (q.x - p.x).hypot(q.y - p.y);
+                at = next;
+            }
+        }
+    }
+    None
+}
+
+/// `per_bin` missions for each of `bins`, deterministically from `seed`.
+pub fn sample_missions(
+    scene: &Scene<'_>,
+    bins: &[f64],
+    per_bin: usize,
+    seed: u64,
+) -> (Vec<Mission>, Vec<BinFill>) {
+    let table = scene.planner.table();
+    let n = table.node_count();
+    let m_per_deg = f64::from(scene.metres_per_degree);
+    let mut missions = Vec::new();
+    let mut fills = Vec::new();
+    for (b, &bin) in bins.iter().enumerate() {
+        let mut rng =
+            Pcg64Mcg::seed_from_u64(seed ^ (0x9E37_79B9_7F4A_7C15u64.wrapping_mul(b as u64 + 1)));
+        let (lo, hi) = (
+            bin * (1.0 - BIN_TOLERANCE) * m_per_deg,
+            bin * (1.0 + BIN_TOLERANCE) * m_per_deg,
+        );
+        let mut found = 0;
+        for _ in 0..per_bin.saturating_mul(TRIES_PER_MISSION) {
+            if found == per_bin || n < 2 {
+                break;
+            }
+            let (i, j) = (rng.random_range(0..n), rng.random_range(0..n));
+            let Some(len) = path_length_m(table, i, j) else {
+                continue;
+            };
+            if !(f64::from(len) >= lo && f64::from(len) <= hi) {
+                continue;
+            }
+            let (a, z) = (table.node(i), table.node(j));
+            missions.push(Mission {
+                id: missions.len() as u32 + 1,
+                origin: [a.x, a.y],
+                destination: [z.x, z.y],
+                bin_deg: bin,
+                path_length_m: len,
+                goals: None,
+            });
+            found += 1;
+        }
+        fills.push(BinFill {
+            bin_deg: bin,
+            requested: per_bin,
+            missions: found,
+        });
+    }
+    (missions, fills)
+}

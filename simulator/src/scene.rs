@@ -1,0 +1,202 @@
+//! A map folder loaded for simulation: the land raster, the waypoint table, the buffered land
+//! polygons as one rapier polyline, and the local frame.
+//!
+//! [`MapData`] owns the bytes; [`Scene`] borrows them as zero-copy views, so that many
+//! environments (one per worker thread) share one copy of the map and one collision shape.
+
+use std::path::{Path, PathBuf};
+
+use rapier2d::prelude::{SharedShape, Vector};
+use vnplv_interfaces::{
+    LandGrid, LocalFrame, LonLat, MapDecodeError, RoutePlanner, RouteSetupError,
+    WaypointDecodeError, WaypointTable,
+};
+
+/// Why a map folder could not be loaded.
+#[derive(Debug, thiserror::Error)]
+pub enum SceneError {
+    /// A file could not be read.
+    #[error("{path}: {err}")]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// What failed.
+        err: std::io::Error,
+    },
+    /// `map.bin` is invalid.
+    #[error("{path}: {err}")]
+    Map {
+        /// The file.
+        path: PathBuf,
+        /// Why.
+        err: MapDecodeError,
+    },
+    /// `waypoints.bin` is invalid.
+    #[error("{path}: {err}")]
+    Table {
+        /// The file.
+        path: PathBuf,
+        /// Why.
+        err: WaypointDecodeError,
+    },
+    /// The table was planned on another map.
+    #[error("{0}")]
+    Mismatch(RouteSetupError),
+    /// `land.geojson` is not GeoJSON land polygons.
+    #[error("{path}: {reason}")]
+    Land {
+        /// The file.
+        path: PathBuf,
+        /// Why.
+        reason: String,
+    },
+}
+
+/// The files of a map folder, in memory.
+#[derive(Debug, Clone)]
+pub struct MapData {
+    /// Where they were read from.
+    pub dir: PathBuf,
+    map: Vec<u8>,
+    table: Vec<u8>,
+    /// Rings of the buffered land polygons, lon/lat.
+    land: Vec<Vec<[f64; 2]>>,
+}
+
+impl MapData {
+    /// Reads `map.bin`, `waypoints.bin` and `land.geojson` from `dir`.
+    pub fn load(dir: &Path) -> Result<MapData, SceneError> {
+        let read = |name: &str| {
+            let path = dir.join(name);
+            std::fs::read(&path).map_err(|err| SceneError::Io { path, err })
+        };
+        let map = read("map.bin")?;
+        let table = read("waypoints.bin")?;
+        let land_path = dir.join("land.geojson");
+        let text = String::from_utf8(read("land.geojson")?).map_err(|_| SceneError::Land {
+            path: land_path.clone(),
+            reason: "not UTF-8".into(),
+        })?;
+        let land = land_rings(&text).map_err(|reason| SceneError::Land {
+            path: land_path,
+            reason,
+        })?;
+        let data = MapData {
+            dir: dir.to_path_buf(),
+            map,
+            table,
+            land,
+        };
+        // Decode once now so that every later view is known to succeed.
+        data.scene()?;
+        Ok(data)
+    }
+
+    /// The views over the bytes.
+    pub fn scene(&self) -> Result<Scene<'_>, SceneError> {
+        let grid = LandGrid::from_bytes(&self.map).map_err(|err| SceneError::Map {
+            path: self.dir.join("map.bin"),
+            err,
+        })?;
+        let table = WaypointTable::from_bytes(&self.table).map_err(|err| SceneError::Table {
+            path: self.dir.join("waypoints.bin"),
+            err,
+        })?;
+        let planner = RoutePlanner::new(table, grid).map_err(SceneError::Mismatch)?;
+        let frame = LocalFrame::new(grid.header().reference).map_err(|e| SceneError::Land {
+            path: self.dir.join("map.bin"),
+            reason: e.to_string(),
+        })?;
+        let mut vertices = Vec::new();
+        let mut indices = Vec::new();
+        for ring in &self.land {
+            let first = vertices.len() as u32;
+            for p in ring {
+                let l = frame.to_local(LonLat {
+                    lon: p[0],
+                    lat: p[1],
+                });
+                vertices.push(Vector::new(l.x as f32, l.y as f32));
+            }
+            let n = vertices.len() as u32 - first;
+            for i in 0..n {
+                indices.push([first + i, first + (i + 1) % n]);
+            }
+        }
+        let land_segments = indices.len();
+        let land = (land_segments > 0).then(|| SharedShape::polyline(vertices, Some(indices)));
+        Ok(Scene {
+            grid,
+            planner,
+            frame,
+            land,
+            land_segments,
+            metres_per_degree: frame.metres_per_degree() as f32,
+        })
+    }
+}
+
+/// The rings of every polygon of a GeoJSON land layer, closing vertex dropped.
+fn land_rings(text: &str) -> Result<Vec<Vec<[f64; 2]>>, String> {
+    let gj: geojson::GeoJson = text.parse().map_err(|e: geojson::Error| e.to_string())?;
+    let geometries: Vec<geojson::Geometry> = match gj {
+        geojson::GeoJson::FeatureCollection(fc) => {
+            fc.features.into_iter().filter_map(|f| f.geometry).collect()
+        }
+        geojson::GeoJson::Feature(f) => f.geometry.into_iter().collect(),
+        geojson::GeoJson::Geometry(g) => vec![g],
+    };
+    let mut rings = Vec::new();
+    for g in geometries {
+        let polys: Vec<geo::Polygon<f64>> = match &g.value {
+            geojson::GeometryValue::Polygon { .. } => {
+                vec![geo::Polygon::try_from(&g.value).map_err(|e| e.to_string())?]
+            }
+            geojson::GeometryValue::MultiPolygon { .. } => {
+                geo::MultiPolygon::try_from(&g.value)
+                    .map_err(|e| e.to_string())?
+                    .0
+            }
+            _ => continue,
+        };
+        for p in polys {
+            for ring in std::iter::once(p.exterior()).chain(p.interiors()) {
+                let mut pts: Vec<[f64; 2]> = ring.coords().map(|c| [c.x, c.y]).collect();
+                if pts.len() > 1 && pts.first() == pts.last() {
+                    pts.pop();
+                }
+                if pts.len() >= 2 {
+                    rings.push(pts);
+                }
+            }
+        }
+    }
+    Ok(rings)
+}
+
+/// A loaded map, borrowed from its [`MapData`].
+#[derive(Clone)]
+pub struct Scene<'a> {
+    /// The land raster.
+    pub grid: LandGrid<'a>,
+    /// The waypoint table with its map.
+    pub planner: RoutePlanner<'a>,
+    /// The map's local frame.
+    pub frame: LocalFrame,
+    /// Buffered land as one polyline, in metres (`None` for a map without land).
+    pub land: Option<SharedShape>,
+    /// Segments of that polyline.
+    pub land_segments: usize,
+    /// Metres in one of the paper's degrees.
+    pub metres_per_degree: f32,
+}
+
+impl std::fmt::Debug for Scene<'_> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Scene")
+            .field("grid", self.grid.header())
+            .field("land_segments", &self.land_segments)
+            .field("metres_per_degree", &self.metres_per_degree)
+            .finish()
+    }
+}

@@ -1,0 +1,237 @@
+//! Evaluation on the real Halifax map: the greedy reference arrives, traffic is counted,
+//! runs are deterministic across runs and thread counts, bad traffic files are refused.
+
+use std::path::{Path, PathBuf};
+use std::sync::OnceLock;
+
+use vnplv_simulator::ais::{TrafficFileError, read_ais, read_static};
+use vnplv_simulator::config::SimConfig;
+use vnplv_simulator::eval::{EvalOptions, Report, report, run_missions};
+use vnplv_simulator::mission::{BIN_TOLERANCE, BINS_DEG, Mission, sample_missions};
+use vnplv_simulator::policy::{Greedy, RandomPolicy};
+use vnplv_simulator::scene::{MapData, Scene};
+use vnplv_simulator::traffic::TrafficSource;
+
+fn data() -> &'static MapData {
+    static D: OnceLock<MapData> = OnceLock::new();
+    D.get_or_init(|| {
+        MapData::load(&PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../data/halifax")).unwrap()
+    })
+}
+
+fn paper_data() -> Option<PathBuf> {
+    let p = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../shared/data/paper-halifax");
+    p.join("static_vessels.csv").is_file().then_some(p)
+}
+
+fn greedy_run(
+    scene: &Scene<'_>,
+    source: &TrafficSource,
+    missions: &[Mission],
+    seed: u64,
+    threads: usize,
+) -> Report {
+    let cfg = SimConfig::default();
+    let step = cfg.cruise_mps * cfg.decision_s;
+    let target = (cfg.target_radius_deg * f64::from(scene.metres_per_degree)) as f32;
+    let opts = EvalOptions {
+        seed,
+        threads,
+        record_obstacles: false,
+    };
+    let results = run_missions(
+        scene,
+        cfg,
+        source,
+        missions,
+        || Greedy::new(scene, step, target),
+        opts,
+        &|_| {},
+    )
+    .unwrap();
+    let bins: Vec<_> = BINS_DEG
+        .iter()
+        .map(|&b| vnplv_simulator::mission::BinFill {
+            bin_deg: b,
+            requested: missions.iter().filter(|m| m.bin_deg == b).count(),
+            missions: missions.iter().filter(|m| m.bin_deg == b).count(),
+        })
+        .collect();
+    report(seed, &bins, &results)
+}
+
+#[test]
+fn missions_fill_every_bin_halifax_holds_within_tolerance() {
+    let scene = data().scene().unwrap();
+    let (missions, fills) = sample_missions(&scene, &BINS_DEG, 20, 3);
+    for f in &fills {
+        assert!(f.full(), "bin {} holds {} of 20", f.bin_deg, f.missions);
+    }
+    for m in &missions {
+        let deg = f64::from(m.path_length_m) / f64::from(scene.metres_per_degree);
+        assert!(
+            (deg / m.bin_deg - 1.0).abs() <= BIN_TOLERANCE + 1e-9,
+            "{deg} in bin {}",
+            m.bin_deg
+        );
+        assert!(!scene.grid.is_land(m.origin[0], m.origin[1]));
+    }
+    assert_eq!(
+        sample_missions(&scene, &BINS_DEG, 20, 3).0,
+        missions,
+        "same seed, same missions"
+    );
+    // A bin far past the map's longest water path cannot be filled, and says so.
+    let (none, fills) = sample_missions(&scene, &[2.0], 3, 3);
+    assert!(none.is_empty() && !fills[0].full());
+}
+
+#[test]
+fn greedy_arrives_without_traffic_in_every_bin() {
+    let scene = data().scene().unwrap();
+    let (missions, _) = sample_missions(&scene, &BINS_DEG, 30, 11);
+    let r = greedy_run(&scene, &TrafficSource::None, &missions, 11, 0);
+    for b in &r.ratd_by_bin {
+        assert!(b.ratd.unwrap() >= 96.0, "bin {}: {:?}", b.bin_deg, b);
+    }
+    assert_eq!(r.outcomes.obstacle, 0);
+}
+
+#[test]
+fn random_traffic_is_met_and_counted() {
+    let scene = data().scene().unwrap();
+    let (missions, _) = sample_missions(&scene, &BINS_DEG[..3], 10, 5);
+    let r = greedy_run(&scene, &TrafficSource::Random, &missions, 5, 0);
+    assert!(
+        r.outcomes.obstacle > 0,
+        "greedy does not avoid: {:?}",
+        r.outcomes
+    );
+    let o = r.outcomes;
+    assert_eq!(
+        o.arrive + o.land + o.obstacle + o.vanish + o.step_limit,
+        missions.len()
+    );
+}
+
+/// Golden: the digest of a fixed evaluation, the same in two runs and on one or two workers.
+#[test]
+fn trajectories_are_deterministic_across_runs_and_threads() {
+    let scene = data().scene().unwrap();
+    let (missions, _) = sample_missions(&scene, &BINS_DEG, 2, 42);
+    let a = greedy_run(&scene, &TrafficSource::Random, &missions, 42, 1);
+    let b = greedy_run(&scene, &TrafficSource::Random, &missions, 42, 2);
+    let c = greedy_run(&scene, &TrafficSource::Random, &missions, 42, 2);
+    assert_eq!(a.digest, b.digest);
+    assert_eq!(b.digest, c.digest);
+    assert_eq!(a, b);
+    let other = greedy_run(&scene, &TrafficSource::Random, &missions, 43, 2);
+    assert_ne!(a.digest, other.digest, "the seed drives the traffic");
+    let cfg = SimConfig::default();
+    let opts = EvalOptions {
+        seed: 42,
+        threads: 2,
+        record_obstacles: false,
+    };
+    let rnd = |threads| {
+        let r = run_missions(
+            &scene,
+            cfg,
+            &TrafficSource::None,
+            &missions,
+            || RandomPolicy::new(42),
+            EvalOptions { threads, ..opts },
+            &|_| {},
+        )
+        .unwrap();
+        vnplv_simulator::eval::digest(&r)
+    };
+    assert_eq!(rnd(1), rnd(2));
+}
+
+#[test]
+fn the_papers_scenario_loads_and_sails() {
+    let Some(dir) = paper_data() else {
+        eprintln!("skipped: ../shared/data/paper-halifax is not beside the workspace");
+        return;
+    };
+    let scene = data().scene().unwrap();
+    let bbox = scene.grid.header().bbox;
+    let statics = read_static(
+        &dir.join("static_vessels.csv"),
+        &scene.frame,
+        bbox,
+        scene.metres_per_degree,
+    )
+    .unwrap();
+    assert_eq!(statics.len(), 34);
+    assert!(
+        statics.iter().all(|s| (15.0..25.0).contains(&s.radius)),
+        "0.00019 deg is about 18 m"
+    );
+    let tracks = read_ais(&dir.join("ais_ferry_simple.csv"), &scene.frame, bbox).unwrap();
+    assert_eq!(tracks.len(), 1);
+    assert_eq!(tracks[0].mmsi, 316_038_739);
+    assert!(tracks[0].points.len() > 40);
+    let source = TrafficSource::Replay {
+        statics,
+        tracks,
+        track_radius_m: 20.0,
+    };
+    let (missions, _) = sample_missions(&scene, &BINS_DEG[..2], 5, 1);
+    let r = greedy_run(&scene, &source, &missions, 1, 0);
+    assert_eq!(r.outcomes.land, 0);
+}
+
+fn scratch(name: &str, text: &str) -> PathBuf {
+    let p = std::env::temp_dir().join(format!("vnplv-sim-{}-{name}", std::process::id()));
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+#[test]
+fn bad_traffic_files_are_refused_with_the_line() {
+    let scene = data().scene().unwrap();
+    let bbox = scene.grid.header().bbox;
+    let f = &scene.frame;
+    let bad_time = scratch(
+        "t.csv",
+        "mmsi,event_time,x,y\n1,2019-03-07T14:04:56Z,-63.57,44.65\n1,tuesday,-63.57,44.66\n",
+    );
+    assert!(matches!(
+        read_ais(&bad_time, f, bbox),
+        Err(TrafficFileError::BadRow { line: 3, .. })
+    ));
+    let short = scratch("s.csv", "mmsi,event_time,x,y\n1,2019-03-07T14:04:56Z\n");
+    assert!(matches!(
+        read_ais(&short, f, bbox),
+        Err(TrafficFileError::BadRow { line: 2, .. })
+    ));
+    let outside = scratch(
+        "o.csv",
+        "mmsi,event_time,x,y\n1,2019-03-07T14:04:56Z,10.0,10.0\n",
+    );
+    assert!(matches!(
+        read_ais(&outside, f, bbox),
+        Err(TrafficFileError::OutsideMap(_))
+    ));
+    let empty = scratch("e.csv", "mmsi,event_time,x,y\n");
+    assert!(matches!(
+        read_ais(&empty, f, bbox),
+        Err(TrafficFileError::Empty(_))
+    ));
+    assert!(matches!(
+        read_ais(Path::new("/nonexistent.csv"), f, bbox),
+        Err(TrafficFileError::Io { .. })
+    ));
+    let neg = scratch("n.csv", "id,lon,lat,radius_deg\n0,-63.57,44.65,-1\n");
+    assert!(matches!(
+        read_static(&neg, f, bbox, 94_000.0),
+        Err(TrafficFileError::BadRow { line: 2, .. })
+    ));
+    let msg = read_ais(&bad_time, f, bbox).unwrap_err().to_string();
+    assert!(msg.contains(":3:") && msg.contains("ISO 8601"), "{msg}");
+    for p in [bad_time, short, outside, empty, neg] {
+        let _ = std::fs::remove_file(p);
+    }
+}

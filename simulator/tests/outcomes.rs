@@ -1,0 +1,272 @@
+//! The five ends of a plan, each provoked on the real Halifax map and checked for the right
+//! outcome on the right step.
+
+use std::path::PathBuf;
+use std::sync::OnceLock;
+
+use vnplv_interfaces::{Action, EpisodeEnd, Outcome};
+use vnplv_simulator::ais::StaticVessel;
+use vnplv_simulator::config::SimConfig;
+use vnplv_simulator::env::{Env, ResetError, StepError};
+use vnplv_simulator::mission::Mission;
+use vnplv_simulator::scene::{MapData, Scene};
+use vnplv_simulator::traffic::TrafficSource;
+
+fn data() -> &'static MapData {
+    static D: OnceLock<MapData> = OnceLock::new();
+    D.get_or_init(|| {
+        MapData::load(&PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../data/halifax")).unwrap()
+    })
+}
+
+/// A node of open water in the middle of Bedford Basin, and a neighbour of it.
+fn basin(scene: &Scene<'_>) -> ([f32; 2], [f32; 2]) {
+    let t = scene.planner.table();
+    let f = scene.frame;
+    let p = f.to_local(vnplv_interfaces::LonLat {
+        lon: -63.645,
+        lat: 44.70,
+    });
+    let i = scene.planner.snap([p.x as f32, p.y as f32], None).unwrap();
+    let n = t.node(i);
+    let j = t.neighbour(i, Action::E).unwrap();
+    let m = t.node(j);
+    ([n.x, n.y], [m.x, m.y])
+}
+
+fn mission(origin: [f32; 2], goals: Vec<[f32; 2]>) -> Mission {
+    Mission {
+        id: 7,
+        origin,
+        destination: *goals.last().unwrap(),
+        bin_deg: 0.0,
+        path_length_m: 0.0,
+        goals: Some(goals),
+    }
+}
+
+/// First raster land along a ray, metres from its start.
+fn land_along(scene: &Scene<'_>, p: [f32; 2], a: Action) -> f32 {
+    let (ux, uy) = a.unit();
+    (0..20_000)
+        .map(|k| k as f32)
+        .find(|&d| scene.grid.is_land(p[0] + ux * d, p[1] + uy * d))
+        .unwrap()
+}
+
+#[test]
+fn sailing_into_land_hits_land_where_the_land_is() {
+    let scene = data().scene().unwrap();
+    let (o, n) = basin(&scene);
+    // West across the basin to its shore, away from a goal just east.
+    let d = land_along(&scene, o, Action::W);
+    let mut env = Env::new(&scene, SimConfig::default(), TrafficSource::None);
+    env.reset(&mission(o, vec![n]), 1).unwrap();
+    let mut last = None;
+    for k in 1..=200u32 {
+        let r = env.step(Some(Action::W)).unwrap();
+        if r.end.is_some() {
+            last = Some((k, r));
+            break;
+        }
+    }
+    let (k, r) = last.expect("an end");
+    assert_eq!(r.outcome, Outcome::HitLand);
+    assert_eq!(r.end, Some(EpisodeEnd::HitLand));
+    let travelled = o[0] - r.observation.position[0];
+    // The polygon starts within a cell beyond the raster's first land point.
+    assert!(
+        (d - 2.0..d + 30.0).contains(&travelled),
+        "hit after {travelled} m, land at {d} m"
+    );
+    // 100 m a decision at cruise, the first one spent getting under way.
+    let expected = ((d + 25.0) / 100.0).ceil() as u32;
+    assert!(
+        (expected.saturating_sub(1)..=expected + 1).contains(&k),
+        "step {k}, expected about {expected}"
+    );
+    assert_eq!(
+        env.step(Some(Action::W)),
+        Err(StepError::Ended(EpisodeEnd::HitLand))
+    );
+}
+
+#[test]
+fn sailing_into_a_vessel_hits_the_obstacle() {
+    let scene = data().scene().unwrap();
+    let (o, _) = basin(&scene);
+    let target = [o[0] + 450.0, o[1]];
+    assert!(
+        scene
+            .grid
+            .segment_is_water((o[0], o[1]), (target[0] + 400.0, target[1]))
+    );
+    let source = TrafficSource::Replay {
+        statics: vec![StaticVessel {
+            position: target,
+            radius: 20.0,
+        }],
+        tracks: vec![],
+        track_radius_m: 20.0,
+    };
+    let mut env = Env::new(&scene, SimConfig::default(), source);
+    env.reset(&mission(o, vec![[o[0] + 900.0, o[1]]]), 1)
+        .unwrap();
+    let mut k = 0;
+    let r = loop {
+        k += 1;
+        let r = env.step(Some(Action::E)).unwrap();
+        if r.end.is_some() {
+            break r;
+        }
+    };
+    assert_eq!(
+        (r.outcome, r.end),
+        (Outcome::HitObstacle, Some(EpisodeEnd::HitObstacle))
+    );
+    let gap = target[0] - r.observation.position[0];
+    assert!(
+        (25.0..=35.0).contains(&gap),
+        "hulls touch at 30 m between centres, gap {gap}"
+    );
+    assert!((4..=6).contains(&k), "step {k}");
+    assert_eq!(r.observation.contact_count, 1);
+}
+
+#[test]
+fn a_mission_arrives_through_its_goals() {
+    let scene = data().scene().unwrap();
+    let (o, n) = basin(&scene);
+    let mid = [(o[0] + n[0]) / 2.0, (o[1] + n[1]) / 2.0 + 300.0];
+    let mut env = Env::new(&scene, SimConfig::default(), TrafficSource::None);
+    env.reset(&mission(o, vec![mid, n]), 1).unwrap();
+    let mut outcomes = Vec::new();
+    for _ in 0..40 {
+        let p = env.observe().position;
+        let g = env.goals()[env.goal_index()];
+        let a = best_move(p, g);
+        let r = env.step(Some(a)).unwrap();
+        outcomes.push(r.outcome);
+        if r.end.is_some() {
+            assert_eq!(r.end, Some(EpisodeEnd::Arrived));
+            assert_eq!(r.reward, 5.0);
+            break;
+        }
+    }
+    assert_eq!(
+        outcomes.iter().filter(|o| **o == Outcome::Arrive).count(),
+        2,
+        "{outcomes:?}"
+    );
+    assert_eq!(env.end(), Some(EpisodeEnd::Arrived));
+}
+
+fn best_move(p: [f32; 2], g: [f32; 2]) -> Action {
+    let (dx, dy) = (g[0] - p[0], g[1] - p[1]);
+    *Action::ALL
+        .iter()
+        .max_by(|a, b| {
+            let (ax, ay) = a.unit();
+            let (bx, by) = b.unit();
+            (ax * dx + ay * dy).total_cmp(&(bx * dx + by * dy))
+        })
+        .unwrap()
+}
+
+#[test]
+fn sailing_away_vanishes_the_target() {
+    let scene = data().scene().unwrap();
+    let cfg = SimConfig::default();
+    // North-west up the basin's long axis, away from a goal 300 m to the south-east.
+    let o = {
+        let p = scene.frame.to_local(vnplv_interfaces::LonLat {
+            lon: -63.625,
+            lat: 44.685,
+        });
+        let i = scene.planner.snap([p.x as f32, p.y as f32], None).unwrap();
+        let n = scene.planner.table().node(i);
+        [n.x, n.y]
+    };
+    let goal = [o[0] + 212.0, o[1] - 212.0];
+    let vanish = (cfg.vanish_deg * f64::from(scene.metres_per_degree)) as f32;
+    let room = land_along(&scene, o, Action::NW);
+    assert!(
+        room > vanish - 250.0,
+        "basin too small for the test: {room} m of {vanish}"
+    );
+    let mut env = Env::new(
+        &scene,
+        SimConfig {
+            vanish_deg: 0.02,
+            ..cfg
+        },
+        TrafficSource::None,
+    );
+    env.reset(&mission(o, vec![goal]), 1).unwrap();
+    let vanish = (0.02 * f64::from(scene.metres_per_degree)) as f32;
+    for _ in 0..100 {
+        let r = env.step(Some(Action::NW)).unwrap();
+        if let Some(e) = r.end {
+            assert_eq!((r.outcome, e), (Outcome::Vanish, EpisodeEnd::Vanished));
+            let d =
+                (r.observation.position[0] - goal[0]).hypot(r.observation.position[1] - goal[1]);
+            assert!(
+                (vanish..vanish + 110.0).contains(&d),
+                "vanished at {d} m, threshold {vanish}"
+            );
+            assert_eq!(r.reward, -5.0);
+            return;
+        }
+    }
+    panic!("never vanished");
+}
+
+#[test]
+fn holding_still_runs_out_of_steps() {
+    let scene = data().scene().unwrap();
+    let (o, n) = basin(&scene);
+    let cfg = SimConfig::default();
+    let mut env = Env::new(&scene, cfg, TrafficSource::None);
+    env.reset(&mission(o, vec![n]), 1).unwrap();
+    for k in 1..=cfg.max_steps_per_episode {
+        let r = env.step(None).unwrap();
+        assert_eq!(r.outcome, Outcome::Normal);
+        assert_eq!(r.end.is_some(), k == cfg.max_steps_per_episode, "step {k}");
+        assert!(
+            (r.reward + cfg.reward.kappa).abs() < 1e-3,
+            "standing still costs kappa: {}",
+            r.reward
+        );
+    }
+    assert_eq!(env.end(), Some(EpisodeEnd::StepLimit));
+}
+
+#[test]
+fn missions_on_land_are_refused() {
+    let scene = data().scene().unwrap();
+    let (o, _) = basin(&scene);
+    let land = {
+        let p = scene.frame.to_local(vnplv_interfaces::LonLat {
+            lon: -63.68,
+            lat: 44.60,
+        });
+        [p.x as f32, p.y as f32]
+    };
+    let mut env = Env::new(&scene, SimConfig::default(), TrafficSource::None);
+    assert_eq!(env.step(None), Err(StepError::NoMission));
+    let mut m = mission(land, vec![o]);
+    assert_eq!(env.reset(&m, 1), Err(ResetError::OriginOnLand(7)));
+    m = mission(o, vec![land]);
+    assert_eq!(env.reset(&m, 1), Err(ResetError::DestinationOnLand(7)));
+    m = mission(o, vec![[o[0] - 100_000.0, o[1]]]);
+    assert_eq!(
+        env.reset(&m, 1),
+        Err(ResetError::DestinationOnLand(7)),
+        "off the map is land"
+    );
+    m = mission(o, vec![[f32::NAN, 0.0], o]);
+    assert!(matches!(env.reset(&m, 1), Err(ResetError::BadGoals(7))));
+    m.goals = None;
+    m.destination = o;
+    assert!(env.reset(&m, 1).is_ok());
+}

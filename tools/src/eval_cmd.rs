@@ -1,0 +1,224 @@
+//! `vnplv eval`: RATD of a policy over missions per distance bin, in-process.
+
+use std::path::{Path, PathBuf};
+
+use vnplv_interfaces::EpisodeEnd;
+use vnplv_simulator::ais::{TrafficFileError, read_ais, read_static};
+use vnplv_simulator::config::SimConfig;
+use vnplv_simulator::eval::{EvalError, EvalOptions, MissionResult, Report, report, run_missions};
+use vnplv_simulator::mission::{BINS_DEG, sample_missions};
+use vnplv_simulator::policy::{Greedy, RandomPolicy};
+use vnplv_simulator::scene::{MapData, SceneError};
+use vnplv_simulator::traffic::TrafficSource;
+
+use crate::picture::{Canvas, PictureError};
+
+/// Which other vessels sail.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum ObstacleMode {
+    /// Random vessels near the route ahead.
+    Moving,
+    /// The paper's scenario: its 34 static vessels and its AIS ferry.
+    Paper,
+    /// Replay of the AIS CSV given with --ais.
+    Ais,
+    /// No other vessels.
+    None,
+}
+
+/// Which policy sails.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum PolicyChoice {
+    /// Follow the planner's route, no avoidance.
+    Greedy,
+    /// Uniformly random moves.
+    Random,
+    /// A policy file.
+    File(PathBuf),
+}
+
+impl std::str::FromStr for PolicyChoice {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        Ok(match s {
+            "greedy" => PolicyChoice::Greedy,
+            "random" => PolicyChoice::Random,
+            other => PolicyChoice::File(PathBuf::from(other)),
+        })
+    }
+}
+
+/// What to evaluate.
+#[derive(Debug, Clone)]
+pub struct EvalRequest {
+    /// The map folder.
+    pub map: PathBuf,
+    /// The policy.
+    pub policy: PolicyChoice,
+    /// Missions per bin.
+    pub missions_per_bin: usize,
+    /// The seed of missions and traffic.
+    pub seed: u64,
+    /// Other vessels.
+    pub obstacles: ObstacleMode,
+    /// The paper's data folder (static_vessels.csv, ais_ferry_simple.csv) for `paper`.
+    pub paper_data: PathBuf,
+    /// The AIS CSV for `ais`.
+    pub ais: Option<PathBuf>,
+    /// Worker threads (0: all cores).
+    pub threads: usize,
+    /// Draw the missions here.
+    pub png: Option<PathBuf>,
+}
+
+/// Why an evaluation failed.
+#[derive(Debug, thiserror::Error)]
+pub enum EvalCmdError {
+    /// The map folder could not be loaded.
+    #[error(transparent)]
+    Scene(#[from] SceneError),
+    /// A traffic file was refused.
+    #[error(transparent)]
+    Traffic(#[from] TrafficFileError),
+    /// `--obstacles ais` without `--ais FILE`.
+    #[error("--obstacles ais needs --ais FILE")]
+    NoAisFile,
+    /// A policy file was given; this build evaluates `greedy` and `random`.
+    #[error("{0}: policy files are not supported by this build yet; use greedy or random")]
+    PolicyFile(PathBuf),
+    /// The run failed.
+    #[error(transparent)]
+    Eval(#[from] EvalError),
+    /// The picture failed.
+    #[error(transparent)]
+    Picture(#[from] PictureError),
+    /// `--missions-per-bin 0`.
+    #[error("--missions-per-bin must be at least 1")]
+    NoMissions,
+}
+
+/// Runs the evaluation; `progress(done, total)` is told as missions finish.
+pub fn evaluate(
+    req: &EvalRequest,
+    progress: &(dyn Fn(usize, usize) + Sync),
+) -> Result<(Report, Vec<MissionResult>), EvalCmdError> {
+    if req.missions_per_bin == 0 {
+        return Err(EvalCmdError::NoMissions);
+    }
+    let data = MapData::load(&req.map)?;
+    let scene = data.scene()?;
+    let cfg = SimConfig::default();
+    let bbox = scene.grid.header().bbox;
+    let source = match req.obstacles {
+        ObstacleMode::None => TrafficSource::None,
+        ObstacleMode::Moving => TrafficSource::Random,
+        ObstacleMode::Paper => TrafficSource::Replay {
+            statics: read_static(
+                &req.paper_data.join("static_vessels.csv"),
+                &scene.frame,
+                bbox,
+                scene.metres_per_degree,
+            )?,
+            tracks: read_ais(
+                &req.paper_data.join("ais_ferry_simple.csv"),
+                &scene.frame,
+                bbox,
+            )?,
+            track_radius_m: cfg.traffic.radius_m,
+        },
+        ObstacleMode::Ais => TrafficSource::Replay {
+            statics: Vec::new(),
+            tracks: read_ais(
+                req.ais.as_deref().ok_or(EvalCmdError::NoAisFile)?,
+                &scene.frame,
+                bbox,
+            )?,
+            track_radius_m: cfg.traffic.radius_m,
+        },
+    };
+    let (missions, fills) = sample_missions(&scene, &BINS_DEG, req.missions_per_bin, req.seed);
+    let total = missions.len();
+    let opts = EvalOptions {
+        seed: req.seed,
+        threads: req.threads,
+        record_obstacles: req.png.is_some(),
+    };
+    let step_m = cfg.cruise_mps * cfg.decision_s;
+    let target_m = (cfg.target_radius_deg * f64::from(scene.metres_per_degree)) as f32;
+    let done = |n: usize| progress(n, total);
+    let results = match &req.policy {
+        PolicyChoice::Greedy => run_missions(
+            &scene,
+            cfg,
+            &source,
+            &missions,
+            || Greedy::new(&scene, step_m, target_m),
+            opts,
+            &done,
+        )?,
+        PolicyChoice::Random => run_missions(
+            &scene,
+            cfg,
+            &source,
+            &missions,
+            || RandomPolicy::new(req.seed),
+            opts,
+            &done,
+        )?,
+        PolicyChoice::File(p) => return Err(EvalCmdError::PolicyFile(p.clone())),
+    };
+    if let Some(png) = &req.png {
+        draw(&scene.grid, &req.map, &results, png)?;
+    }
+    Ok((report(req.seed, &fills, &results), results))
+}
+
+/// Colour of a mission's track by how it ended.
+pub fn end_colour(e: EpisodeEnd) -> [u8; 4] {
+    match e {
+        EpisodeEnd::Arrived => [30, 150, 60, 230],
+        EpisodeEnd::HitLand => [200, 30, 30, 230],
+        EpisodeEnd::HitObstacle => [240, 130, 0, 230],
+        EpisodeEnd::Vanished => [140, 60, 180, 230],
+        EpisodeEnd::StepLimit => [90, 90, 90, 230],
+    }
+}
+
+fn draw(
+    grid: &vnplv_interfaces::LandGrid<'_>,
+    map: &Path,
+    results: &[MissionResult],
+    png: &Path,
+) -> Result<(), PictureError> {
+    let mut c = Canvas::for_map(grid, Some(&map.join("map.png")))?;
+    for r in results {
+        let n = r.obstacle_track.first().map_or(0, Vec::len);
+        for k in 0..n {
+            // A vessel left behind reappears ahead: a jump, not a voyage, so the line breaks.
+            let mut run: Vec<[f32; 2]> = Vec::new();
+            for p in r.obstacle_track.iter().filter_map(|s| s.get(k).copied()) {
+                let jump = run
+                    .last()
+                    .is_some_and(|q| (p[0] - q[0]).hypot(p[1] - q[1]) > 200.0);
+                if !p[0].is_finite() || jump {
+                    c.line(&run, [40, 40, 40, 90], 0.8);
+                    run.clear();
+                }
+                if p[0].is_finite() {
+                    run.push(p);
+                }
+            }
+            c.line(&run, [40, 40, 40, 90], 0.8);
+        }
+    }
+    for r in results {
+        let mut route = vec![r.mission.origin];
+        route.extend_from_slice(&r.goals);
+        c.line(&route, [255, 255, 255, 160], 1.0);
+        c.line(&r.track, end_colour(r.end), 1.6);
+        if let Some(last) = r.track.last() {
+            c.dot(*last, 2.5, end_colour(r.end));
+        }
+    }
+    c.save(png)
+}

@@ -1,0 +1,162 @@
+//! `vnplv eval` and `vnplv bench sim` as a user runs them.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn vnplv(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_vnplv"))
+        .current_dir(Path::new(env!("CARGO_MANIFEST_DIR")).join(".."))
+        .args(args)
+        .output()
+        .expect("run vnplv")
+}
+
+fn ok_json(o: &Output) -> serde_json::Value {
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    serde_json::from_slice(&o.stdout).unwrap()
+}
+
+#[test]
+fn eval_prints_ratd_by_bin_and_outcomes_and_draws() {
+    let png = std::env::temp_dir().join(format!("vnplv-eval-{}.png", std::process::id()));
+    let o = vnplv(&[
+        "eval",
+        "--map",
+        "data/halifax",
+        "--policy",
+        "greedy",
+        "--missions-per-bin",
+        "3",
+        "--seed",
+        "4",
+        "--obstacles",
+        "moving",
+        "--json",
+        "--png",
+        png.to_str().unwrap(),
+    ]);
+    let r = ok_json(&o);
+    assert_eq!(r["seed"], 4);
+    let bins = r["ratd_by_bin"].as_array().unwrap();
+    assert_eq!(bins.len(), 6);
+    assert_eq!(bins[0]["bin_deg"], 0.01);
+    for b in bins {
+        assert_eq!(b["missions"], 3);
+        let ratd = b["ratd"].as_f64().unwrap();
+        assert!((0.0..=100.0).contains(&ratd));
+        assert_eq!(ratd, 100.0 * b["arrived"].as_f64().unwrap() / 3.0);
+    }
+    let out = &r["outcomes"];
+    let total: u64 = ["arrive", "land", "obstacle", "vanish", "step_limit"]
+        .iter()
+        .map(|k| out[k].as_u64().unwrap())
+        .sum();
+    assert_eq!(total, 18);
+    assert!(std::fs::metadata(&png).unwrap().len() > 10_000);
+    let _ = std::fs::remove_file(png);
+    // The same seed gives the same report.
+    let again = ok_json(&vnplv(&[
+        "eval",
+        "--map",
+        "data/halifax",
+        "--policy",
+        "greedy",
+        "--missions-per-bin",
+        "3",
+        "--seed",
+        "4",
+        "--obstacles",
+        "moving",
+        "--json",
+        "--threads",
+        "1",
+    ]));
+    assert_eq!(again, r);
+}
+
+#[test]
+fn eval_replays_the_papers_scenario_and_any_ais_file() {
+    let paper = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../shared/data/paper-halifax");
+    if !paper.is_dir() {
+        eprintln!("skipped: ../shared/data/paper-halifax is not beside the workspace");
+        return;
+    }
+    let r = ok_json(&vnplv(&[
+        "eval",
+        "--missions-per-bin",
+        "2",
+        "--obstacles",
+        "paper",
+        "--json",
+    ]));
+    assert_eq!(r["ratd_by_bin"].as_array().unwrap().len(), 6);
+    let ais = paper.join("ais_ferry_simple.csv");
+    let r = ok_json(&vnplv(&[
+        "eval",
+        "--missions-per-bin",
+        "2",
+        "--obstacles",
+        "ais",
+        "--ais",
+        ais.to_str().unwrap(),
+        "--json",
+    ]));
+    assert_eq!(r["ratd_by_bin"].as_array().unwrap().len(), 6);
+}
+
+#[test]
+fn bench_sim_reports_decisions_per_second() {
+    let r = ok_json(&vnplv(&["bench", "sim", "--decisions", "500", "--json"]));
+    assert!(r["decisions_per_s"].as_f64().unwrap() > 0.0);
+    assert_eq!(r["obstacles"], 20);
+    assert_eq!(r["decisions"], 500);
+}
+
+#[test]
+fn bad_input_gives_one_line_and_a_nonzero_exit() {
+    let fails = |args: &[&str], needle: &str| {
+        let o = vnplv(args);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(!o.status.success(), "{args:?} succeeded");
+        assert!(!err.contains("panicked"), "{err}");
+        let lines: Vec<&str> = err.lines().filter(|l| !l.trim().is_empty()).collect();
+        assert_eq!(lines.len(), 1, "{err}");
+        assert!(lines[0].contains(needle), "{:?} lacks {needle:?}", lines[0]);
+    };
+    fails(&["eval", "--map", "/nonexistent"], "map.bin");
+    fails(&["eval", "--obstacles", "ais"], "--ais FILE");
+    fails(
+        &["eval", "--obstacles", "ais", "--ais", "/nonexistent.csv"],
+        "nonexistent.csv",
+    );
+    fails(&["eval", "--missions-per-bin", "0"], "at least 1");
+    fails(
+        &[
+            "eval",
+            "--obstacles",
+            "paper",
+            "--paper-data",
+            "/nonexistent",
+        ],
+        "static_vessels.csv",
+    );
+    let bad = std::env::temp_dir().join(format!("vnplv-bad-ais-{}.csv", std::process::id()));
+    std::fs::write(
+        &bad,
+        "mmsi,event_time,x,y\n1,2019-03-07T14:04:56Z,-63.57,44.65\nnope\n",
+    )
+    .unwrap();
+    fails(
+        &["eval", "--obstacles", "ais", "--ais", bad.to_str().unwrap()],
+        ":3:",
+    );
+    let _ = std::fs::remove_file(bad);
+    for args in [
+        &["eval", "--help"][..],
+        &["bench", "--help"],
+        &["bench", "sim", "--help"],
+    ] {
+        let o = vnplv(args);
+        assert!(o.status.success() && String::from_utf8_lossy(&o.stdout).contains("Usage"));
+    }
+}
