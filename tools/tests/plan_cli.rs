@@ -67,7 +67,7 @@ fn plan_prints_its_numbers_and_route_uses_the_table() {
         "--from",
         "-63.633,44.695",
         "--to",
-        "-63.51,44.5896",
+        "-63.515,44.592",
         "--json",
         "--png",
         png.to_str().unwrap(),
@@ -106,7 +106,7 @@ fn bad_input_gives_one_line_and_a_nonzero_exit() {
     let route = |dir: &str, from: &str, to: &str| {
         vnplv(&["route", "--map", dir, "--from", from, "--to", to])
     };
-    let land = one_line_failure(&route(h, "-63.68,44.60", "-63.51,44.5896"));
+    let land = one_line_failure(&route(h, "-63.68,44.60", "-63.515,44.592"));
     assert!(land.contains("origin is on land"), "{land}");
     let off = one_line_failure(&route(h, "-63.633,44.695", "-60.0,44.5"));
     assert!(
@@ -117,13 +117,13 @@ fn bad_input_gives_one_line_and_a_nonzero_exit() {
     let pocket = one_line_failure(&route(h, "-63.633,44.695", "-63.6060,44.6339"));
     assert!(pocket.contains("no route"), "{pocket}");
     std::fs::copy(halifax().join("map.bin"), dir.join("map.bin")).unwrap();
-    let missing = one_line_failure(&route(d, "-63.633,44.695", "-63.51,44.5896"));
+    let missing = one_line_failure(&route(d, "-63.633,44.695", "-63.515,44.592"));
     assert!(
         missing.contains("waypoints.bin") && missing.contains("vnplv plan"),
         "{missing}"
     );
     std::fs::write(dir.join("waypoints.bin"), b"VNPLVWPT").unwrap();
-    assert!(one_line_failure(&route(d, "-63.633,44.695", "-63.51,44.5896")).contains("truncated"));
+    assert!(one_line_failure(&route(d, "-63.633,44.695", "-63.515,44.592")).contains("truncated"));
     // A table planned on another map is refused.
     let other = scratch("other");
     let o = vnplv(&[
@@ -143,7 +143,7 @@ fn bad_input_gives_one_line_and_a_nonzero_exit() {
     let mismatch = one_line_failure(&route(
         other.to_str().unwrap(),
         "-63.633,44.695",
-        "-63.51,44.5896",
+        "-63.515,44.592",
     ));
     assert!(mismatch.contains("planned on map"), "{mismatch}");
     let o = vnplv(&["route", "--map", h, "--from", "1,2,3", "--to", "0,0"]);
