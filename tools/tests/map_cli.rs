@@ -139,7 +139,8 @@ fn the_papers_shapefile_builds_a_map_too() {
     let s: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     let water = s["water_fraction"].as_f64().unwrap();
     assert!((0.10..0.25).contains(&water), "water fraction {water}");
-    // Compared with itself it agrees everywhere.
+    // Compared with itself (by cell centres), the map's touch rule covers every land cell and
+    // adds only the cells the coast grazes.
     let o = vnplv(&[
         "map",
         "compare",
@@ -150,7 +151,8 @@ fn the_papers_shapefile_builds_a_map_too() {
         "--json",
     ]);
     let c: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
-    assert!(c["agree"].as_f64().unwrap() > 0.999, "{c}");
+    assert_eq!(c["land_only_in_other"], 0, "{c}");
+    assert!(c["agree"].as_f64().unwrap() > 0.99, "{c}");
     std::fs::remove_dir_all(out).unwrap();
 }
 
