@@ -209,8 +209,10 @@ impl<'s> Env<'s> {
     }
 
     fn build_world(&mut self, mission: &Mission) {
-        let mut w = PhysicsWorld::default();
-        w.gravity = Vector::ZERO;
+        let mut w = PhysicsWorld {
+            gravity: Vector::ZERO,
+            ..Default::default()
+        };
         w.integration_parameters.dt = self.cfg.dt();
         if let Some(shape) = &self.scene.land {
             let land = w.insert_body(RigidBodyBuilder::fixed());

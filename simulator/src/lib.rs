@@ -11,7 +11,7 @@
 //! | --- | --- |
 //! | [`config`] | every parameter, with its reason |
 //! | [`scene`] | a map folder loaded once and shared by all environments |
-//! | [`env`] | one environment: `reset(mission, seed)`, `step(order)` |
+//! | [`env`](mod@env) | one environment: `reset(mission, seed)`, `step(order)` |
 //! | [`autopilot`] | compass order → thrust and yaw torque |
 //! | [`traffic`] | other vessels: random, replayed, none |
 //! | [`ais`] | AIS and static-vessel CSV files |
@@ -20,7 +20,7 @@
 //! | [`reward`] | the paper's reward |
 //! | [`policy`] | the policy trait, greedy and random |
 //! | [`eval`] | RATD evaluation over many missions in parallel |
-//! | [`bench`] | decisions per second, for `vnplv bench sim` |
+//! | [`bench`](mod@bench) | decisions per second, for `vnplv bench sim` |
 //!
 //! Everything is deterministic for a seed: each mission's environment is seeded from the
 //! evaluation seed and the mission's number, so results do not depend on the thread count.
