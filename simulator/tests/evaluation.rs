@@ -114,6 +114,9 @@ fn random_traffic_is_met_and_counted() {
     );
 }
 
+/// Digest of `trajectories_are_deterministic_across_runs_and_threads`' evaluation.
+const GOLDEN: &str = "8864b384a6c8e949";
+
 /// Golden: the digest of a fixed evaluation, the same in two runs and on one or two workers.
 #[test]
 fn trajectories_are_deterministic_across_runs_and_threads() {
@@ -124,6 +127,7 @@ fn trajectories_are_deterministic_across_runs_and_threads() {
     let c = greedy_run(&scene, &TrafficSource::Random, &missions, 42, 2);
     assert_eq!(a.digest, b.digest);
     assert_eq!(b.digest, c.digest);
+    assert_eq!(a.digest, GOLDEN, "the dynamics changed: if on purpose, update GOLDEN");
     assert_eq!(a, b);
     let other = greedy_run(&scene, &TrafficSource::Random, &missions, 43, 2);
     assert_ne!(a.digest, other.digest, "the seed drives the traffic");
