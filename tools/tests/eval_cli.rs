@@ -1,20 +1,8 @@
 //! `vnplv eval` and `vnplv bench sim` as a user runs them.
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+mod common;
 
-fn vnplv(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_vnplv"))
-        .current_dir(Path::new(env!("CARGO_MANIFEST_DIR")).join(".."))
-        .args(args)
-        .output()
-        .expect("run vnplv")
-}
-
-fn ok_json(o: &Output) -> serde_json::Value {
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    serde_json::from_slice(&o.stdout).unwrap()
-}
+use common::{fails_with as fails, ok_json, vnplv};
 
 #[test]
 fn eval_prints_ratd_by_bin_and_outcomes_and_draws() {
@@ -76,11 +64,10 @@ fn eval_prints_ratd_by_bin_and_outcomes_and_draws() {
 
 #[test]
 fn eval_replays_the_papers_scenario_and_any_ais_file() {
-    let paper = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../shared/data/paper-halifax");
-    if !paper.is_dir() {
+    let Some(paper) = common::paper_data() else {
         eprintln!("skipped: ../shared/data/paper-halifax is not beside the workspace");
         return;
-    }
+    };
     let r = ok_json(&vnplv(&[
         "eval",
         "--missions-per-bin",
@@ -114,15 +101,6 @@ fn bench_sim_reports_decisions_per_second() {
 
 #[test]
 fn bad_input_gives_one_line_and_a_nonzero_exit() {
-    let fails = |args: &[&str], needle: &str| {
-        let o = vnplv(args);
-        let err = String::from_utf8_lossy(&o.stderr);
-        assert!(!o.status.success(), "{args:?} succeeded");
-        assert!(!err.contains("panicked"), "{err}");
-        let lines: Vec<&str> = err.lines().filter(|l| !l.trim().is_empty()).collect();
-        assert_eq!(lines.len(), 1, "{err}");
-        assert!(lines[0].contains(needle), "{:?} lacks {needle:?}", lines[0]);
-    };
     fails(&["eval", "--map", "/nonexistent"], "map.bin");
     fails(&["eval", "--obstacles", "ais"], "--ais FILE");
     fails(

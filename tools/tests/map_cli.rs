@@ -1,53 +1,19 @@
 //! The `vnplv map` commands as a user runs them: on the shipped Halifax data, on the paper's own
 //! land layer, and on bad input.
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+mod common;
 
-fn vnplv(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_vnplv"))
-        .args(args)
-        .output()
-        .expect("run vnplv")
+use common::{halifax, one_error_line, scratch, vnplv};
+
+fn paper_shapefile() -> Option<std::path::PathBuf> {
+    common::paper_data().map(|d| d.join("HalifaxBuffer50m2.shp"))
 }
 
-fn root() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
-}
-
-fn halifax() -> PathBuf {
-    root().join("data/halifax")
-}
-
-fn paper_shapefile() -> Option<PathBuf> {
-    let p = root().join("../shared/data/paper-halifax/HalifaxBuffer50m2.shp");
-    p.is_file().then_some(p)
-}
-
-fn scratch(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("vnplv-map-cli-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
-
-/// A failed command says one line on stderr, exits non-zero and never panics.
-fn assert_clean_failure(out: &Output, needle: &str) {
-    let err = String::from_utf8_lossy(&out.stderr);
+fn assert_clean_failure(out: &std::process::Output, needle: &str) {
+    let line = one_error_line(out);
     assert!(
-        !out.status.success(),
-        "expected failure, got success: {err}"
-    );
-    assert!(!err.contains("panicked"), "panicked: {err}");
-    let lines: Vec<&str> = err
-        .lines()
-        .filter(|l| !l.starts_with("map build: "))
-        .collect();
-    assert_eq!(lines.len(), 1, "expected one line of error, got: {err}");
-    assert!(
-        lines[0].contains(needle),
-        "{:?} does not mention {needle:?}",
-        lines[0]
+        line.contains(needle),
+        "{line:?} does not mention {needle:?}"
     );
 }
 

@@ -1,37 +1,8 @@
 //! `vnplv plan` and `vnplv route` as a user runs them.
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+mod common;
 
-fn vnplv(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_vnplv"))
-        .args(args)
-        .output()
-        .expect("run vnplv")
-}
-
-fn halifax() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../data/halifax")
-}
-
-fn scratch(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("vnplv-plan-cli-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
-
-fn one_line_failure(out: &Output) -> String {
-    let err = String::from_utf8_lossy(&out.stderr).into_owned();
-    assert!(!out.status.success(), "expected failure: {err}");
-    assert!(!err.contains("panicked"), "{err}");
-    let lines: Vec<&str> = err
-        .lines()
-        .filter(|l| !l.starts_with("planning "))
-        .collect();
-    assert_eq!(lines.len(), 1, "{err}");
-    lines[0].to_string()
-}
+use common::{halifax, one_error_line, scratch, vnplv};
 
 #[test]
 fn plan_prints_its_numbers_and_route_uses_the_table() {
@@ -93,37 +64,37 @@ fn bad_input_gives_one_line_and_a_nonzero_exit() {
     let h = halifax();
     let h = h.to_str().unwrap();
     let d = dir.to_str().unwrap();
-    assert!(one_line_failure(&vnplv(&["plan", "--map", d])).contains("map.bin"));
-    assert!(one_line_failure(&vnplv(&["plan", "--map", h, "--grid-deg=-1"])).contains("grid-deg"));
+    assert!(one_error_line(&vnplv(&["plan", "--map", d])).contains("map.bin"));
+    assert!(one_error_line(&vnplv(&["plan", "--map", h, "--grid-deg=-1"])).contains("grid-deg"));
     assert!(
-        one_line_failure(&vnplv(&["plan", "--map", h, "--grid-deg", "0.0002"]))
+        one_error_line(&vnplv(&["plan", "--map", h, "--grid-deg", "0.0002"]))
             .contains("too many water nodes")
     );
     assert!(
-        one_line_failure(&vnplv(&["plan", "--map", h, "--grid-deg", "0.000001"]))
+        one_error_line(&vnplv(&["plan", "--map", h, "--grid-deg", "0.000001"]))
             .contains("too large")
     );
     let route = |dir: &str, from: &str, to: &str| {
         vnplv(&["route", "--map", dir, "--from", from, "--to", to])
     };
-    let land = one_line_failure(&route(h, "-63.68,44.60", "-63.515,44.592"));
+    let land = one_error_line(&route(h, "-63.68,44.60", "-63.515,44.592"));
     assert!(land.contains("origin is on land"), "{land}");
-    let off = one_line_failure(&route(h, "-63.633,44.695", "-60.0,44.5"));
+    let off = one_error_line(&route(h, "-63.633,44.695", "-60.0,44.5"));
     assert!(
         off.contains("destination is on land or off the map"),
         "{off}"
     );
     // The Northwest Arm's head is a pocket the planner reports.
-    let pocket = one_line_failure(&route(h, "-63.633,44.695", "-63.6060,44.6339"));
+    let pocket = one_error_line(&route(h, "-63.633,44.695", "-63.6060,44.6339"));
     assert!(pocket.contains("no route"), "{pocket}");
     std::fs::copy(halifax().join("map.bin"), dir.join("map.bin")).unwrap();
-    let missing = one_line_failure(&route(d, "-63.633,44.695", "-63.515,44.592"));
+    let missing = one_error_line(&route(d, "-63.633,44.695", "-63.515,44.592"));
     assert!(
         missing.contains("waypoints.bin") && missing.contains("vnplv plan"),
         "{missing}"
     );
     std::fs::write(dir.join("waypoints.bin"), b"VNPLVWPT").unwrap();
-    assert!(one_line_failure(&route(d, "-63.633,44.695", "-63.515,44.592")).contains("truncated"));
+    assert!(one_error_line(&route(d, "-63.633,44.695", "-63.515,44.592")).contains("truncated"));
     // A table planned on another map is refused.
     let other = scratch("other");
     let o = vnplv(&[
@@ -140,7 +111,7 @@ fn bad_input_gives_one_line_and_a_nonzero_exit() {
     ]);
     assert!(o.status.success());
     std::fs::copy(halifax().join("waypoints.bin"), other.join("waypoints.bin")).unwrap();
-    let mismatch = one_line_failure(&route(
+    let mismatch = one_error_line(&route(
         other.to_str().unwrap(),
         "-63.633,44.695",
         "-63.515,44.592",
