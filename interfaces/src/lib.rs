@@ -41,12 +41,14 @@ pub mod checksum;
 pub mod frame;
 pub mod grid_walk;
 pub mod land_grid;
+pub mod local_view;
 pub mod map_file;
 pub mod messages;
 pub mod outcome;
 pub mod rdp;
 pub mod route;
 pub mod waypoint_file;
+pub mod weights_file;
 
 #[cfg(test)]
 mod fixtures;
@@ -63,4 +65,7 @@ pub use outcome::{EpisodeEnd, InvalidOutcome, Outcome};
 pub use route::{RouteBuffers, RouteError, RoutePlanner, RouteSetupError, RouteSummary};
 pub use waypoint_file::{
     NextHop, Node, NodeIndex, WaypointDecodeError, WaypointHeader, WaypointTable,
+};
+pub use weights_file::{
+    TensorRef, TensorView, WeightsDecodeError, WeightsEncodeError, WeightsFile,
 };

@@ -5,6 +5,8 @@ use rand::{RngExt, SeedableRng};
 use rand_pcg::Pcg64Mcg;
 use vnplv_interfaces::{Action, Observation, RouteBuffers};
 
+use vnplv_controller::action_choice::safe_actions;
+
 use crate::env::ROUTE_CAPACITY;
 use crate::mission::Mission;
 use crate::scene::Scene;
@@ -19,8 +21,8 @@ pub trait Policy {
 }
 
 /// Follows the planner's route, waypoint by waypoint, with the compass move that ends nearest
-/// the next waypoint among those whose move stays in water. It does not see other vessels: it
-/// is the classical reference the learnt policies must beat.
+/// the next waypoint among those the controller's safety mask allows. It does not see other
+/// vessels: it is the classical reference the learnt policies must beat.
 pub struct Greedy<'s> {
     scene: &'s Scene<'s>,
     route: Box<RouteBuffers<ROUTE_CAPACITY>>,
@@ -28,17 +30,12 @@ pub struct Greedy<'s> {
     next: usize,
     step_m: f32,
     target_m: f32,
-    margin_m: f32,
 }
 
 impl<'s> Greedy<'s> {
     /// A greedy follower on `scene`; `step_m` is the length of one decision's move (for the
-    /// land check) and `target_m` the radius at which a waypoint counts as reached. It prefers
-    /// moves with a corridor of half a cell of water either side ahead of the hull — it settles
-    /// onto a new heading with a few metres of drift — then a quarter cell, and takes a bare
-    /// straight move only when no move has any room.
+    /// land check) and `target_m` the radius at which a waypoint counts as reached.
     pub fn new(scene: &'s Scene<'s>, step_m: f32, target_m: f32) -> Self {
-        let margin_m = 0.5 * scene.grid.cell_m();
         Self {
             scene,
             route: Box::new(RouteBuffers::new()),
@@ -46,7 +43,6 @@ impl<'s> Greedy<'s> {
             next: 0,
             step_m,
             target_m,
-            margin_m,
         }
     }
 }
@@ -76,36 +72,21 @@ impl Policy for Greedy<'_> {
             self.next += 1;
         }
         let goal = *self.waypoints.get(self.next)?;
-        let grid = &self.scene.grid;
-        let on_land = grid.is_land(p[0], p[1]);
-        let best = |margin: f32| {
-            Action::ALL
-                .iter()
-                .filter_map(|&a| {
-                    let (ux, uy) = a.unit();
-                    let q = [p[0] + ux * self.step_m, p[1] + uy * self.step_m];
-                    // The room is judged ahead of the hull, not around where it already is: a
-                    // vessel hugging a wall may always sail away from it.
-                    let ahead = [p[0] + ux * margin, p[1] + uy * margin];
-                    // A hull already in a cell the raster counts as land (its edge grazes the
-                    // buffer) may leave it: the move is checked from the next cell on.
-                    let c = grid.cell_m();
-                    let from = if on_land {
-                        [p[0] + ux * c, p[1] + uy * c]
-                    } else {
-                        p
-                    };
-                    let safe = grid.segment_is_water((from[0], from[1]), (q[0], q[1]))
-                        && grid.corridor_is_water((ahead[0], ahead[1]), (q[0], q[1]), margin);
-                    safe.then(|| (dist(q, goal), a))
-                })
-                .min_by(|x, y| x.0.total_cmp(&y.0))
-                .map(|(_, a)| a)
-        };
-        // As much room to drift as the water gives: half a cell, a quarter, or none.
-        best(self.margin_m)
-            .or_else(|| best(0.5 * self.margin_m))
-            .or_else(|| best(0.0))
+        // The controller's own safety mask: the reference plays by the same rule as the agents.
+        let allowed = safe_actions(&self.scene.grid, p, self.step_m);
+        Action::ALL
+            .iter()
+            .zip(allowed)
+            .filter(|(_, ok)| *ok)
+            .map(|(&a, _)| {
+                let (ux, uy) = a.unit();
+                (
+                    dist([p[0] + ux * self.step_m, p[1] + uy * self.step_m], goal),
+                    a,
+                )
+            })
+            .min_by(|x, y| x.0.total_cmp(&y.0))
+            .map(|(_, a)| a)
     }
 }
 

@@ -127,7 +127,10 @@ fn trajectories_are_deterministic_across_runs_and_threads() {
     let c = greedy_run(&scene, &TrafficSource::Random, &missions, 42, 2);
     assert_eq!(a.digest, b.digest);
     assert_eq!(b.digest, c.digest);
-    assert_eq!(a.digest, GOLDEN, "the dynamics changed: if on purpose, update GOLDEN");
+    assert_eq!(
+        a.digest, GOLDEN,
+        "the dynamics changed: if on purpose, update GOLDEN"
+    );
     assert_eq!(a, b);
     let other = greedy_run(&scene, &TrafficSource::Random, &missions, 43, 2);
     assert_ne!(a.digest, other.digest, "the seed drives the traffic");

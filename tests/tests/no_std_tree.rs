@@ -93,10 +93,12 @@ fn assert_sources_stay_core(dir: &str) {
                 panic!("{}:{}: links alloc", path.display(), i + 1);
             }
             if l.starts_with("extern crate std") {
-                let gated = i > 0 && lines[i - 1].trim() == "#[cfg(test)]";
+                // Tests link std; so may the `std` feature, which the core never turns on.
+                let gate = if i > 0 { lines[i - 1].trim() } else { "" };
+                let gated = gate == "#[cfg(test)]" || gate == "#[cfg(feature = \"std\")]";
                 assert!(
                     gated,
-                    "{}:{}: links std outside tests",
+                    "{}:{}: links std outside tests and the std feature",
                     path.display(),
                     i + 1
                 );

@@ -11,6 +11,7 @@ use vnplv_simulator::policy::{Greedy, RandomPolicy};
 use vnplv_simulator::scene::{MapData, SceneError};
 use vnplv_simulator::traffic::TrafficSource;
 
+use crate::controller_policy::{ControllerPolicy, PolicyFileError, load_policy_file};
 use crate::picture::{Canvas, PictureError};
 
 /// Which other vessels sail.
@@ -83,9 +84,12 @@ pub enum EvalCmdError {
     /// `--obstacles ais` without `--ais FILE`.
     #[error("--obstacles ais needs --ais FILE")]
     NoAisFile,
-    /// A policy file was given; this build evaluates `greedy` and `random`.
-    #[error("{0}: policy files are not supported by this build yet; use greedy or random")]
-    PolicyFile(PathBuf),
+    /// The policy file was refused.
+    #[error(transparent)]
+    PolicyFile(#[from] PolicyFileError),
+    /// The controller could not be configured for this map.
+    #[error("controller: {0}")]
+    Controller(String),
     /// The run failed.
     #[error(transparent)]
     Eval(#[from] EvalError),
@@ -165,7 +169,21 @@ pub fn evaluate(
             opts,
             &done,
         )?,
-        PolicyChoice::File(p) => return Err(EvalCmdError::PolicyFile(p.clone())),
+        PolicyChoice::File(path) => {
+            let bad = |e| PolicyFileError::new(path, e);
+            let policy = load_policy_file(path)?;
+            // Fail before the pool starts, with the file's name, rather than in a worker.
+            ControllerPolicy::new(scene.planner, policy.static_engine().map_err(bad)?)
+                .map_err(|e| EvalCmdError::Controller(e.to_string()))?;
+            let make = || {
+                let engine = policy
+                    .static_engine()
+                    .unwrap_or_else(|e| unreachable!("loaded once already: {e}"));
+                ControllerPolicy::new(scene.planner, engine)
+                    .unwrap_or_else(|e| unreachable!("configured once already: {e}"))
+            };
+            run_missions(&scene, cfg, &source, &missions, make, opts, &done)?
+        }
     };
     if let Some(png) = &req.png {
         draw(&scene.grid, &req.map, &results, png)?;

@@ -19,6 +19,7 @@
 //! | [`plan`] | `vnplv plan`: `waypoints.bin` |
 //! | [`route_query`] | `vnplv route`: one query, in lon/lat, with a picture |
 //! | [`eval_cmd`] | `vnplv eval`: RATD of a policy over missions per distance bin |
+//! | [`controller_policy`] | the onboard controller as an evaluation policy |
 //!
 //! Library errors are typed per operation; only the binary turns them into messages.
 #![forbid(unsafe_code)]
@@ -26,6 +27,7 @@
 
 pub mod bbox;
 pub mod coastline;
+pub mod controller_policy;
 pub mod crs;
 pub mod eval_cmd;
 pub mod floyd_warshall;

@@ -38,6 +38,27 @@ enum Command {
 enum BenchCommand {
     /// Simulator decisions per second on one core among random traffic.
     Sim(BenchSim),
+    /// Controller step latency: the fixed-size kernel against tract on the same policy.
+    Controller(BenchController),
+}
+
+#[derive(Debug, Args)]
+struct BenchController {
+    /// Policy file (policy.onnx), or `random` for the default network with random weights.
+    #[arg(long, value_name = "FILE", default_value = "random")]
+    policy: String,
+    /// Map folder (map.bin, waypoints.bin) the synthetic voyages sail.
+    #[arg(long, value_name = "DIR", default_value = "data/halifax")]
+    map: PathBuf,
+    /// Steps timed for each engine.
+    #[arg(long, default_value_t = 100_000)]
+    steps: usize,
+    /// Seed of the voyages (and of the random weights).
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Print the result as JSON.
+    #[arg(long)]
+    json: bool,
 }
 
 #[derive(Debug, Args)]
@@ -205,6 +226,12 @@ struct Compare {
     json: bool,
 }
 
+/// Counts allocations per thread so that `vnplv bench controller` can report the step's (0);
+/// otherwise the system allocator, one counter increment dearer.
+#[global_allocator]
+static ALLOCATOR: vnplv_controller::alloc_count::CountingAllocator =
+    vnplv_controller::alloc_count::CountingAllocator;
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
     match run(cli) {
@@ -225,7 +252,49 @@ fn run(cli: Cli) -> Result<()> {
         Command::Route(a) => route_cmd(a),
         Command::Eval(a) => eval(a),
         Command::Bench(BenchCommand::Sim(a)) => bench_sim(a),
+        Command::Bench(BenchCommand::Controller(a)) => bench_controller(a),
     }
+}
+
+fn bench_controller(a: BenchController) -> Result<()> {
+    use vnplv_interfaces::{LandGrid, RoutePlanner, WaypointTable};
+    let map = std::fs::read(a.map.join("map.bin"))
+        .with_context(|| format!("{}", a.map.join("map.bin").display()))?;
+    let table = std::fs::read(a.map.join("waypoints.bin"))
+        .with_context(|| format!("{}", a.map.join("waypoints.bin").display()))?;
+    let grid = LandGrid::from_bytes(&map).map_err(|e| anyhow::anyhow!("map.bin: {e}"))?;
+    let table =
+        WaypointTable::from_bytes(&table).map_err(|e| anyhow::anyhow!("waypoints.bin: {e}"))?;
+    let planner = RoutePlanner::new(table, grid).map_err(|e| anyhow::anyhow!("{e}"))?;
+    let policy = if a.policy == "random" {
+        let family = vnplv_controller::Family::Vnplv;
+        let onnx = vnplv_controller::onnx_writer::write_onnx(
+            family,
+            &vnplv_controller::onnx_writer::random_tensors(family, a.seed),
+        )
+        .map_err(|e| anyhow::anyhow!("{e}"))?;
+        vnplv_controller::Policy::from_onnx(onnx).with_context(|| "the random policy")?
+    } else {
+        vnplv_tools::controller_policy::load_policy_file(std::path::Path::new(&a.policy))?
+    };
+    eprintln!("timing {} controller steps with each engine", a.steps);
+    let r = vnplv_controller::bench::bench_controller(planner, &policy, a.steps, a.seed)
+        .with_context(|| a.policy.clone())?;
+    if a.json {
+        println!("{}", r.to_json());
+    } else {
+        println!(
+            "fixed-size kernel p50 {} ns, p99 {} ns, max {} ns; tract p50 {} ns, p99 {} ns; {:.1}x; {} allocations a step",
+            r.static_ns.p50,
+            r.static_ns.p99,
+            r.static_ns.max,
+            r.tract_ns.p50,
+            r.tract_ns.p99,
+            r.speedup_p50,
+            r.allocs_per_step.map_or("?".into(), |v| format!("{v}"))
+        );
+    }
+    Ok(())
 }
 
 fn bench_sim(a: BenchSim) -> Result<()> {

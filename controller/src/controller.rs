@@ -1,0 +1,247 @@
+//! [`Controller`]: one observation in, one command out, with every failure an explicit stop.
+
+use crate::action_choice::{choose, safe_actions};
+use crate::config::{ConfigError, ControllerConfig};
+use crate::interfaces::local_view::VIEW_LEN;
+use crate::interfaces::{
+    Command, ControllerStatus, Observation, RouteError, RoutePlanner, RouteSummary,
+};
+use crate::local_view::build_local_view;
+use crate::network::{ACTIONS, Family, VVN_INPUTS};
+use crate::q_engine::QEngine;
+use crate::rolling_plan::{Progress, ROUTE_CAPACITY, RollingPlan};
+use crate::shadow_goal::ShadowGoal;
+use crate::vvn_input::vvn_input;
+
+/// Which mission the plan belongs to.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Mission {
+    /// No plan.
+    None,
+    /// Planned by [`Controller::start_mission`]; the next observation's mission number is
+    /// adopted.
+    Pending,
+    /// Planned for this mission number.
+    Active(u32),
+}
+
+/// The onboard controller.
+///
+/// Each [`Controller::step`]:
+/// 1. refuses a tick not greater than the last one (`StaleObservation`), then an observation
+///    that fails [`Observation::validate`] (`InvalidObservation`), a vessel off the map or on
+///    land (`OffMap`), mission 0 (`NoMission`);
+/// 2. plans the observation's mission if it is new (from the vessel to `obs.destination`;
+///    `NoRoute` if none), advances the rolling-wave plan, stops with `Arrived` within the
+///    target radius of the destination, and plans again from the vessel if it is more than
+///    the replanning distance from its leg (`NoRoute` if that fails);
+/// 3. builds the network's input (the local view around the shadow goal for VNPLV, the four
+///    coordinates for VVN), runs the engine, and picks the best safe action (`NoSafeAction` if
+///    none, or if the engine fails).
+///
+/// Every stop is [`Command::all_stop`] with its status. The step allocates nothing, reads no
+/// clock and draws no random number: its output is a function of the observations so far.
+#[derive(Debug)]
+pub struct Controller<'a, E: QEngine, const N: usize = ROUTE_CAPACITY> {
+    planner: RoutePlanner<'a>,
+    engine: E,
+    config: ControllerConfig,
+    plan: RollingPlan<N>,
+    mission: Mission,
+    last_tick: Option<u64>,
+    input: [f32; VIEW_LEN],
+    q: [f32; ACTIONS],
+    shadow: Option<ShadowGoal>,
+}
+
+impl<'a, E: QEngine, const N: usize> Controller<'a, E, N> {
+    /// A controller over a map and its waypoint table, running `engine`.
+    pub fn new(
+        planner: RoutePlanner<'a>,
+        engine: E,
+        config: ControllerConfig,
+    ) -> Result<Self, ConfigError> {
+        config.validate()?;
+        Ok(Self {
+            planner,
+            engine,
+            config,
+            plan: RollingPlan::new(),
+            mission: Mission::None,
+            last_tick: None,
+            input: [0.0; VIEW_LEN],
+            q: [f32::NAN; ACTIONS],
+            shadow: None,
+        })
+    }
+
+    /// Plans a mission from `origin` to `destination` (metres); the next observation with a
+    /// non-zero mission number sails it. On error no mission is held.
+    pub fn start_mission(
+        &mut self,
+        origin: [f32; 2],
+        destination: [f32; 2],
+    ) -> Result<RouteSummary, RouteError> {
+        self.mission = Mission::None;
+        let s = self.plan.plan(&self.planner, origin, destination)?;
+        self.mission = Mission::Pending;
+        Ok(s)
+    }
+
+    /// Forgets the tick history, as after a restart of the peer.
+    pub fn reset_ticks(&mut self) {
+        self.last_tick = None;
+    }
+
+    /// The command for one observation.
+    pub fn step(&mut self, obs: &Observation) -> Command {
+        let stop = |s: ControllerStatus| Command::all_stop(obs.tick, obs.mission, s);
+        if self.last_tick.is_some_and(|t| obs.tick <= t) {
+            return stop(ControllerStatus::StaleObservation);
+        }
+        self.last_tick = Some(obs.tick);
+        self.q = [f32::NAN; ACTIONS];
+        self.shadow = None;
+        if obs.validate().is_err() {
+            return stop(ControllerStatus::InvalidObservation);
+        }
+        let pos = obs.position;
+        if self.planner.grid().is_land(pos[0], pos[1]) {
+            return stop(ControllerStatus::OffMap);
+        }
+        if obs.mission == 0 {
+            return stop(ControllerStatus::NoMission);
+        }
+        let family = self.engine.family();
+        let goal = match family {
+            Family::Vnplv => match self.follow_plan(obs) {
+                Ok(Some(goal)) => goal,
+                Ok(None) => return stop(ControllerStatus::Arrived),
+                Err(status) => return stop(status),
+            },
+            Family::Vvn => {
+                // The baseline has no planner: it steers for the destination itself.
+                let d = obs.destination;
+                if libm::hypotf(pos[0] - d[0], pos[1] - d[1]) <= self.config.target_radius_m {
+                    return stop(ControllerStatus::Arrived);
+                }
+                d
+            }
+        };
+        let input: &[f32] = match family {
+            Family::Vnplv => {
+                match build_local_view(self.planner.grid(), obs, goal, &mut self.input) {
+                    Ok(shadow) => self.shadow = Some(shadow),
+                    Err(_) => return stop(ControllerStatus::OffMap),
+                }
+                &self.input
+            }
+            Family::Vvn => {
+                let x = vvn_input(self.planner.grid(), pos, goal);
+                self.input[..VVN_INPUTS].copy_from_slice(&x);
+                &self.input[..VVN_INPUTS]
+            }
+        };
+        let mut q = [f32::NAN; ACTIONS];
+        if self.engine.q_values(input, &mut q).is_err() {
+            return stop(ControllerStatus::NoSafeAction);
+        }
+        self.q = q;
+        let allowed = if self.config.safety_mask {
+            safe_actions(self.planner.grid(), pos, self.config.decision_m)
+        } else {
+            [true; ACTIONS]
+        };
+        match choose(&q, &allowed) {
+            Some(c) => Command {
+                tick: obs.tick,
+                mission: obs.mission,
+                action: c.action as u8,
+                status: ControllerStatus::Ok as u8,
+                reserved: [0; 2],
+                goal,
+                q: c.q,
+                reserved2: 0,
+            },
+            None => stop(ControllerStatus::NoSafeAction),
+        }
+    }
+
+    /// Brings the plan up to date with `obs`; the goal to steer for, `None` on arrival, or
+    /// the status of the stop.
+    fn follow_plan(&mut self, obs: &Observation) -> Result<Option<[f32; 2]>, ControllerStatus> {
+        let pos = obs.position;
+        match self.mission {
+            Mission::Pending => self.mission = Mission::Active(obs.mission),
+            Mission::Active(m) if m == obs.mission => {}
+            Mission::None | Mission::Active(_) => {
+                self.mission = Mission::None;
+                if self.plan.plan(&self.planner, pos, obs.destination).is_err() {
+                    return Err(ControllerStatus::NoRoute);
+                }
+                self.mission = Mission::Active(obs.mission);
+            }
+        }
+        match self.plan.advance(pos, self.config.target_radius_m) {
+            Progress::Arrived => return Ok(None),
+            Progress::Idle => return Err(ControllerStatus::NoRoute),
+            Progress::Goal(_) => {}
+        }
+        if self.plan.distance_to_leg(pos) > self.config.replan_distance_m {
+            let destination = self.plan.destination();
+            if self.plan.plan(&self.planner, pos, destination).is_err() {
+                // Retried on the next observation of this mission, from wherever it then is.
+                self.mission = Mission::None;
+                return Err(ControllerStatus::NoRoute);
+            }
+            if let Progress::Arrived = self.plan.advance(pos, self.config.target_radius_m) {
+                return Ok(None);
+            }
+        }
+        self.plan.goal().map(Some).ok_or(ControllerStatus::NoRoute)
+    }
+
+    /// The plan being followed.
+    pub fn plan(&self) -> &RollingPlan<N> {
+        &self.plan
+    }
+
+    /// The settings.
+    pub fn config(&self) -> &ControllerConfig {
+        &self.config
+    }
+
+    /// The route planner (map and table).
+    pub fn planner(&self) -> &RoutePlanner<'a> {
+        &self.planner
+    }
+
+    /// The engine.
+    pub fn engine(&self) -> &E {
+        &self.engine
+    }
+
+    /// The engine, mutably (to swap weights between episodes).
+    pub fn engine_mut(&mut self) -> &mut E {
+        &mut self.engine
+    }
+
+    /// The network input of the last step that ran the network: the local view for VNPLV
+    /// (the first four values for VVN). For the trainer, which stores what the policy saw.
+    pub fn last_input(&self) -> &[f32] {
+        match self.engine.family() {
+            Family::Vnplv => &self.input,
+            Family::Vvn => &self.input[..VVN_INPUTS],
+        }
+    }
+
+    /// The Q-values of the last step (NaN where the step stopped before the network).
+    pub fn last_q(&self) -> &[f32; ACTIONS] {
+        &self.q
+    }
+
+    /// Where the last step drew the goal (VNPLV only).
+    pub fn last_shadow(&self) -> Option<ShadowGoal> {
+        self.shadow
+    }
+}

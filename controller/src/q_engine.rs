@@ -1,0 +1,68 @@
+//! One trait over every way of computing Q-values, so the controller, the trainer and the
+//! benchmarks run the fixed-size kernel and the tract reference through the same code path.
+
+use crate::network::{ACTIONS, Family};
+
+/// Why an engine produced no Q-values.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum EngineError {
+    /// The input does not have the family's length.
+    InputLength {
+        /// Values the family takes.
+        expected: usize,
+        /// Values given.
+        got: usize,
+    },
+    /// The engine has no weights loaded.
+    NotLoaded,
+    /// The backend failed (tract only; its message is not kept, to stay allocation-free).
+    Backend,
+    /// A Q-value came out NaN or infinite.
+    NotFinite,
+}
+
+impl core::fmt::Display for EngineError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match self {
+            Self::InputLength { expected, got } => {
+                write!(f, "network input has {got} values, expected {expected}")
+            }
+            Self::NotLoaded => f.write_str("network has no weights loaded"),
+            Self::Backend => f.write_str("inference backend failed"),
+            Self::NotFinite => f.write_str("network produced a NaN or infinite Q-value"),
+        }
+    }
+}
+
+impl core::error::Error for EngineError {}
+
+/// Computes the eight Q-values of one input.
+pub trait QEngine {
+    /// The family, which says what input the engine takes.
+    fn family(&self) -> Family;
+
+    /// Q-values of `input` ([`Family::input_len`] values, the family's layout) into `q`,
+    /// `q[i]` for [`Action::ALL`](crate::interfaces::Action::ALL)`[i]`.
+    fn q_values(&mut self, input: &[f32], q: &mut [f32; ACTIONS]) -> Result<(), EngineError>;
+}
+
+impl<E: QEngine + ?Sized> QEngine for &mut E {
+    fn family(&self) -> Family {
+        (**self).family()
+    }
+
+    fn q_values(&mut self, input: &[f32], q: &mut [f32; ACTIONS]) -> Result<(), EngineError> {
+        (**self).q_values(input, q)
+    }
+}
+
+#[cfg(feature = "std")]
+impl<E: QEngine + ?Sized> QEngine for std::boxed::Box<E> {
+    fn family(&self) -> Family {
+        (**self).family()
+    }
+
+    fn q_values(&mut self, input: &[f32], q: &mut [f32; ACTIONS]) -> Result<(), EngineError> {
+        (**self).q_values(input, q)
+    }
+}

@@ -1,0 +1,143 @@
+//! The fixed-size kernel and tract agree on random and real inputs: same argmax, Q-values
+//! within 1e-4 relative; and every instruction level of the kernel gives identical values.
+
+mod common;
+
+use vnplv_controller::interfaces::local_view::VIEW_LEN;
+use vnplv_controller::network::Family;
+use vnplv_controller::synthetic_walk::{WalkConfig, synthetic_missions};
+use vnplv_controller::{Isa, QEngine, StaticQNet, build_local_view};
+
+fn argmax(q: &[f32; 8]) -> usize {
+    let mut best = 0;
+    for i in 1..8 {
+        if q[i] > q[best] {
+            best = i;
+        }
+    }
+    best
+}
+
+struct Lcg(u64);
+impl Lcg {
+    fn next(&mut self) -> f32 {
+        self.0 = self
+            .0
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        (self.0 >> 40) as f32 / (1u64 << 24) as f32
+    }
+}
+
+fn compare(family: Family, inputs: &[Vec<f32>], seed: u64) {
+    let policy = common::random_policy(family, seed);
+    let mut fast = policy.static_engine().unwrap();
+    let mut tract = policy.tract_engine().unwrap();
+    let (mut worst, mut argmax_diff, mut near_ties) = (0.0f32, 0, 0);
+    for x in inputs {
+        let (mut a, mut b) = ([0.0; 8], [0.0; 8]);
+        fast.q_values(x, &mut a).unwrap();
+        tract.q_values(x, &mut b).unwrap();
+        let scale = b.iter().fold(1e-3f32, |m, v| m.max(v.abs()));
+        for (u, v) in a.iter().zip(&b) {
+            worst = worst.max((u - v).abs() / scale);
+        }
+        if argmax(&a) != argmax(&b) {
+            // Only a tie within the tolerance may flip; count to make sure it never happens.
+            argmax_diff += 1;
+            let mut s = b;
+            s.sort_by(|x, y| y.total_cmp(x));
+            if (s[0] - s[1]).abs() <= 1e-4 * scale {
+                near_ties += 1;
+            }
+        }
+    }
+    assert!(worst <= 1e-4, "{family:?}: max relative |ΔQ| {worst}");
+    assert_eq!(
+        argmax_diff, 0,
+        "{family:?}: {argmax_diff} argmax differ ({near_ties} near ties)"
+    );
+}
+
+#[test]
+fn on_random_views() {
+    let mut r = Lcg(11);
+    let mut views = Vec::new();
+    for k in 0..3_000 {
+        // Dense random values, and random binary views of every density.
+        let density = (k % 10) as f32 / 10.0;
+        let v: Vec<f32> = (0..VIEW_LEN)
+            .map(|_| {
+                if k % 3 == 0 {
+                    r.next()
+                } else if r.next() < density {
+                    1.0
+                } else {
+                    0.0
+                }
+            })
+            .collect();
+        views.push(v);
+    }
+    compare(Family::Vnplv, &views, 21);
+}
+
+#[test]
+fn on_real_halifax_views() {
+    let planner = common::halifax();
+    let missions = synthetic_missions(
+        &planner,
+        7_000,
+        &WalkConfig {
+            seed: 5,
+            ..WalkConfig::default()
+        },
+    );
+    let mut views = Vec::new();
+    for m in &missions {
+        for o in &m.observations {
+            let mut v = vec![0.0f32; VIEW_LEN];
+            let out: &mut [f32; VIEW_LEN] = v.as_mut_slice().try_into().unwrap();
+            build_local_view(planner.grid(), o, m.destination, out).unwrap();
+            views.push(v);
+        }
+    }
+    assert!(views.len() >= 7_000);
+    compare(Family::Vnplv, &views, 22);
+}
+
+#[test]
+fn on_random_vvn_states() {
+    let mut r = Lcg(3);
+    let states: Vec<Vec<f32>> = (0..10_000)
+        .map(|_| (0..4).map(|_| r.next() * 2.0 - 1.0).collect())
+        .collect();
+    compare(Family::Vvn, &states, 23);
+}
+
+#[test]
+fn instruction_levels_agree_and_each_repeats_bit_for_bit() {
+    let policy = common::random_policy(Family::Vnplv, 9);
+    let mut detected = policy.static_engine().unwrap();
+    let mut again = policy.static_engine().unwrap();
+    let mut portable = policy.static_engine().unwrap();
+    if let StaticQNet::Vnplv(n) = portable.as_mut() {
+        n.set_isa(Isa::portable());
+    }
+    let mut r = Lcg(4);
+    for _ in 0..500 {
+        let x: Vec<f32> = (0..VIEW_LEN)
+            .map(|_| if r.next() < 0.3 { 1.0 } else { 0.0 })
+            .collect();
+        let (mut a, mut b, mut c) = ([0.0; 8], [0.0; 8], [0.0; 8]);
+        detected.q_values(&x, &mut a).unwrap();
+        again.q_values(&x, &mut b).unwrap();
+        portable.q_values(&x, &mut c).unwrap();
+        assert_eq!(a.map(f32::to_bits), b.map(f32::to_bits));
+        let scale = c.iter().fold(1e-3f32, |m, v| m.max(v.abs()));
+        for (u, v) in a.iter().zip(&c) {
+            assert!((u - v).abs() <= 1e-5 * scale, "{a:?} vs portable {c:?}");
+        }
+        assert_eq!(argmax(&a), argmax(&c));
+    }
+}

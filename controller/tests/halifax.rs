@@ -1,0 +1,316 @@
+//! The controller on the real map: goal advance, replanning, arrival, and every failsafe.
+
+mod common;
+
+use vnplv_controller::interfaces::{
+    ALL_STOP, Command, ControllerStatus, LandGrid, Observation, Order, RoutePlanner, WaypointTable,
+};
+use vnplv_controller::network::Family;
+use vnplv_controller::{Controller, ControllerConfig, Progress, StaticQNet};
+
+type Ctl = Controller<'static, Box<StaticQNet>>;
+
+fn controller(family: Family) -> Ctl {
+    let planner = common::halifax();
+    let engine = common::random_policy(family, 1).static_engine().unwrap();
+    Controller::new(planner, engine, ControllerConfig::for_map(planner.grid())).unwrap()
+}
+
+fn obs(tick: u64, position: [f32; 2], destination: [f32; 2]) -> Observation {
+    Observation {
+        tick,
+        mission: 1,
+        position,
+        destination,
+        ..Default::default()
+    }
+}
+
+fn status(c: &Command) -> ControllerStatus {
+    c.validate().unwrap().1
+}
+
+fn water_near(grid: &LandGrid<'_>, p: [f32; 2], away_m: f32) -> [f32; 2] {
+    for k in 0..64 {
+        let a = k as f32 * std::f32::consts::TAU / 64.0;
+        let q = [p[0] + away_m * a.cos(), p[1] + away_m * a.sin()];
+        if !grid.is_land(q[0], q[1]) {
+            return q;
+        }
+    }
+    panic!("no water {away_m} m around {p:?}");
+}
+
+#[test]
+fn follows_the_route_goal_by_goal_and_arrives() {
+    let mut c = controller(Family::Vnplv);
+    let planner = common::halifax();
+    let (a, b, route) = common::halifax_route(&planner, 4);
+    c.start_mission(a, b).unwrap();
+    assert_eq!(c.plan().waypoints(), route.as_slice());
+    let first = c.step(&obs(1, a, b));
+    assert_eq!(status(&first), ControllerStatus::Ok);
+    assert!(matches!(first.validate().unwrap().0, Order::Move(_)));
+    assert_eq!(first.goal, route[1]);
+    assert_eq!(c.plan().goal_index(), 1);
+    // Standing on each waypoint in turn moves the goal to the next one.
+    for (k, w) in route.iter().enumerate().skip(1).take(route.len() - 2) {
+        let cmd = c.step(&obs(1 + k as u64, *w, b));
+        assert_eq!(status(&cmd), ControllerStatus::Ok, "at waypoint {k}");
+        assert_eq!(c.plan().goal_index(), k + 1);
+        assert_eq!(cmd.goal, route[k + 1]);
+    }
+    let end = c.step(&obs(100, b, b));
+    assert_eq!(status(&end), ControllerStatus::Arrived);
+    assert_eq!(end.action, ALL_STOP);
+}
+
+#[test]
+fn a_goal_within_the_target_radius_counts_as_reached() {
+    let mut c = controller(Family::Vnplv);
+    let planner = common::halifax();
+    let (a, b, route) = common::halifax_route(&planner, 4);
+    c.start_mission(a, b).unwrap();
+    let r = c.config().target_radius_m;
+    assert!(
+        (r - 94.0).abs() < 1.5,
+        "0.001° at Halifax is about 94 m: {r}"
+    );
+    let (w, next) = (route[1], route[2]);
+    let toward = |f: f32| {
+        let d = [next[0] - w[0], next[1] - w[1]];
+        let n = (d[0] * d[0] + d[1] * d[1]).sqrt();
+        [w[0] + d[0] / n * f, w[1] + d[1] / n * f]
+    };
+    c.step(&obs(1, toward(r + 5.0 - 2.0 * (r + 5.0)), b)); // just outside, on the far side
+    assert_eq!(c.plan().goal_index(), 1);
+    c.step(&obs(2, toward(r - 5.0), b));
+    assert_eq!(c.plan().goal_index(), 2);
+}
+
+#[test]
+fn drifting_far_from_the_leg_replans_from_where_the_vessel_is() {
+    let mut c = controller(Family::Vnplv);
+    let planner = common::halifax();
+    let (a, b, _) = common::halifax_route(&planner, 3);
+    c.start_mission(a, b).unwrap();
+    c.step(&obs(1, a, b));
+    let limit = c.config().replan_distance_m;
+    // Slightly off the leg: the plan stays.
+    let near = water_near(planner.grid(), a, limit * 0.5);
+    c.step(&obs(2, near, b));
+    assert_eq!(c.plan().waypoints()[0], a);
+    // Far off: a new route starts at the vessel.
+    let far = water_near(planner.grid(), a, limit * 3.0);
+    assert!(c.plan().distance_to_leg(far) > limit);
+    let cmd = c.step(&obs(3, far, b));
+    assert_eq!(status(&cmd), ControllerStatus::Ok);
+    assert_eq!(c.plan().waypoints()[0], far);
+    assert_eq!(*c.plan().waypoints().last().unwrap(), b);
+    assert!(c.plan().distance_to_leg(far) < 1.0);
+}
+
+#[test]
+fn a_new_mission_number_plans_from_the_observation() {
+    let mut c = controller(Family::Vnplv);
+    let planner = common::halifax();
+    let (a, b, _) = common::halifax_route(&planner, 3);
+    // No start_mission: the observation's mission and destination are enough.
+    let cmd = c.step(&obs(1, a, b));
+    assert_eq!(status(&cmd), ControllerStatus::Ok);
+    assert_eq!(c.plan().waypoints()[0], a);
+    let cmd = c.step(&Observation {
+        mission: 2,
+        ..obs(2, b, a)
+    });
+    assert_eq!(status(&cmd), ControllerStatus::Ok);
+    assert_eq!(c.plan().waypoints()[0], b);
+}
+
+#[test]
+fn every_failsafe_is_an_explicit_all_stop() {
+    let mut c = controller(Family::Vnplv);
+    let planner = common::halifax();
+    let grid = planner.grid();
+    let (a, b, _) = common::halifax_route(&planner, 3);
+    let check = |c: &mut Ctl, o: Observation, want: ControllerStatus| {
+        let cmd = c.step(&o);
+        assert_eq!(cmd.action, ALL_STOP, "{want:?}");
+        assert_eq!(status(&cmd), want);
+        assert_eq!((cmd.tick, cmd.mission), (o.tick, o.mission));
+        assert!(cmd.q.is_nan());
+    };
+    assert_eq!(status(&c.step(&obs(10, a, b))), ControllerStatus::Ok);
+    // Tick order: equal and older ticks are stale.
+    check(&mut c, obs(10, a, b), ControllerStatus::StaleObservation);
+    check(&mut c, obs(3, a, b), ControllerStatus::StaleObservation);
+    // NaN and infinite fields, bad contacts, reserved flags.
+    check(
+        &mut c,
+        obs(11, [f32::NAN, a[1]], b),
+        ControllerStatus::InvalidObservation,
+    );
+    check(
+        &mut c,
+        Observation {
+            heading: f32::INFINITY,
+            ..obs(12, a, b)
+        },
+        ControllerStatus::InvalidObservation,
+    );
+    check(
+        &mut c,
+        Observation {
+            contact_count: 99,
+            ..obs(13, a, b)
+        },
+        ControllerStatus::InvalidObservation,
+    );
+    let mut bad = obs(14, a, b);
+    bad.contact_count = 1;
+    bad.contacts[0].velocity[1] = f32::NAN;
+    check(&mut c, bad, ControllerStatus::InvalidObservation);
+    check(
+        &mut c,
+        Observation {
+            flags: 1,
+            ..obs(15, a, b)
+        },
+        ControllerStatus::InvalidObservation,
+    );
+    // Off the map, and on land.
+    check(&mut c, obs(16, [1.0e7, 0.0], b), ControllerStatus::OffMap);
+    let land = (0..grid.height())
+        .flat_map(|r| (0..grid.width()).map(move |col| (col, r)))
+        .map(|(col, r)| grid.cell_centre(vnplv_controller::interfaces::Cell { col, row: r }))
+        .find(|&(x, y)| grid.is_land(x, y))
+        .unwrap();
+    check(
+        &mut c,
+        obs(17, [land.0, land.1], b),
+        ControllerStatus::OffMap,
+    );
+    // Mission 0.
+    check(
+        &mut c,
+        Observation {
+            mission: 0,
+            ..obs(18, a, b)
+        },
+        ControllerStatus::NoMission,
+    );
+    // A new mission to a destination on land has no route.
+    check(
+        &mut c,
+        Observation {
+            mission: 5,
+            ..obs(19, a, [land.0, land.1])
+        },
+        ControllerStatus::NoRoute,
+    );
+    // And the controller recovers as soon as observations make sense again.
+    assert_eq!(
+        status(&c.step(&Observation {
+            mission: 6,
+            ..obs(20, a, b)
+        })),
+        ControllerStatus::Ok
+    );
+    assert!(c.start_mission(a, [land.0, land.1]).is_err());
+    assert!(!c.plan().is_active());
+}
+
+/// A 21 × 21 world of land with one cell of water in the middle: every move enters land.
+#[test]
+fn no_safe_action_stops_and_the_mask_can_be_switched_off() {
+    let map = Box::leak(common::map(21, 21, |c, r| (c, r) != (10, 10)).into_boxed_slice());
+    let centre = [210.0, 210.0];
+    let table = Box::leak(common::one_node_table(map, centre).into_boxed_slice());
+    let grid = LandGrid::from_bytes(map).unwrap();
+    let planner = RoutePlanner::new(WaypointTable::from_bytes(table).unwrap(), grid).unwrap();
+    let engine = common::random_policy(Family::Vvn, 2)
+        .static_engine()
+        .unwrap();
+    let config = ControllerConfig::for_map(&grid);
+    let mut c = Controller::<_>::new(planner, engine, config).unwrap();
+    let o = obs(1, centre, [410.0, 410.0]);
+    let cmd = c.step(&o);
+    assert_eq!(status(&cmd), ControllerStatus::NoSafeAction);
+    assert!(
+        c.last_q().iter().all(|q| q.is_finite()),
+        "the network ran; the mask refused"
+    );
+    let engine = common::random_policy(Family::Vvn, 2)
+        .static_engine()
+        .unwrap();
+    let mut open = Controller::<_>::new(
+        planner,
+        engine,
+        ControllerConfig {
+            safety_mask: false,
+            ..config
+        },
+    )
+    .unwrap();
+    let cmd = open.step(&o);
+    assert_eq!(status(&cmd), ControllerStatus::Ok);
+    assert!(matches!(cmd.validate().unwrap().0, Order::Move(_)));
+}
+
+#[test]
+fn the_safety_mask_never_lets_the_vessel_aim_at_land() {
+    let mut c = controller(Family::Vnplv);
+    let planner = common::halifax();
+    let grid = planner.grid();
+    let missions = vnplv_controller::synthetic_walk::synthetic_missions(
+        &planner,
+        3_000,
+        &vnplv_controller::synthetic_walk::WalkConfig::default(),
+    );
+    let step = c.config().decision_m;
+    let mut moves = 0;
+    for m in &missions {
+        for o in &m.observations {
+            let cmd = c.step(o);
+            if let (Order::Move(a), _) = cmd.validate().unwrap() {
+                let (ux, uy) = a.unit();
+                let p = o.position;
+                assert!(grid.segment_is_water((p[0], p[1]), (p[0] + ux * step, p[1] + uy * step)));
+                moves += 1;
+            }
+        }
+    }
+    assert!(moves > 2_500, "{moves}");
+}
+
+#[test]
+fn bad_settings_are_refused() {
+    let planner = common::halifax();
+    let engine = common::random_policy(Family::Vvn, 1)
+        .static_engine()
+        .unwrap();
+    let config = ControllerConfig {
+        target_radius_m: f32::NAN,
+        ..ControllerConfig::for_map(planner.grid())
+    };
+    assert!(Controller::<_>::new(planner, engine, config).is_err());
+}
+
+#[test]
+fn the_plan_reports_progress() {
+    let planner = common::halifax();
+    let (a, b, route) = common::halifax_route(&planner, 3);
+    let mut plan = vnplv_controller::RollingPlan::<2048>::new();
+    assert_eq!(plan.advance(a, 94.0), Progress::Idle);
+    plan.plan(&planner, a, b).unwrap();
+    assert_eq!(plan.advance(a, 94.0), Progress::Goal(1));
+    assert_eq!(
+        plan.advance(b, 94.0),
+        Progress::Goal(1),
+        "far from goal 1: no skipping ahead"
+    );
+    for w in &route[1..] {
+        plan.advance(*w, 94.0);
+    }
+    assert_eq!(plan.advance(b, 94.0), Progress::Arrived);
+}

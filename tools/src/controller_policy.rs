@@ -1,0 +1,75 @@
+//! The onboard controller as an evaluation policy, in-process: what `vnplv eval --policy
+//! FILE.onnx` sails with, step for step the same code the vessel runs.
+
+use std::path::{Path, PathBuf};
+
+use vnplv_controller::{
+    Controller, ControllerConfig, Policy as PolicyFile, PolicyError, StaticQNet,
+};
+use vnplv_interfaces::{Action, Observation, Order, RoutePlanner};
+use vnplv_simulator::mission::Mission;
+use vnplv_simulator::policy::Policy;
+
+/// A controller with the fixed-size engine, behind the simulator's policy trait.
+pub struct ControllerPolicy<'a> {
+    controller: Controller<'a, Box<StaticQNet>>,
+}
+
+impl<'a> ControllerPolicy<'a> {
+    /// A controller on `planner` running `engine`, configured for its map.
+    pub fn new(
+        planner: RoutePlanner<'a>,
+        engine: Box<StaticQNet>,
+    ) -> Result<Self, vnplv_controller::ConfigError> {
+        let config = ControllerConfig::for_map(planner.grid());
+        Ok(Self {
+            controller: Controller::new(planner, engine, config)?,
+        })
+    }
+}
+
+impl Policy for ControllerPolicy<'_> {
+    fn begin(&mut self, mission: &Mission, _first: &Observation) {
+        // A failed plan is not lost: the controller answers with an all-stop and NoRoute, which
+        // the mission then counts, just as the vessel would report it.
+        let _ = self
+            .controller
+            .start_mission(mission.origin, mission.destination);
+    }
+
+    fn act(&mut self, obs: &Observation) -> Option<Action> {
+        match self.controller.step(obs).validate() {
+            Ok((Order::Move(a), _)) => Some(a),
+            Ok((Order::AllStop, _)) | Err(_) => None,
+        }
+    }
+}
+
+/// A policy file that could not be used, with its name once.
+#[derive(Debug, thiserror::Error)]
+#[error("{}: {reason}", path.display())]
+pub struct PolicyFileError {
+    /// The file.
+    pub path: PathBuf,
+    /// Why.
+    pub reason: String,
+}
+
+impl PolicyFileError {
+    /// The error of `path`, worded without repeating the path the controller's error may hold.
+    pub fn new(path: &Path, e: PolicyError) -> Self {
+        let reason = match e {
+            PolicyError::Io { source, .. } => source.to_string(),
+            other => other.to_string(),
+        };
+        Self {
+            path: path.to_path_buf(),
+            reason,
+        }
+    }
+}
+
+/// Reads and checks a policy file (see [`vnplv_controller::load_policy`]).
+pub fn load_policy_file(path: &Path) -> Result<PolicyFile, PolicyFileError> {
+    vnplv_controller::load_policy(path).map_err(|e| PolicyFileError::new(path, e))
+}

@@ -1,0 +1,86 @@
+//! `vnplv eval --policy FILE.onnx` and `vnplv bench controller` with the onboard controller.
+
+mod common;
+
+use common::{fails_with, ok_json, scratch, vnplv};
+use vnplv_controller::Family;
+use vnplv_controller::onnx_writer::{random_tensors, write_onnx};
+
+fn random_policy(dir: &std::path::Path, seed: u64) -> std::path::PathBuf {
+    let path = dir.join(format!("random-{seed}.onnx"));
+    let onnx = write_onnx(Family::Vnplv, &random_tensors(Family::Vnplv, seed)).unwrap();
+    std::fs::write(&path, onnx).unwrap();
+    path
+}
+
+#[test]
+fn eval_sails_an_onnx_policy_with_the_controller() {
+    let dir = scratch("ctl-eval");
+    let p = random_policy(&dir, 3);
+    let args = [
+        "eval",
+        "--policy",
+        p.to_str().unwrap(),
+        "--missions-per-bin",
+        "2",
+        "--obstacles",
+        "moving",
+        "--json",
+    ];
+    let r = ok_json(&vnplv(&args));
+    let bins = r["ratd_by_bin"].as_array().unwrap();
+    assert_eq!(bins.len(), 6);
+    let o = &r["outcomes"];
+    let total: u64 = ["arrive", "land", "obstacle", "vanish", "step_limit"]
+        .iter()
+        .map(|k| o[k].as_u64().unwrap())
+        .sum();
+    assert_eq!(total, 12);
+    // Deterministic: the same seed sails the same voyages.
+    assert_eq!(ok_json(&vnplv(&args)), r);
+    std::fs::remove_dir_all(dir).unwrap();
+}
+
+#[test]
+fn bad_policy_files_are_refused_with_their_name() {
+    let dir = scratch("ctl-bad");
+    let junk = dir.join("junk.onnx");
+    std::fs::write(&junk, b"not a protobuf at all").unwrap();
+    fails_with(&["eval", "--policy", junk.to_str().unwrap()], "junk.onnx");
+    let good = std::fs::read(random_policy(&dir, 1)).unwrap();
+    let cut = dir.join("cut.onnx");
+    std::fs::write(&cut, &good[..good.len() / 2]).unwrap();
+    fails_with(&["eval", "--policy", cut.to_str().unwrap()], "cut.onnx");
+    fails_with(
+        &["eval", "--policy", "/nonexistent/policy.onnx"],
+        "policy.onnx",
+    );
+    fails_with(
+        &["bench", "controller", "--policy", junk.to_str().unwrap()],
+        "junk.onnx",
+    );
+    std::fs::remove_dir_all(dir).unwrap();
+}
+
+#[test]
+fn bench_controller_reports_both_engines_and_no_allocations() {
+    let r = ok_json(&vnplv(&[
+        "bench",
+        "controller",
+        "--steps",
+        "3000",
+        "--json",
+    ]));
+    for engine in ["static_ns", "tract_ns"] {
+        let l = &r[engine];
+        let (p50, p99, max) = (
+            l["p50"].as_u64().unwrap(),
+            l["p99"].as_u64().unwrap(),
+            l["max"].as_u64().unwrap(),
+        );
+        assert!(0 < p50 && p50 <= p99 && p99 <= max, "{engine}: {l}");
+    }
+    assert!(r["speedup_p50"].as_f64().unwrap() > 1.0, "{r}");
+    assert_eq!(r["allocs_per_step"].as_f64(), Some(0.0), "{r}");
+    assert_eq!(r["command_mismatches"], 0, "{r}");
+}
