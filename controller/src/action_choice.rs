@@ -24,33 +24,71 @@ pub struct Choice {
 /// Room asked for either side of a move, in map cells, most first.
 pub const MARGINS_CELLS: [f32; 3] = [0.5, 0.25, 0.0];
 
-/// Which actions keep the next decision from `position` (length `decision_m`) in water, with
-/// as much room either side as any move has (see the module docs).
+/// Whether the move `a` from `position` (length `decision_m`) has `margin_m` of water either
+/// side ahead of the hull.
 ///
 /// The room is judged ahead of the hull, not around where it already is, so a vessel hugging a
 /// shore may always sail away from it; a hull already in a cell the raster counts as land (its
 /// edge grazes the buffer) is judged from the next cell on, so that it may leave.
+pub fn move_is_safe(
+    grid: &LandGrid<'_>,
+    position: [f32; 2],
+    a: Action,
+    decision_m: f32,
+    margin_m: f32,
+) -> bool {
+    let (ux, uy) = a.unit();
+    let to = (position[0] + ux * decision_m, position[1] + uy * decision_m);
+    let from = if grid.is_land(position[0], position[1]) {
+        let cell = grid.cell_m();
+        (position[0] + ux * cell, position[1] + uy * cell)
+    } else {
+        (position[0], position[1])
+    };
+    let ahead = (position[0] + ux * margin_m, position[1] + uy * margin_m);
+    grid.segment_is_water(from, to) && grid.corridor_is_water(ahead, to, margin_m)
+}
+
+/// Which actions keep the next decision from `position` (length `decision_m`) in water, with
+/// as much room either side as any move has (see the module docs).
 pub fn safe_actions(grid: &LandGrid<'_>, position: [f32; 2], decision_m: f32) -> [bool; ACTIONS] {
     let cell = grid.cell_m();
-    let on_land = grid.is_land(position[0], position[1]);
-    let check = |a: Action, margin: f32| {
-        let (ux, uy) = a.unit();
-        let to = (position[0] + ux * decision_m, position[1] + uy * decision_m);
-        let from = if on_land {
-            (position[0] + ux * cell, position[1] + uy * cell)
-        } else {
-            (position[0], position[1])
-        };
-        let ahead = (position[0] + ux * margin, position[1] + uy * margin);
-        grid.segment_is_water(from, to) && grid.corridor_is_water(ahead, to, margin)
-    };
     for m in MARGINS_CELLS {
-        let allowed = Action::ALL.map(|a| check(a, m * cell));
+        let allowed = Action::ALL.map(|a| move_is_safe(grid, position, a, decision_m, m * cell));
         if allowed.iter().any(|&ok| ok) {
             return allowed;
         }
     }
     [false; ACTIONS]
+}
+
+/// The masked argmax, computed lazily: at each margin, most room first, the actions are tried
+/// in order of value (lowest index on ties; NaN values never) and the first safe one wins, so
+/// the mask is usually checked for one move instead of eight. It equals `choose` over the
+/// actions safe at the largest margin where an action with a value is safe (a test compares
+/// them).
+pub fn choose_safe(
+    q: &[f32; ACTIONS],
+    grid: &LandGrid<'_>,
+    position: [f32; 2],
+    decision_m: f32,
+) -> Option<Choice> {
+    // Highest value first, lowest index on ties, NaN never: the order `choose` ranks by.
+    let mut order: [usize; ACTIONS] = core::array::from_fn(|i| i);
+    order.sort_unstable_by(|&i, &j| match q[j].partial_cmp(&q[i]) {
+        Some(o) => o.then(i.cmp(&j)),
+        None => q[i].is_nan().cmp(&q[j].is_nan()).then(i.cmp(&j)),
+    });
+    let cell = grid.cell_m();
+    for m in MARGINS_CELLS {
+        for &i in order.iter().filter(|&&i| !q[i].is_nan()) {
+            let a = Action::ALL[i];
+            if move_is_safe(grid, position, a, decision_m, m * cell) {
+                return Some(Choice { action: a, q: q[i] });
+            }
+        }
+    }
+    None
 }
 
 /// The allowed action of highest Q-value, lowest index on ties; NaN values are never chosen.
@@ -73,4 +111,64 @@ pub fn choose(q: &[f32; ACTIONS], allowed: &[bool; ACTIONS]) -> Option<Choice> {
         }
     }
     best
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A 30 × 30 map of 20 m cells with a land block in its north-east quarter.
+    fn map() -> std::vec::Vec<u8> {
+        use crate::interfaces::{LonLat, MapHeader};
+        let header = MapHeader {
+            reference: LonLat { lon: 0.0, lat: 0.0 },
+            bbox: [-0.01, -0.01, 0.01, 0.01],
+            origin: [0.0, 0.0],
+            cell_m: 20.0,
+            width: 30,
+            height: 30,
+        };
+        let mut payload = std::vec![0u8; header.payload_len()];
+        for r in 15..30 {
+            for c in 15..30 {
+                payload[r * header.row_stride() + c / 8] |= 1 << (c % 8);
+            }
+        }
+        let mut f = header.encode(&payload).unwrap().to_vec();
+        f.extend_from_slice(&payload);
+        f
+    }
+
+    #[test]
+    fn lazy_choice_equals_masked_argmax() {
+        let f = map();
+        let grid = LandGrid::from_bytes(&f).unwrap();
+        let mut s = 0x2545_F491_4F6C_DD1Du64;
+        let mut rnd = move || {
+            s ^= s << 13;
+            s ^= s >> 7;
+            s ^= s << 17;
+            s
+        };
+        for _ in 0..5_000 {
+            let p = [(rnd() % 600) as f32, (rnd() % 600) as f32];
+            let mut q: [f32; ACTIONS] = core::array::from_fn(|_| (rnd() % 7) as f32 - 3.0);
+            if rnd() % 10 == 0 {
+                q[(rnd() % 8) as usize] = f32::NAN;
+            }
+            let eager = MARGINS_CELLS.iter().find_map(|m| {
+                let allowed = Action::ALL
+                    .map(|a| !q[a.index()].is_nan() && move_is_safe(&grid, p, a, 94.0, m * 20.0));
+                choose(&q, &allowed)
+            });
+            assert_eq!(
+                choose_safe(&q, &grid, p, 94.0),
+                eager,
+                "at {p:?} with {q:?}"
+            );
+            if q.iter().all(|v| !v.is_nan()) {
+                assert_eq!(eager, choose(&q, &safe_actions(&grid, p, 94.0)));
+            }
+        }
+    }
 }

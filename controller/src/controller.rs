@@ -1,6 +1,6 @@
 //! [`Controller`]: one observation in, one command out, with every failure an explicit stop.
 
-use crate::action_choice::{choose, safe_actions};
+use crate::action_choice::{choose, choose_safe};
 use crate::config::{ConfigError, ControllerConfig};
 use crate::interfaces::local_view::VIEW_LEN;
 use crate::interfaces::{
@@ -147,12 +147,12 @@ impl<'a, E: QEngine, const N: usize> Controller<'a, E, N> {
             return stop(ControllerStatus::NoSafeAction);
         }
         self.q = q;
-        let allowed = if self.config.safety_mask {
-            safe_actions(self.planner.grid(), pos, self.config.decision_m)
+        let choice = if self.config.safety_mask {
+            choose_safe(&q, self.planner.grid(), pos, self.config.decision_m)
         } else {
-            [true; ACTIONS]
+            choose(&q, &[true; ACTIONS])
         };
-        match choose(&q, &allowed) {
+        match choice {
             Some(c) => Command {
                 tick: obs.tick,
                 mission: obs.mission,

@@ -95,7 +95,12 @@ fn assert_sources_stay_core(dir: &str) {
             if l.starts_with("extern crate std") {
                 // Tests link std; so may the `std` feature, which the core never turns on.
                 let gate = if i > 0 { lines[i - 1].trim() } else { "" };
-                let gated = gate == "#[cfg(test)]" || gate == "#[cfg(feature = \"std\")]";
+                let gated = [
+                    "#[cfg(test)]",
+                    "#[cfg(feature = \"std\")]",
+                    "#[cfg(any(test, feature = \"std\"))]",
+                ]
+                .contains(&gate);
                 assert!(
                     gated,
                     "{}:{}: links std outside tests and the std feature",
