@@ -5,6 +5,7 @@
 //! target radius. A vessel that has drifted far from the leg it is on (avoiding a contact,
 //! pushed by current) gets a fresh route from where it is rather than being sent back.
 
+use crate::interfaces::rdp::segment_distance;
 use crate::interfaces::{RouteBuffers, RouteError, RoutePlanner, RouteSummary};
 
 /// Route points a plan holds: a table of `n` nodes needs at most `n + 2`; Halifax has 1,379.
@@ -128,7 +129,7 @@ impl<const N: usize> RollingPlan<N> {
             self.next.checked_sub(1).and_then(|i| w.get(i)),
             w.get(self.next),
         ) {
-            (Some(&a), Some(&b)) => distance_to_segment(position, a, b),
+            (Some(&a), Some(&b)) => segment_distance(position, a, b),
             (None, Some(&b)) => distance(position, b),
             _ => f32::INFINITY,
         }
@@ -137,16 +138,4 @@ impl<const N: usize> RollingPlan<N> {
 
 fn distance(a: [f32; 2], b: [f32; 2]) -> f32 {
     libm::hypotf(a[0] - b[0], a[1] - b[1])
-}
-
-/// Distance from `p` to the segment `a`–`b`.
-pub fn distance_to_segment(p: [f32; 2], a: [f32; 2], b: [f32; 2]) -> f32 {
-    let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
-    let len2 = dx * dx + dy * dy;
-    let t = if len2 > 0.0 {
-        (((p[0] - a[0]) * dx + (p[1] - a[1]) * dy) / len2).clamp(0.0, 1.0)
-    } else {
-        0.0
-    };
-    distance(p, [a[0] + t * dx, a[1] + t * dy])
 }

@@ -41,6 +41,7 @@ pub mod checksum;
 pub mod frame;
 pub mod grid_walk;
 pub mod land_grid;
+mod le_bytes;
 pub mod local_view;
 pub mod map_file;
 pub mod messages;

@@ -36,6 +36,7 @@
 
 use crate::LonLat;
 use crate::checksum::crc32;
+use crate::le_bytes::{f32_at, f64_at, u16_at, u32_at};
 
 /// The first eight bytes of every `map.bin`.
 pub const MAGIC: [u8; 8] = *b"VNPLVMAP";
@@ -343,24 +344,6 @@ pub(crate) fn stored_checksum(bytes: &[u8]) -> u32 {
     bytes
         .first_chunk::<HEADER_LEN>()
         .map_or(0, |h| u32_at(h, CRC_AT))
-}
-
-fn u16_at(h: &[u8; HEADER_LEN], at: usize) -> u16 {
-    u16::from_le_bytes([h[at], h[at + 1]])
-}
-
-fn u32_at(h: &[u8; HEADER_LEN], at: usize) -> u32 {
-    u32::from_le_bytes([h[at], h[at + 1], h[at + 2], h[at + 3]])
-}
-
-fn f32_at(h: &[u8; HEADER_LEN], at: usize) -> f32 {
-    f32::from_bits(u32_at(h, at))
-}
-
-fn f64_at(h: &[u8; HEADER_LEN], at: usize) -> f64 {
-    let lo = u64::from(u32_at(h, at));
-    let hi = u64::from(u32_at(h, at + 4));
-    f64::from_bits(lo | (hi << 32))
 }
 
 #[cfg(test)]

@@ -44,6 +44,7 @@
 
 use crate::Action;
 use crate::checksum::crc32;
+use crate::le_bytes::{f32_at, f64_at, u16_at, u32_at};
 
 /// The first eight bytes of every `waypoints.bin`.
 pub const MAGIC: [u8; 8] = *b"VNPLVWPT";
@@ -350,7 +351,7 @@ impl<'a> WaypointTable<'a> {
             lattice_step: [f32_at(h, 36), f32_at(h, 40)],
             epsilon_m: f32_at(h, 44),
             length_unit_m: f32_at(h, 48),
-            grid_deg: f64::from_bits(u64::from(u32_at(h, 52)) | (u64::from(u32_at(h, 56)) << 32)),
+            grid_deg: f64_at(h, 52),
             has_lengths: flags & FLAG_LENGTHS != 0,
         };
         header.validate().map_err(WaypointDecodeError::BadHeader)?;
@@ -516,18 +517,6 @@ impl<'a> WaypointTable<'a> {
         let clamp = |v: f32, n: u16| v.clamp(0.0, f32::from(n) - 1.0) as i32;
         Some((clamp(c, h.lattice[0]), clamp(r, h.lattice[1])))
     }
-}
-
-fn u16_at(h: &[u8; HEADER_LEN], at: usize) -> u16 {
-    u16::from_le_bytes([h[at], h[at + 1]])
-}
-
-fn u32_at(h: &[u8; HEADER_LEN], at: usize) -> u32 {
-    u32::from_le_bytes([h[at], h[at + 1], h[at + 2], h[at + 3]])
-}
-
-fn f32_at(h: &[u8; HEADER_LEN], at: usize) -> f32 {
-    f32::from_bits(u32_at(h, at))
 }
 
 #[cfg(test)]

@@ -49,6 +49,7 @@
 //! ```
 
 use crate::checksum::crc32;
+use crate::le_bytes::u32_at;
 
 /// The first eight bytes of every weights blob.
 pub const MAGIC: [u8; 8] = *b"VNPLVWTS";
@@ -550,10 +551,6 @@ fn parse_record(r: &[u8]) -> Option<(&[u8], [u32; MAX_RANK], usize)> {
         }
     }
     Some((name, dims, rank))
-}
-
-fn u32_at(h: &[u8; HEADER_LEN], at: usize) -> u32 {
-    u32::from_le_bytes([h[at], h[at + 1], h[at + 2], h[at + 3]])
 }
 
 #[cfg(test)]
