@@ -41,7 +41,7 @@ enum Mission {
 ///
 /// Every stop is [`Command::all_stop`] with its status. The step allocates nothing, reads no
 /// clock and draws no random number: its output is a function of the observations so far.
-#[derive(Debug)]
+#[derive(Debug, Clone)]
 pub struct Controller<'a, E: QEngine, const N: usize = ROUTE_CAPACITY> {
     planner: RoutePlanner<'a>,
     engine: E,

@@ -11,6 +11,7 @@ use vnplv_simulator::mission::Mission;
 use vnplv_simulator::policy::Policy;
 
 /// A controller with the fixed-size engine, behind the simulator's policy trait.
+#[derive(Debug, Clone)]
 pub struct ControllerPolicy<'a> {
     controller: Controller<'a, Box<StaticQNet>>,
 }

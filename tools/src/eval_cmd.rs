@@ -170,18 +170,15 @@ pub fn evaluate(
             &done,
         )?,
         PolicyChoice::File(path) => {
-            let bad = |e| PolicyFileError::new(path, e);
             let policy = load_policy_file(path)?;
-            // Fail before the pool starts, with the file's name, rather than in a worker.
-            ControllerPolicy::new(scene.planner, policy.static_engine().map_err(bad)?)
+            let engine = policy
+                .static_engine()
+                .map_err(|e| PolicyFileError::new(path, e))?;
+            // One controller checked here, cloned for each worker: a bad file fails before the
+            // pool starts, with its name.
+            let prototype = ControllerPolicy::new(scene.planner, engine)
                 .map_err(|e| EvalCmdError::Controller(e.to_string()))?;
-            let make = || {
-                let engine = policy
-                    .static_engine()
-                    .unwrap_or_else(|e| unreachable!("loaded once already: {e}"));
-                ControllerPolicy::new(scene.planner, engine)
-                    .unwrap_or_else(|e| unreachable!("configured once already: {e}"))
-            };
+            let make = || prototype.clone();
             run_missions(&scene, cfg, &source, &missions, make, opts, &done)?
         }
     };
