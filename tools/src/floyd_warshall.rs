@@ -78,19 +78,28 @@ fn blocked_simd(tiles: &mut [Tile], nb: usize, row: &mut [Tile], col: &mut [Tile
 }
 
 /// `c = min(c, a ⊗ b)` over the min-plus semiring; `a` and `b` do not change meanwhile, so any
-/// loop order is exact, and i-k-j keeps a row of `c` in registers.
+/// loop order is exact. Four rows of `c` are updated together in a local block, so each row of
+/// `b` is loaded once for four rows and the block stays in vector registers across `k`.
 #[inline(always)]
 fn min_plus(c: &mut Tile, a: &Tile, b: &Tile) {
-    for (ci, ai) in c.iter_mut().zip(a) {
-        for (k, &aik) in ai.iter().enumerate() {
-            let bk = &b[k];
-            for j in 0..TILE {
-                let v = aik + bk[j];
-                if v < ci[j] {
-                    ci[j] = v;
+    const ROWS: usize = 4;
+    const _: () = assert!(TILE % ROWS == 0, "the row groups must cover the tile");
+    let (cg, _) = c.as_chunks_mut::<ROWS>();
+    let (ag, _) = a.as_chunks::<ROWS>();
+    for (cg, ag) in cg.iter_mut().zip(ag) {
+        let mut acc = *cg;
+        for (k, bk) in b.iter().enumerate() {
+            for (acc_r, a_r) in acc.iter_mut().zip(ag) {
+                let aik = a_r[k];
+                for j in 0..TILE {
+                    let v = aik + bk[j];
+                    if v < acc_r[j] {
+                        acc_r[j] = v;
+                    }
                 }
             }
         }
+        *cg = acc;
     }
 }
 
