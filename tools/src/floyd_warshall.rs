@@ -83,7 +83,10 @@ fn blocked_simd(tiles: &mut [Tile], nb: usize, row: &mut [Tile], col: &mut [Tile
 #[inline(always)]
 fn min_plus(c: &mut Tile, a: &Tile, b: &Tile) {
     const ROWS: usize = 4;
-    const _: () = assert!(TILE.is_multiple_of(ROWS), "the row groups must cover the tile");
+    const _: () = assert!(
+        TILE.is_multiple_of(ROWS),
+        "the row groups must cover the tile"
+    );
     let (cg, _) = c.as_chunks_mut::<ROWS>();
     let (ag, _) = a.as_chunks::<ROWS>();
     for (cg, ag) in cg.iter_mut().zip(ag) {
