@@ -132,23 +132,9 @@ impl ConvQNet {
             }
         }
         fill(&mut self.b1, b1);
-        let mut w2 = w2;
-        for co in 0..C2 {
-            for ci in 0..CONV2.in_c {
-                for kk in 0..CONV2.k * CONV2.k {
-                    self.w2[kk * CONV2.in_c + ci][co] = w2.next().unwrap_or(0.0);
-                }
-            }
-        }
+        fill_taps(&mut self.w2, CONV2.in_c, w2);
         fill(&mut self.b2, b2);
-        let mut w3 = w3;
-        for co in 0..C3 {
-            for ci in 0..CONV3.in_c {
-                for kk in 0..CONV3.k * CONV3.k {
-                    self.w3[kk * CONV3.in_c + ci][co] = w3.next().unwrap_or(0.0);
-                }
-            }
-        }
+        fill_taps(&mut self.w3, CONV3.in_c, w3);
         fill(&mut self.b3, b3);
         let mut f1 = f1;
         for o in 0..HIDDEN {
@@ -388,6 +374,23 @@ impl ConvQNet {
 impl Default for ConvQNet {
     fn default() -> Self {
         Self::zeroed()
+    }
+}
+
+/// Convolution weights from ONNX order `[co][ci][ky·kx]` into the kernel's rows `[ky·kx][ci]`
+/// of `[co]`.
+fn fill_taps<const CO: usize, const T: usize>(
+    dst: &mut [[f32; CO]; T],
+    in_c: usize,
+    src: impl Iterator<Item = f32>,
+) {
+    let taps = T / in_c.max(1);
+    // Taps the source does not reach stay zero, as with `fill`.
+    *dst = [[0.0; CO]; T];
+    for (i, v) in src.take(CO * T).enumerate() {
+        let (co, rest) = (i / T, i % T);
+        let (ci, kk) = (rest / taps, rest % taps);
+        dst[kk * in_c + ci][co] = v;
     }
 }
 

@@ -2,7 +2,7 @@
 
 mod common;
 
-use common::{fails_with, ok_json, scratch, vnplv};
+use common::{fails_with, ok_json, outcome_total, scratch, vnplv};
 use vnplv_controller::Family;
 use vnplv_controller::onnx_writer::{random_tensors, write_onnx};
 
@@ -30,12 +30,7 @@ fn eval_sails_an_onnx_policy_with_the_controller() {
     let r = ok_json(&vnplv(&args));
     let bins = r["ratd_by_bin"].as_array().unwrap();
     assert_eq!(bins.len(), 6);
-    let o = &r["outcomes"];
-    let total: u64 = ["arrive", "land", "obstacle", "vanish", "step_limit"]
-        .iter()
-        .map(|k| o[k].as_u64().unwrap())
-        .sum();
-    assert_eq!(total, 12);
+    assert_eq!(outcome_total(&r), 12);
     // Deterministic: the same seed sails the same voyages.
     assert_eq!(ok_json(&vnplv(&args)), r);
     std::fs::remove_dir_all(dir).unwrap();

@@ -2,12 +2,12 @@
 
 mod common;
 
-use common::{fails_with as fails, ok_json, vnplv};
+use common::{fails_with as fails, ok_json, outcome_total, vnplv};
 
 #[test]
 fn eval_prints_ratd_by_bin_and_outcomes_and_draws() {
     let png = std::env::temp_dir().join(format!("vnplv-eval-{}.png", std::process::id()));
-    let o = vnplv(&[
+    let base = [
         "eval",
         "--map",
         "data/halifax",
@@ -20,10 +20,10 @@ fn eval_prints_ratd_by_bin_and_outcomes_and_draws() {
         "--obstacles",
         "moving",
         "--json",
-        "--png",
-        png.to_str().unwrap(),
-    ]);
-    let r = ok_json(&o);
+    ];
+    let r = ok_json(&vnplv(
+        &[&base[..], &["--png", png.to_str().unwrap()]].concat(),
+    ));
     assert_eq!(r["seed"], 4);
     let bins = r["ratd_by_bin"].as_array().unwrap();
     assert_eq!(bins.len(), 6);
@@ -34,31 +34,11 @@ fn eval_prints_ratd_by_bin_and_outcomes_and_draws() {
         assert!((0.0..=100.0).contains(&ratd));
         assert_eq!(ratd, 100.0 * b["arrived"].as_f64().unwrap() / 3.0);
     }
-    let out = &r["outcomes"];
-    let total: u64 = ["arrive", "land", "obstacle", "vanish", "step_limit"]
-        .iter()
-        .map(|k| out[k].as_u64().unwrap())
-        .sum();
-    assert_eq!(total, 18);
+    assert_eq!(outcome_total(&r), 18);
     assert!(std::fs::metadata(&png).unwrap().len() > 10_000);
     let _ = std::fs::remove_file(png);
-    // The same seed gives the same report.
-    let again = ok_json(&vnplv(&[
-        "eval",
-        "--map",
-        "data/halifax",
-        "--policy",
-        "greedy",
-        "--missions-per-bin",
-        "3",
-        "--seed",
-        "4",
-        "--obstacles",
-        "moving",
-        "--json",
-        "--threads",
-        "1",
-    ]));
+    // The same seed gives the same report, on one worker or all.
+    let again = ok_json(&vnplv(&[&base[..], &["--threads", "1"]].concat()));
     assert_eq!(again, r);
 }
 

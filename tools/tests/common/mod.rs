@@ -66,3 +66,12 @@ pub fn fails_with(args: &[&str], needle: &str) {
         "{args:?}: {line:?} does not mention {needle:?}"
     );
 }
+
+/// Missions counted in an eval report's outcomes, whatever their end.
+pub fn outcome_total(report: &serde_json::Value) -> u64 {
+    let o = &report["outcomes"];
+    ["arrive", "land", "obstacle", "vanish", "step_limit"]
+        .iter()
+        .map(|k| o[k].as_u64().unwrap())
+        .sum()
+}
