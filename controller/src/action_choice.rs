@@ -9,8 +9,9 @@
 //! any room the bare segment. Ties go to the lowest action index so the choice is a function of
 //! the values alone.
 
-use crate::interfaces::{Action, LandGrid};
+use crate::interfaces::{Action, LandGrid, Observation};
 use crate::network::ACTIONS;
+use crate::traffic_shield::TrafficShield;
 
 /// The action chosen and its Q-value.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -64,14 +65,19 @@ pub fn safe_actions(grid: &LandGrid<'_>, position: [f32; 2], decision_m: f32) ->
 
 /// The masked argmax, computed lazily: at each margin, most room first, the actions are tried
 /// in order of value (lowest index on ties; NaN values never) and the first safe one wins, so
-/// the mask is usually checked for one move instead of eight. It equals `choose` over the
-/// actions safe at the largest margin where an action with a value is safe (a test compares
-/// them).
+/// the mask is usually checked for one move instead of eight. Without `traffic` it equals
+/// `choose` over the actions safe at the largest margin where an action with a value is safe
+/// (a test compares them).
+///
+/// With `traffic` (the [shield](crate::traffic_shield) and the observed contacts) a move must
+/// also keep clear of the other vessels; where no land-safe move does, the land-safe move with
+/// the most clearance is taken (most room from land first, then value order on ties).
 pub fn choose_safe(
     q: &[f32; ACTIONS],
     grid: &LandGrid<'_>,
     position: [f32; 2],
     decision_m: f32,
+    traffic: Option<(&TrafficShield, &Observation)>,
 ) -> Option<Choice> {
     // Highest value first, lowest index on ties, NaN never: the order `choose` ranks by.
     let mut order: [usize; ACTIONS] = core::array::from_fn(|i| i);
@@ -79,16 +85,55 @@ pub fn choose_safe(
         Some(o) => o.then(i.cmp(&j)),
         None => q[i].is_nan().cmp(&q[j].is_nan()).then(i.cmp(&j)),
     });
+    let ranked = || order.iter().copied().filter(|&i| !q[i].is_nan());
     let cell = grid.cell_m();
+    let land_safe =
+        |i: usize, m: f32| move_is_safe(grid, position, Action::ALL[i], decision_m, m * cell);
+    let pick = |i: usize| Choice {
+        action: Action::ALL[i],
+        q: q[i],
+    };
     for m in MARGINS_CELLS {
-        for &i in order.iter().filter(|&&i| !q[i].is_nan()) {
-            let a = Action::ALL[i];
-            if move_is_safe(grid, position, a, decision_m, m * cell) {
-                return Some(Choice { action: a, q: q[i] });
+        for i in ranked() {
+            let clear = traffic.is_none_or(|(s, c)| s.is_clear(c, Action::ALL[i]));
+            if clear && land_safe(i, m) {
+                return Some(pick(i));
             }
         }
     }
-    None
+    let (shield, obs) = traffic?;
+    MARGINS_CELLS.iter().find_map(|&m| {
+        ranked()
+            .filter(|&i| land_safe(i, m))
+            .map(|i| (shield.clearance(obs, Action::ALL[i]), i))
+            .fold(None, |best: Option<(f32, usize)>, x| match best {
+                Some(b) if b.0 >= x.0 => Some(b),
+                _ => Some(x),
+            })
+            .map(|(_, i)| pick(i))
+    })
+}
+
+/// The moves [`choose_safe`] chooses among: those land-safe at the largest margin where some
+/// land-safe move is also clear of traffic, else (no move is clear) every move land-safe at the
+/// largest margin where any is. For the learner, whose targets and exploration must respect
+/// the rule the vessel sails by.
+pub fn allowed_actions(
+    grid: &LandGrid<'_>,
+    position: [f32; 2],
+    decision_m: f32,
+    traffic: Option<(&TrafficShield, &Observation)>,
+) -> [bool; ACTIONS] {
+    let cell = grid.cell_m();
+    let clear = Action::ALL.map(|a| traffic.is_none_or(|(s, o)| s.is_clear(o, a)));
+    for m in MARGINS_CELLS {
+        let allowed = Action::ALL
+            .map(|a| clear[a.index()] && move_is_safe(grid, position, a, decision_m, m * cell));
+        if allowed.iter().any(|&ok| ok) {
+            return allowed;
+        }
+    }
+    safe_actions(grid, position, decision_m)
 }
 
 /// The allowed action of highest Q-value, lowest index on ties; NaN values are never chosen.
@@ -162,7 +207,7 @@ mod tests {
                 choose(&q, &allowed)
             });
             assert_eq!(
-                choose_safe(&q, &grid, p, 94.0),
+                choose_safe(&q, &grid, p, 94.0, None),
                 eager,
                 "at {p:?} with {q:?}"
             );
@@ -170,5 +215,69 @@ mod tests {
                 assert_eq!(eager, choose(&q, &safe_actions(&grid, p, 94.0)));
             }
         }
+    }
+
+    #[test]
+    fn the_shield_turns_away_from_a_crossing_vessel_and_never_stops() {
+        use crate::interfaces::Contact;
+        let f = map();
+        let grid = LandGrid::from_bytes(&f).unwrap();
+        let shield = TrafficShield {
+            own_radius_m: 10.0,
+            speed_mps: 5.0,
+            horizon_s: 40.0,
+            margin_m: 20.0,
+            turn_rate: 0.35,
+        };
+        // Open water in the south-west quarter; the network wants north.
+        let p = [100.0, 100.0];
+        let mut q = [0.0; ACTIONS];
+        q[Action::N.index()] = 1.0;
+        let at = |contacts: &[Contact]| {
+            let mut obs = Observation {
+                position: p,
+                ..Observation::default()
+            };
+            obs.contacts[..contacts.len()].copy_from_slice(contacts);
+            obs.contact_count = contacts.len() as u32;
+            obs
+        };
+        let ahead = at(&[Contact {
+            position: [100.0, 220.0],
+            velocity: [0.0, -2.0],
+            radius: 20.0,
+            id: 1,
+        }]);
+        let allowed = allowed_actions(&grid, p, 94.0, Some((&shield, &ahead)));
+        assert!(!allowed[Action::N.index()] && allowed.iter().any(|&ok| ok));
+        assert_eq!(
+            choose_safe(&q, &grid, p, 94.0, Some((&shield, &ahead))),
+            choose(&q, &allowed)
+        );
+        let free = choose_safe(&q, &grid, p, 94.0, Some((&shield, &at(&[]))));
+        assert_eq!(free.unwrap().action, Action::N);
+        let turned = choose_safe(&q, &grid, p, 94.0, Some((&shield, &ahead))).unwrap();
+        assert_ne!(turned.action, Action::N);
+        assert!(shield.is_clear(&ahead, turned.action));
+        // Boxed in by vessels all round: still a move, the one with the most clearance.
+        let ring: std::vec::Vec<Contact> = Action::ALL
+            .iter()
+            .map(|a| {
+                let (ux, uy) = a.unit();
+                Contact {
+                    position: [p[0] + ux * 40.0, p[1] + uy * 40.0],
+                    velocity: [0.0, 0.0],
+                    radius: 20.0,
+                    id: a.index() as u32,
+                }
+            })
+            .collect();
+        let ring = at(&ring);
+        let boxed = choose_safe(&q, &grid, p, 94.0, Some((&shield, &ring))).unwrap();
+        let best = Action::ALL
+            .iter()
+            .map(|&a| shield.clearance(&ring, a))
+            .fold(f32::NEG_INFINITY, f32::max);
+        assert_eq!(shield.clearance(&ring, boxed.action), best);
     }
 }

@@ -1,11 +1,24 @@
 //! The controller's settings, with defaults in the paper's units converted once to metres.
 
 use crate::interfaces::{LandGrid, LocalFrame};
+use crate::traffic_shield::TrafficShield;
 
 /// The paper's move and target radius, degrees.
 pub const PAPER_STEP_DEG: f64 = 0.001;
 /// Default distance from the route's leg past which the route is planned again, metres.
 pub const DEFAULT_REPLAN_M: f32 = 300.0;
+/// Seconds between decisions the defaults assume (the simulator's: 0.001° at 5 m/s).
+pub const DECISION_S: f32 = 20.0;
+/// Default own hull radius for the traffic shield, metres.
+pub const DEFAULT_HULL_M: f32 = 10.0;
+/// Default shield horizon, in decisions: a move is usually held for the next ones too
+/// (measured like the margin: 1 decision left 28 collisions in 180 missions, 3 left 22).
+pub const SHIELD_HORIZON_DECISIONS: f32 = 3.0;
+/// Default clearance the shield asks for between hulls, metres: measured on `vnplv eval
+/// --policy greedy --obstacles moving --missions-per-bin 30`, 20 m left 37 collisions, 40 m 22.
+pub const SHIELD_MARGIN_M: f32 = 40.0;
+/// Default turn rate the shield assumes, radians per second (the simulator's autopilot: 20°/s).
+pub const SHIELD_TURN_RATE: f32 = 0.349;
 
 /// How the controller steers.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -18,6 +31,9 @@ pub struct ControllerConfig {
     pub decision_m: f32,
     /// Whether moves whose next segment touches land are masked out (off reproduces the paper).
     pub safety_mask: bool,
+    /// Whether, and how, moves toward other vessels are masked out (`None` reproduces the
+    /// paper, whose network alone avoids them). Only with `safety_mask` on.
+    pub traffic_shield: Option<TrafficShield>,
 }
 
 /// A setting that cannot be used.
@@ -29,6 +45,8 @@ pub enum ConfigError {
     ReplanDistance,
     /// The decision length is not finite and positive.
     DecisionLength,
+    /// A traffic-shield setting is not finite and positive (the margin may be zero).
+    TrafficShield,
 }
 
 impl core::fmt::Display for ConfigError {
@@ -37,6 +55,9 @@ impl core::fmt::Display for ConfigError {
             Self::TargetRadius => "target radius must be finite and positive",
             Self::ReplanDistance => "replanning distance must be finite and positive",
             Self::DecisionLength => "decision length must be finite and positive",
+            Self::TrafficShield => {
+                "traffic shield radius, speed, horizon and turn rate must be finite and positive, its margin finite and not negative"
+            }
         })
     }
 }
@@ -55,6 +76,13 @@ impl ControllerConfig {
             replan_distance_m: DEFAULT_REPLAN_M,
             decision_m: step,
             safety_mask: true,
+            traffic_shield: Some(TrafficShield {
+                own_radius_m: DEFAULT_HULL_M,
+                speed_mps: step / DECISION_S,
+                horizon_s: SHIELD_HORIZON_DECISIONS * DECISION_S,
+                margin_m: SHIELD_MARGIN_M,
+                turn_rate: SHIELD_TURN_RATE,
+            }),
         }
     }
 
@@ -69,6 +97,17 @@ impl ControllerConfig {
         }
         if !ok(self.decision_m) {
             return Err(ConfigError::DecisionLength);
+        }
+        if let Some(s) = self.traffic_shield {
+            let shield_ok = ok(s.own_radius_m)
+                && ok(s.speed_mps)
+                && ok(s.turn_rate)
+                && ok(s.horizon_s)
+                && s.margin_m.is_finite()
+                && s.margin_m >= 0.0;
+            if !shield_ok {
+                return Err(ConfigError::TrafficShield);
+            }
         }
         Ok(())
     }

@@ -148,7 +148,14 @@ impl<'a, E: QEngine, const N: usize> Controller<'a, E, N> {
         }
         self.q = q;
         let choice = if self.config.safety_mask {
-            choose_safe(&q, self.planner.grid(), pos, self.config.decision_m)
+            let traffic = self.config.traffic_shield.as_ref().map(|s| (s, obs));
+            choose_safe(
+                &q,
+                self.planner.grid(),
+                pos,
+                self.config.decision_m,
+                traffic,
+            )
         } else {
             choose(&q, &[true; ACTIONS])
         };

@@ -27,7 +27,9 @@
 //! | [`conv_net`], [`mlp_net`], [`static_net`] | the fixed-size kernels, loaded from a weights blob |
 //! | [`isa`] | which vector instructions the kernel uses |
 //! | [`action_choice`] | safety mask and argmax |
+//! | [`traffic_shield`] | which moves keep clear of other vessels |
 //! | `onnx_writer`, `onnx_reader`, `tract_engine`, `policy`, `bench`, `alloc_count`, `synthetic_walk` | `std` only |
+//! | `ipc` | feature `ipc`: the iceoryx2 transport and the controller process's loop |
 //!
 //! ```
 //! use vnplv_controller::action_choice::choose;
@@ -60,12 +62,15 @@ pub mod q_engine;
 pub mod rolling_plan;
 pub mod shadow_goal;
 pub mod static_net;
+pub mod traffic_shield;
 pub mod vvn_input;
 
 #[cfg(feature = "std")]
 pub mod alloc_count;
 #[cfg(feature = "std")]
 pub mod bench;
+#[cfg(feature = "ipc")]
+pub mod ipc;
 #[cfg(feature = "std")]
 pub mod onnx_reader;
 #[cfg(feature = "std")]

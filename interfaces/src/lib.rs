@@ -20,6 +20,12 @@
 //! | [`rdp`] | Ramer–Douglas–Peucker that never cuts across land |
 //! | [`route`] | the route query shared by the tools and the controller |
 //! | [`messages`] | the fixed-size `Observation` and `Command` exchanged with the controller |
+//! | [`mission_message`] | the mission order sent to the controller, at start and on resume |
+//! | [`heartbeat`] | what each process of the closed loop says about itself at an interval |
+//!
+//! The `ipc` feature derives iceoryx2's `ZeroCopySend` on those messages (and only there is
+//! `unsafe_code` allowed: the derive writes an `unsafe impl`, sound for `#[repr(C)]` plain data
+//! of a fixed size without pointers; each type says why).
 //!
 //! ```
 //! use vnplv_interfaces::{Action, LocalFrame, LonLat};
@@ -30,7 +36,7 @@
 //! assert_eq!(Action::NE.unit(), (core::f32::consts::FRAC_1_SQRT_2, core::f32::consts::FRAC_1_SQRT_2));
 //! ```
 #![no_std]
-#![forbid(unsafe_code)]
+#![deny(unsafe_code)]
 #![warn(missing_docs)]
 
 #[cfg(test)]
@@ -40,11 +46,13 @@ pub mod action;
 pub mod checksum;
 pub mod frame;
 pub mod grid_walk;
+pub mod heartbeat;
 pub mod land_grid;
 mod le_bytes;
 pub mod local_view;
 pub mod map_file;
 pub mod messages;
+pub mod mission_message;
 pub mod outcome;
 pub mod rdp;
 pub mod route;
@@ -56,12 +64,14 @@ mod fixtures;
 
 pub use action::{Action, InvalidAction};
 pub use frame::{FrameError, Local, LocalFrame, LonLat};
+pub use heartbeat::{Heartbeat, HeartbeatError, NodeHealth, NodeRole};
 pub use land_grid::{Cell, LandGrid};
 pub use map_file::{MapDecodeError, MapEncodeError, MapHeader, MapHeaderError};
 pub use messages::{
     ALL_STOP, Command, CommandError, Contact, ControllerStatus, MAX_CONTACTS, Observation,
     ObservationError, Order,
 };
+pub use mission_message::{MissionKind, MissionMessage, MissionMessageError};
 pub use outcome::{EpisodeEnd, InvalidOutcome, Outcome};
 pub use route::{RouteBuffers, RouteError, RoutePlanner, RouteSetupError, RouteSummary};
 pub use waypoint_file::{

@@ -36,6 +36,18 @@
 //! | 16 | `goal` | `[f32; 2]` | the intermediary goal steered for, metres (diagnostic) |
 //! | 24 | `q` | `f32` | the chosen action's Q-value, NaN for none (diagnostic) |
 //! | 28 | `reserved2` | `u32` | 0 |
+//!
+//! # Sharing across processes
+//!
+//! With the `ipc` feature both messages (and [`Contact`]) implement iceoryx2's `ZeroCopySend`,
+//! under a versioned type name (`vnplv.Observation.v1`, `vnplv.Command.v1`) that iceoryx2
+//! compares when a process opens a service: a peer built with another layout is refused at
+//! connection, not misread.
+
+#[cfg(feature = "ipc")]
+use iceoryx2_bb_derive_macros::ZeroCopySend;
+#[cfg(feature = "ipc")]
+use iceoryx2_bb_elementary_traits::zero_copy_send::ZeroCopySend;
 
 use crate::{Action, InvalidAction};
 
@@ -44,8 +56,14 @@ pub const MAX_CONTACTS: usize = 16;
 /// The `action` byte of an all-stop command.
 pub const ALL_STOP: u8 = 0xFF;
 
+// SAFETY (`ZeroCopySend`, derived with the `ipc` feature): `#[repr(C)]` plain data of a fixed
+// size, with no pointer, reference or handle, and valid for every bit pattern a peer can write
+// (floats and integers; enum-like bytes are checked by `validate` on receipt), so another
+// process reading it in shared memory sees the same value.
 /// Another vessel seen by the sensor.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[cfg_attr(feature = "ipc", derive(ZeroCopySend), type_name("vnplv.Contact.v1"))]
+#[cfg_attr(feature = "ipc", allow(unsafe_code))]
 #[repr(C)]
 pub struct Contact {
     /// Metres in the local frame.
@@ -59,7 +77,14 @@ pub struct Contact {
 }
 
 /// What the controller is told each tick.
+// SAFETY: as for `Contact`.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[cfg_attr(
+    feature = "ipc",
+    derive(ZeroCopySend),
+    type_name("vnplv.Observation.v1")
+)]
+#[cfg_attr(feature = "ipc", allow(unsafe_code))]
 #[repr(C)]
 pub struct Observation {
     /// Decision number, strictly increasing within a run.
@@ -218,7 +243,10 @@ impl TryFrom<u8> for ControllerStatus {
 }
 
 /// The controller's answer to one observation.
+// SAFETY: as for `Contact`; `action` and `status` are raw bytes, checked by `validate`.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[cfg_attr(feature = "ipc", derive(ZeroCopySend), type_name("vnplv.Command.v1"))]
+#[cfg_attr(feature = "ipc", allow(unsafe_code))]
 #[repr(C)]
 pub struct Command {
     /// The tick of the observation answered.

@@ -147,4 +147,17 @@ impl SimConfig {
     pub fn dt(&self) -> f32 {
         self.decision_s / self.substeps.max(1) as f32
     }
+
+    /// The controller's traffic shield sized for this vessel: its hull, cruise speed and turn
+    /// rate, the controller's default horizon and margin.
+    pub fn traffic_shield(&self) -> vnplv_controller::traffic_shield::TrafficShield {
+        use vnplv_controller::config::{SHIELD_HORIZON_DECISIONS, SHIELD_MARGIN_M};
+        vnplv_controller::traffic_shield::TrafficShield {
+            own_radius_m: self.vessel_radius_m,
+            speed_mps: self.cruise_mps,
+            horizon_s: SHIELD_HORIZON_DECISIONS * self.decision_s,
+            margin_m: SHIELD_MARGIN_M,
+            turn_rate: self.max_turn_rate,
+        }
+    }
 }

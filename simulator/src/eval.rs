@@ -135,7 +135,7 @@ pub fn run_one(
 }
 
 /// One bin's row of the RATD table.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, serde::Deserialize)]
 pub struct BinReport {
     /// The bin, degrees.
     pub bin_deg: f64,
@@ -150,7 +150,7 @@ pub struct BinReport {
 }
 
 /// How all missions ended.
-#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, serde::Deserialize)]
 pub struct Outcomes {
     /// Arrived.
     pub arrive: usize,
@@ -165,7 +165,7 @@ pub struct Outcomes {
 }
 
 /// `vnplv eval --json`.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize)]
 pub struct Report {
     /// The evaluation seed.
     pub seed: u64,

@@ -21,6 +21,7 @@
 //! | [`policy`] | the policy trait, greedy and random |
 //! | [`eval`] | RATD evaluation over many missions in parallel |
 //! | [`bench`](mod@bench) | decisions per second, for `vnplv bench sim` |
+//! | `ipc` | feature `ipc`: the simulator as an iceoryx2 process, the closed loop's other half |
 //!
 //! Everything is deterministic for a seed: each mission's environment is seeded from the
 //! evaluation seed and the mission's number, so results do not depend on the thread count.
@@ -33,6 +34,8 @@ pub mod bench;
 pub mod config;
 pub mod env;
 pub mod eval;
+#[cfg(feature = "ipc")]
+pub mod ipc;
 pub mod mission;
 pub mod policy;
 pub mod reward;

@@ -23,7 +23,7 @@ pub const BIN_TOLERANCE: f64 = 0.25;
 pub const TRIES_PER_MISSION: usize = 4_000;
 
 /// One mission.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize)]
 pub struct Mission {
     /// Mission number, from 1.
     pub id: u32,
@@ -128,4 +128,22 @@ pub fn sample_missions(
         });
     }
     (missions, fills)
+}
+
+/// Decisions allowed to a mission sailed as one episode straight for its destination
+/// ([`direct`]): the paper's plan limit is 100 episodes of 100 steps; a thousand covers three
+/// times the longest bin's 320 moves.
+pub const DIRECT_STEP_LIMIT: u32 = 1_000;
+
+/// The same missions with the destination as their only goal: how the planner-less VVN sails
+/// them (one episode from origin to destination, as in the paper), so that it is judged on
+/// arriving, not on visiting a route it never sees.
+pub fn direct(missions: &[Mission]) -> Vec<Mission> {
+    missions
+        .iter()
+        .map(|m| Mission {
+            goals: Some(vec![m.destination]),
+            ..m.clone()
+        })
+        .collect()
 }

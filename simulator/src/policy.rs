@@ -5,7 +5,8 @@ use rand::{RngExt, SeedableRng};
 use rand_pcg::Pcg64Mcg;
 use vnplv_interfaces::{Action, Observation, RouteBuffers};
 
-use vnplv_controller::action_choice::safe_actions;
+use vnplv_controller::action_choice::choose_safe;
+use vnplv_controller::traffic_shield::TrafficShield;
 
 use crate::env::ROUTE_CAPACITY;
 use crate::mission::Mission;
@@ -21,8 +22,9 @@ pub trait Policy {
 }
 
 /// Follows the planner's route, waypoint by waypoint, with the compass move that ends nearest
-/// the next waypoint among those the controller's safety mask allows. It does not see other
-/// vessels: it is the classical reference the learnt policies must beat.
+/// the next waypoint among those the controller's safety mask allows — and, with a
+/// [`TrafficShield`], among those that keep clear of other vessels. It is the classical
+/// reference the learnt policies must beat.
 pub struct Greedy<'s> {
     scene: &'s Scene<'s>,
     route: Box<RouteBuffers<ROUTE_CAPACITY>>,
@@ -30,6 +32,7 @@ pub struct Greedy<'s> {
     next: usize,
     step_m: f32,
     target_m: f32,
+    shield: Option<TrafficShield>,
 }
 
 impl<'s> Greedy<'s> {
@@ -43,7 +46,14 @@ impl<'s> Greedy<'s> {
             next: 0,
             step_m,
             target_m,
+            shield: None,
         }
+    }
+
+    /// The same follower, keeping clear of other vessels with `shield` (the controller's).
+    pub fn with_shield(mut self, shield: Option<TrafficShield>) -> Self {
+        self.shield = shield;
+        self
     }
 }
 
@@ -72,21 +82,14 @@ impl Policy for Greedy<'_> {
             self.next += 1;
         }
         let goal = *self.waypoints.get(self.next)?;
-        // The controller's own safety mask: the reference plays by the same rule as the agents.
-        let allowed = safe_actions(&self.scene.grid, p, self.step_m);
-        Action::ALL
-            .iter()
-            .zip(allowed)
-            .filter(|(_, ok)| *ok)
-            .map(|(&a, _)| {
-                let (ux, uy) = a.unit();
-                (
-                    dist([p[0] + ux * self.step_m, p[1] + uy * self.step_m], goal),
-                    a,
-                )
-            })
-            .min_by(|x, y| x.0.total_cmp(&y.0))
-            .map(|(_, a)| a)
+        // The controller's own safety mask and shield: the reference plays by the agents'
+        // rules. Nearest the waypoint is the highest "value"; ties go to the lowest index.
+        let q = Action::ALL.map(|a| {
+            let (ux, uy) = a.unit();
+            -dist([p[0] + ux * self.step_m, p[1] + uy * self.step_m], goal)
+        });
+        let traffic = self.shield.as_ref().map(|s| (s, obs));
+        choose_safe(&q, &self.scene.grid, p, self.step_m, traffic).map(|c| c.action)
     }
 }
 

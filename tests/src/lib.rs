@@ -20,3 +20,22 @@ pub fn paper_data() -> Option<PathBuf> {
     let p = workspace_root().join("../shared/data/paper-halifax");
     p.join("HalifaxBuffer50m2.shp").is_file().then_some(p)
 }
+
+/// A binary of the workspace, from the target folder this test runs from (`cargo test
+/// --workspace` builds every package's binaries before running tests).
+pub fn workspace_bin(name: &str) -> PathBuf {
+    let exe = std::env::current_exe().unwrap_or_default();
+    let dir = exe
+        .parent()
+        .and_then(|d| d.parent())
+        .map(PathBuf::from)
+        .unwrap_or_default();
+    let bin = dir.join(format!("{name}{}", std::env::consts::EXE_SUFFIX));
+    assert!(
+        bin.is_file(),
+        "{} is missing: build it first with `cargo build -p vnplv-tools --bin vnplv` (or run \
+         `cargo test --workspace`, which builds every binary)",
+        bin.display()
+    );
+    bin
+}

@@ -3,6 +3,7 @@
 
 use std::path::{Path, PathBuf};
 
+use vnplv_controller::traffic_shield::TrafficShield;
 use vnplv_controller::{
     Controller, ControllerConfig, Policy as PolicyFile, PolicyError, StaticQNet,
 };
@@ -17,12 +18,17 @@ pub struct ControllerPolicy<'a> {
 }
 
 impl<'a> ControllerPolicy<'a> {
-    /// A controller on `planner` running `engine`, configured for its map.
+    /// A controller on `planner` running `engine`, configured for its map, with `shield` (or
+    /// none) against other vessels.
     pub fn new(
         planner: RoutePlanner<'a>,
         engine: Box<StaticQNet>,
+        shield: Option<TrafficShield>,
     ) -> Result<Self, vnplv_controller::ConfigError> {
-        let config = ControllerConfig::for_map(planner.grid());
+        let config = ControllerConfig {
+            traffic_shield: shield,
+            ..ControllerConfig::for_map(planner.grid())
+        };
         Ok(Self {
             controller: Controller::new(planner, engine, config)?,
         })
@@ -31,6 +37,9 @@ impl<'a> ControllerPolicy<'a> {
 
 impl Policy for ControllerPolicy<'_> {
     fn begin(&mut self, mission: &Mission, _first: &Observation) {
+        // Each mission's ticks start again at 0: without this, a worker's second mission would
+        // open with a stale-tick all-stop, and results would depend on the worker schedule.
+        self.controller.reset_ticks();
         // A failed plan is not lost: the controller answers with an all-stop and NoRoute, which
         // the mission then counts, just as the vessel would report it.
         let _ = self
@@ -73,4 +82,14 @@ impl PolicyFileError {
 /// Reads and checks a policy file (see [`vnplv_controller::load_policy`]).
 pub fn load_policy_file(path: &Path) -> Result<PolicyFile, PolicyFileError> {
     vnplv_controller::load_policy(path).map_err(|e| PolicyFileError::new(path, e))
+}
+
+impl vnplv_controller::ipc::Pilot for ControllerPolicy<'_> {
+    fn start(&mut self, m: &vnplv_interfaces::MissionMessage) {
+        vnplv_controller::ipc::Pilot::start(&mut self.controller, m);
+    }
+
+    fn step(&mut self, obs: &Observation) -> vnplv_interfaces::Command {
+        self.controller.step(obs)
+    }
 }

@@ -2,11 +2,12 @@
 
 use std::path::{Path, PathBuf};
 
+use vnplv_controller::Family;
 use vnplv_interfaces::EpisodeEnd;
 use vnplv_simulator::ais::{TrafficFileError, read_ais, read_static};
 use vnplv_simulator::config::SimConfig;
 use vnplv_simulator::eval::{EvalError, EvalOptions, MissionResult, Report, report, run_missions};
-use vnplv_simulator::mission::{BINS_DEG, sample_missions};
+use vnplv_simulator::mission::{BINS_DEG, DIRECT_STEP_LIMIT, direct, sample_missions};
 use vnplv_simulator::policy::{Greedy, RandomPolicy};
 use vnplv_simulator::scene::{MapData, SceneError};
 use vnplv_simulator::traffic::TrafficSource;
@@ -27,10 +28,19 @@ pub enum ObstacleMode {
     None,
 }
 
+/// A setting that is on or off.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum Switch {
+    /// On.
+    On,
+    /// Off.
+    Off,
+}
+
 /// Which policy sails.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub enum PolicyChoice {
-    /// Follow the planner's route, no avoidance.
+    /// Follow the planner's route (avoiding other vessels only with the shield).
     Greedy,
     /// Uniformly random moves.
     Random,
@@ -66,6 +76,9 @@ pub struct EvalRequest {
     pub paper_data: PathBuf,
     /// The AIS CSV for `ais`.
     pub ais: Option<PathBuf>,
+    /// Whether greedy and controller policies keep clear of other vessels with the traffic
+    /// shield.
+    pub shield: bool,
     /// Worker threads (0: all cores).
     pub threads: usize,
     /// Draw the missions here.
@@ -112,34 +125,13 @@ pub fn evaluate(
     let data = MapData::load(&req.map)?;
     let scene = data.scene()?;
     let cfg = SimConfig::default();
-    let bbox = scene.grid.header().bbox;
-    let source = match req.obstacles {
-        ObstacleMode::None => TrafficSource::None,
-        ObstacleMode::Moving => TrafficSource::Random,
-        ObstacleMode::Paper => TrafficSource::Replay {
-            statics: read_static(
-                &req.paper_data.join("static_vessels.csv"),
-                &scene.frame,
-                bbox,
-                scene.metres_per_degree,
-            )?,
-            tracks: read_ais(
-                &req.paper_data.join("ais_ferry_simple.csv"),
-                &scene.frame,
-                bbox,
-            )?,
-            track_radius_m: cfg.traffic.radius_m,
-        },
-        ObstacleMode::Ais => TrafficSource::Replay {
-            statics: Vec::new(),
-            tracks: read_ais(
-                req.ais.as_deref().ok_or(EvalCmdError::NoAisFile)?,
-                &scene.frame,
-                bbox,
-            )?,
-            track_radius_m: cfg.traffic.radius_m,
-        },
-    };
+    let source = traffic_source(
+        req.obstacles,
+        &req.paper_data,
+        req.ais.as_deref(),
+        &scene,
+        &cfg,
+    )?;
     let (missions, fills) = sample_missions(&scene, &BINS_DEG, req.missions_per_bin, req.seed);
     let total = missions.len();
     let opts = EvalOptions {
@@ -149,6 +141,7 @@ pub fn evaluate(
     };
     let step_m = cfg.cruise_mps * cfg.decision_s;
     let target_m = (cfg.target_radius_deg * f64::from(scene.metres_per_degree)) as f32;
+    let shield = req.shield.then(|| cfg.traffic_shield());
     let done = |n: usize| progress(n, total);
     let results = match &req.policy {
         PolicyChoice::Greedy => run_missions(
@@ -156,7 +149,7 @@ pub fn evaluate(
             cfg,
             &source,
             &missions,
-            || Greedy::new(&scene, step_m, target_m),
+            || Greedy::new(&scene, step_m, target_m).with_shield(shield),
             opts,
             &done,
         )?,
@@ -174,12 +167,24 @@ pub fn evaluate(
             let engine = policy
                 .static_engine()
                 .map_err(|e| PolicyFileError::new(path, e))?;
+            let vvn = policy.family() == Family::Vvn;
+            let direct_missions;
+            let (missions, cfg) = if vvn {
+                direct_missions = direct(&missions);
+                let cfg = SimConfig {
+                    max_steps_per_episode: DIRECT_STEP_LIMIT,
+                    ..cfg
+                };
+                (&direct_missions, cfg)
+            } else {
+                (&missions, cfg)
+            };
             // One controller checked here, cloned for each worker: a bad file fails before the
             // pool starts, with its name.
-            let prototype = ControllerPolicy::new(scene.planner, engine)
+            let prototype = ControllerPolicy::new(scene.planner, engine, shield)
                 .map_err(|e| EvalCmdError::Controller(e.to_string()))?;
             let make = || prototype.clone();
-            run_missions(&scene, cfg, &source, &missions, make, opts, &done)?
+            run_missions(&scene, cfg, &source, missions, make, opts, &done)?
         }
     };
     if let Some(png) = &req.png {
@@ -199,7 +204,8 @@ pub fn end_colour(e: EpisodeEnd) -> [u8; 4] {
     }
 }
 
-fn draw(
+/// Draws `results` over the map of `map`: routes, tracks coloured by outcome, other vessels.
+pub fn draw(
     grid: &vnplv_interfaces::LandGrid<'_>,
     map: &Path,
     results: &[MissionResult],
@@ -236,4 +242,35 @@ fn draw(
         }
     }
     c.save(png)
+}
+
+/// The other vessels of `obstacles` on `scene`: the paper's files are read from `paper_data`,
+/// an AIS replay from `ais`.
+pub fn traffic_source(
+    obstacles: ObstacleMode,
+    paper_data: &Path,
+    ais: Option<&Path>,
+    scene: &vnplv_simulator::scene::Scene<'_>,
+    cfg: &SimConfig,
+) -> Result<TrafficSource, EvalCmdError> {
+    let bbox = scene.grid.header().bbox;
+    Ok(match obstacles {
+        ObstacleMode::None => TrafficSource::None,
+        ObstacleMode::Moving => TrafficSource::Random,
+        ObstacleMode::Paper => TrafficSource::Replay {
+            statics: read_static(
+                &paper_data.join("static_vessels.csv"),
+                &scene.frame,
+                bbox,
+                scene.metres_per_degree,
+            )?,
+            tracks: read_ais(&paper_data.join("ais_ferry_simple.csv"), &scene.frame, bbox)?,
+            track_radius_m: cfg.traffic.radius_m,
+        },
+        ObstacleMode::Ais => TrafficSource::Replay {
+            statics: Vec::new(),
+            tracks: read_ais(ais.ok_or(EvalCmdError::NoAisFile)?, &scene.frame, bbox)?,
+            track_radius_m: cfg.traffic.radius_m,
+        },
+    })
 }

@@ -20,12 +20,14 @@
 //! | [`route_query`] | `vnplv route`: one query, in lon/lat, with a picture |
 //! | [`eval_cmd`] | `vnplv eval`: RATD of a policy over missions per distance bin |
 //! | [`controller_policy`] | the onboard controller as an evaluation policy |
+//! | [`child`] | a node process of the closed loop, killed on drop, its memory readable |
 //!
 //! Library errors are typed per operation; only the binary turns them into messages.
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
 
 pub mod bbox;
+pub mod child;
 pub mod coastline;
 pub mod controller_policy;
 pub mod crs;

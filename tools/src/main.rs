@@ -10,6 +10,8 @@ use vnplv_tools::bbox::BBox;
 use vnplv_tools::nav_graph::GraphOptions;
 use vnplv_tools::{coastline, eval_cmd, gshhs, map_build, map_compare, plan, route_query};
 
+mod loop_cli;
+
 /// vnplv: maps, plans and missions for an autonomous surface vessel (VNPLV, arXiv 2003.10249).
 #[derive(Debug, Parser)]
 #[command(name = "vnplv", version, about, long_about = None)]
@@ -29,6 +31,14 @@ enum Command {
     Route(Route),
     /// Evaluate a policy in the simulator: RATD per distance bin.
     Eval(Eval),
+    /// The closed loop: simulator and controller as two processes over iceoryx2, RATD per bin
+    /// and the loop's statistics (no arguments: Halifax, the shipped policy, 3 missions a bin).
+    Run(loop_cli::run::RunArgs),
+    /// The closed loop for long: crashes, lost ticks, deadline misses, memory growth.
+    Soak(loop_cli::soak::SoakArgs),
+    /// One process of the loop (started by run, soak and bench ipc).
+    #[command(subcommand, hide = true)]
+    Node(loop_cli::node::NodeCommand),
     /// Measure the stack's speed.
     #[command(subcommand)]
     Bench(BenchCommand),
@@ -40,6 +50,8 @@ enum BenchCommand {
     Sim(BenchSim),
     /// Controller step latency: the fixed-size kernel against tract on the same policy.
     Controller(BenchController),
+    /// Loop round trip over iceoryx2 against a bare ping-pong of the same payloads.
+    Ipc(loop_cli::bench_ipc::BenchIpcArgs),
 }
 
 #[derive(Debug, Args)]
@@ -107,6 +119,10 @@ struct Eval {
     /// AIS CSV (mmsi,event_time,x,y) for --obstacles ais.
     #[arg(long, value_name = "FILE")]
     ais: Option<PathBuf>,
+    /// The traffic shield of greedy and controller policies: moves toward other vessels are
+    /// masked out (off: the network alone avoids them, as in the paper).
+    #[arg(long, value_enum, default_value_t = eval_cmd::Switch::On)]
+    shield: eval_cmd::Switch,
     /// Worker threads (0: all cores).
     #[arg(long, default_value_t = 0)]
     threads: usize,
@@ -233,7 +249,18 @@ static ALLOCATOR: vnplv_controller::alloc_count::CountingAllocator =
     vnplv_controller::alloc_count::CountingAllocator;
 
 fn main() -> ExitCode {
-    let cli = Cli::parse();
+    let cli = match Cli::parse().command {
+        Command::Node(n) => {
+            return match loop_cli::node::node(n) {
+                Ok(code) => ExitCode::from(code),
+                Err(e) => {
+                    eprintln!("vnplv node: error: {e:#}");
+                    ExitCode::FAILURE
+                }
+            };
+        }
+        command => Cli { command },
+    };
     match run(cli) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
@@ -253,6 +280,10 @@ fn run(cli: Cli) -> Result<()> {
         Command::Eval(a) => eval(a),
         Command::Bench(BenchCommand::Sim(a)) => bench_sim(a),
         Command::Bench(BenchCommand::Controller(a)) => bench_controller(a),
+        Command::Bench(BenchCommand::Ipc(a)) => bench_ipc(a),
+        Command::Run(a) => loop_cli::run::run(a),
+        Command::Soak(a) => soak(a),
+        Command::Node(_) => Ok(()),
     }
 }
 
@@ -325,6 +356,7 @@ fn eval(a: Eval) -> Result<()> {
         obstacles: a.obstacles,
         paper_data: a.paper_data,
         ais: a.ais,
+        shield: a.shield == eval_cmd::Switch::On,
         threads: a.threads,
         png: a.png.clone(),
     };
@@ -343,27 +375,83 @@ fn eval(a: Eval) -> Result<()> {
     if a.json {
         println!("{}", serde_json::to_string(&report)?);
     } else {
-        println!("bin_deg  missions  arrived  RATD%");
-        for b in &report.ratd_by_bin {
-            let ratd = b.ratd.map_or("-".to_string(), |r| format!("{r:.1}"));
-            let short = if b.missions < b.requested {
-                format!("  (map holds {} of {})", b.missions, b.requested)
-            } else {
-                String::new()
-            };
-            println!(
-                "{:<8} {:>8} {:>8} {:>6}{short}",
-                b.bin_deg, b.missions, b.arrived, ratd
-            );
-        }
-        let o = report.outcomes;
-        println!(
-            "outcomes: arrive {}, land {}, obstacle {}, vanish {}, step limit {}",
-            o.arrive, o.land, o.obstacle, o.vanish, o.step_limit
-        );
+        print_report(&report);
     }
     if let Some(p) = &a.png {
         eprintln!("drew {}", p.display());
+    }
+    Ok(())
+}
+
+/// The RATD table and outcome counts of a report, as text.
+fn print_report(report: &vnplv_simulator::eval::Report) {
+    println!("bin_deg  missions  arrived  RATD%");
+    for b in &report.ratd_by_bin {
+        let ratd = b.ratd.map_or("-".to_string(), |r| format!("{r:.1}"));
+        let short = if b.missions < b.requested {
+            format!("  (map holds {} of {})", b.missions, b.requested)
+        } else {
+            String::new()
+        };
+        println!(
+            "{:<8} {:>8} {:>8} {:>6}{short}",
+            b.bin_deg, b.missions, b.arrived, ratd
+        );
+    }
+    let o = report.outcomes;
+    println!(
+        "outcomes: arrive {}, land {}, obstacle {}, vanish {}, step limit {}",
+        o.arrive, o.land, o.obstacle, o.vanish, o.step_limit
+    );
+}
+
+fn bench_ipc(a: loop_cli::bench_ipc::BenchIpcArgs) -> Result<()> {
+    let json = a.json;
+    let r = loop_cli::bench_ipc::bench_ipc(a)?;
+    if json {
+        println!("{}", serde_json::to_string(&r)?);
+    } else {
+        println!(
+            "bare ping-pong p50 {} ns, p99 {} ns, max {} ns; loop p50 {} ns, p99 {} ns, max {} ns; loop/bare p99 {:.2}",
+            r.bare_rtt_ns.p50,
+            r.bare_rtt_ns.p99,
+            r.bare_rtt_ns.max,
+            r.loop_rtt_ns.p50,
+            r.loop_rtt_ns.p99,
+            r.loop_rtt_ns.max,
+            r.ratio_p99
+        );
+    }
+    Ok(())
+}
+
+fn soak(a: loop_cli::soak::SoakArgs) -> Result<()> {
+    let json = a.json;
+    let bar = indicatif::ProgressBar::new(0).with_style(
+        indicatif::ProgressStyle::with_template(
+            "soak [{bar:30}] {pos}/{len} missions, {per_sec}, {elapsed}",
+        )
+        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+    );
+    let r = loop_cli::soak::soak(a, &mut |d, t| {
+        bar.set_length(t as u64);
+        bar.set_position(d as u64);
+    })?;
+    bar.finish_and_clear();
+    if json {
+        println!("{}", serde_json::to_string(&r)?);
+    } else {
+        println!(
+            "{} missions in {:.0} s: {} crashes, {} lost ticks, {} deadline misses, controller lost {} times; RSS growth sim {} KiB, controller {} KiB",
+            r.missions,
+            r.wall_s,
+            r.crashes,
+            r.ipc.lost_ticks,
+            r.ipc.deadline_misses,
+            r.ipc.controller_lost,
+            r.sim_rss.growth_kib,
+            r.controller_rss.growth_kib
+        );
     }
     Ok(())
 }

@@ -1,0 +1,432 @@
+//! The ports of one side of the loop, and dead-node clean-up.
+//!
+//! Both sides open every service with the same settings ([`open_services`]), so whichever
+//! process starts first creates them and the other opens them; a service left by a killed
+//! process is reopened, its dead ports removed by [`clean_dead_nodes`] first.
+
+// The crate is `no_std`; this module is `std` (feature `ipc`).
+#[allow(unused_imports)]
+use std::prelude::rust_2024::*;
+#[allow(unused_imports)]
+use std::{format, vec};
+
+use std::time::{Duration, Instant};
+
+use iceoryx2::node::NodeState;
+use iceoryx2::port::listener::Listener;
+use iceoryx2::port::notifier::Notifier;
+use iceoryx2::port::publisher::Publisher;
+use iceoryx2::port::subscriber::Subscriber;
+use iceoryx2::prelude::*;
+
+use super::run_id::RunId;
+use crate::interfaces::{Command, Heartbeat, MissionMessage, Observation};
+
+type Svc = ipc::Service;
+
+/// Metadata carried beside each command, outside its payload: what the controller spent on it,
+/// so that the simulator can tell the transport's round trip from the policy's compute.
+// SAFETY (`ZeroCopySend`): `#[repr(C)]`, one integer, no pointer: every bit pattern is a value
+// and another process reads the same one.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, ZeroCopySend)]
+#[type_name("vnplv.CommandStamp.v1")]
+#[allow(unsafe_code)]
+#[repr(C)]
+pub struct CommandStamp {
+    /// Nanoseconds from the observation's arrival to the command's send.
+    pub compute_ns: u64,
+}
+
+/// How a process waits for its peer.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Waiting {
+    /// Block on the iceoryx2 wake-up event (the default: no CPU burnt while idle).
+    #[default]
+    Blocking,
+    /// Spin on the subscriber: lowest latency, one core busy (latency runs only).
+    BusyPoll,
+}
+
+/// An iceoryx2 call that failed, with what was being done.
+#[derive(Debug, thiserror::Error)]
+#[error("iceoryx2: {what}: {why}")]
+pub struct LinkError {
+    /// What was being done.
+    pub what: String,
+    /// iceoryx2's reason.
+    pub why: String,
+}
+
+fn err<E: std::fmt::Debug>(what: impl Into<String>) -> impl FnOnce(E) -> LinkError {
+    let what = what.into();
+    move |e| LinkError {
+        what,
+        why: format!("{e:?}"),
+    }
+}
+
+/// Most ports of one kind on a service: the live pair, a restarted peer whose dead
+/// predecessor is not cleaned yet, and a test's probe.
+const MAX_PORTS: usize = 4;
+/// Samples a subscriber holds; the oldest is overwritten (a late peer wants the newest).
+const BUFFER: usize = 4;
+/// Nodes on a service: both processes, restarts and probes.
+const MAX_NODES: usize = 8;
+
+/// Removes the shared-memory resources of every dead iceoryx2 node on this machine (a process
+/// killed with its ports open); returns how many were cleaned.
+pub fn clean_dead_nodes() -> usize {
+    set_log_level(LogLevel::Error);
+    let mut cleaned = 0;
+    let _ = Node::<Svc>::list(Config::global_config(), |state| {
+        if let NodeState::Dead(view) = state
+            && view.try_remove_stale_resources().is_ok()
+        {
+            cleaned += 1;
+        }
+        CallbackProgression::Continue
+    });
+    cleaned
+}
+
+fn node(name: &str) -> Result<Node<Svc>, LinkError> {
+    // iceoryx2 warns on stderr that it runs without a config file: the defaults are the intent.
+    set_log_level(LogLevel::Error);
+    let name: NodeName = name.try_into().map_err(err("node name"))?;
+    NodeBuilder::new()
+        .name(&name)
+        .create::<Svc>()
+        .map_err(err("create node"))
+}
+
+fn service_name(run: &RunId, suffix: &str) -> Result<ServiceName, LinkError> {
+    let s = run.service(suffix);
+    s.as_str()
+        .try_into()
+        .map_err(err(format!("service name {s}")))
+}
+
+macro_rules! pubsub {
+    ($node:expr, $run:expr, $suffix:expr, $payload:ty) => {
+        $node
+            .service_builder(&service_name($run, $suffix)?)
+            .publish_subscribe::<$payload>()
+            .enable_safe_overflow(true)
+            .subscriber_max_buffer_size(BUFFER)
+            .history_size(0)
+            .max_publishers(MAX_PORTS)
+            .max_subscribers(MAX_PORTS)
+            .max_nodes(MAX_NODES)
+    };
+}
+
+fn event(
+    node: &Node<Svc>,
+    run: &RunId,
+    suffix: &str,
+) -> Result<iceoryx2::service::port_factory::event::PortFactory<Svc>, LinkError> {
+    node.service_builder(&service_name(run, suffix)?)
+        .event()
+        .max_notifiers(MAX_PORTS)
+        .max_listeners(MAX_PORTS)
+        .max_nodes(MAX_NODES)
+        .open_or_create()
+        .map_err(err(format!("open {}", run.service(suffix))))
+}
+
+/// Blocks on `listener` until woken or `timeout` passes, or spins on `ready` when busy-polling.
+fn wait_on(
+    waiting: Waiting,
+    listener: &Listener<Svc>,
+    timeout: Duration,
+    ready: impl Fn() -> bool,
+) -> Result<(), LinkError> {
+    match waiting {
+        // A zero timeout must not block: iceoryx2's timed wait would wait for ever.
+        Waiting::Blocking if timeout.is_zero() => {
+            listener
+                .try_wait(|_| {})
+                .map_err(err("wait for the peer"))?;
+        }
+        Waiting::Blocking => {
+            listener
+                .timed_wait(|_| {}, timeout)
+                .map_err(err("wait for the peer"))?;
+        }
+        Waiting::BusyPoll => {
+            let until = Instant::now() + timeout;
+            while !ready() && Instant::now() < until {
+                std::hint::spin_loop();
+            }
+        }
+    }
+    Ok(())
+}
+
+/// The simulator's ports.
+pub struct SimLink {
+    node: Node<Svc>,
+    observation: Publisher<Svc, Observation, ()>,
+    mission: Publisher<Svc, MissionMessage, ()>,
+    heartbeat_out: Publisher<Svc, Heartbeat, ()>,
+    command: Subscriber<Svc, Command, CommandStamp>,
+    heartbeat_in: Subscriber<Svc, Heartbeat, ()>,
+    wake_peer: Notifier<Svc>,
+    wake_me: Listener<Svc>,
+    waiting: Waiting,
+}
+
+impl SimLink {
+    /// Opens (or creates) the run's services as the simulator.
+    pub fn open(run: &RunId, waiting: Waiting) -> Result<Self, LinkError> {
+        let node = node("vnplv-sim")?;
+        let what = |s: &str| format!("open {}", run.service(s));
+        let obs = pubsub!(node, run, "observation", Observation)
+            .open_or_create()
+            .map_err(err(what("observation")))?;
+        let mission = pubsub!(node, run, "mission", MissionMessage)
+            .open_or_create()
+            .map_err(err(what("mission")))?;
+        let cmd = pubsub!(node, run, "command", Command)
+            .user_header::<CommandStamp>()
+            .open_or_create()
+            .map_err(err(what("command")))?;
+        let hb_out = pubsub!(node, run, "heartbeat/simulator", Heartbeat)
+            .open_or_create()
+            .map_err(err(what("heartbeat/simulator")))?;
+        let hb_in = pubsub!(node, run, "heartbeat/controller", Heartbeat)
+            .open_or_create()
+            .map_err(err(what("heartbeat/controller")))?;
+        let wake_peer = event(&node, run, "wake/controller")?
+            .notifier_builder()
+            .create()
+            .map_err(err("notifier"))?;
+        let wake_me = event(&node, run, "wake/simulator")?
+            .listener_builder()
+            .create()
+            .map_err(err("listener"))?;
+        Ok(Self {
+            observation: obs.publisher_builder().create().map_err(err("publisher"))?,
+            mission: mission
+                .publisher_builder()
+                .create()
+                .map_err(err("publisher"))?,
+            heartbeat_out: hb_out
+                .publisher_builder()
+                .create()
+                .map_err(err("publisher"))?,
+            command: cmd
+                .subscriber_builder()
+                .buffer_size(BUFFER)
+                .create()
+                .map_err(err("subscriber"))?,
+            heartbeat_in: hb_in
+                .subscriber_builder()
+                .buffer_size(BUFFER)
+                .create()
+                .map_err(err("subscriber"))?,
+            wake_peer,
+            wake_me,
+            node,
+            waiting,
+        })
+    }
+
+    /// Publishes an observation (not yet waking the controller).
+    pub fn send_observation(&self, obs: &Observation) -> Result<(), LinkError> {
+        self.observation
+            .send_copy(*obs)
+            .map(drop)
+            .map_err(err("send observation"))
+    }
+
+    /// Publishes a mission order.
+    pub fn send_mission(&self, m: &MissionMessage) -> Result<(), LinkError> {
+        self.mission
+            .send_copy(*m)
+            .map(drop)
+            .map_err(err("send mission"))
+    }
+
+    /// Publishes a heartbeat.
+    pub fn send_heartbeat(&self, h: &Heartbeat) -> Result<(), LinkError> {
+        self.heartbeat_out
+            .send_copy(*h)
+            .map(drop)
+            .map_err(err("send heartbeat"))
+    }
+
+    /// Wakes the controller.
+    pub fn wake_peer(&self) -> Result<(), LinkError> {
+        self.wake_peer
+            .notify()
+            .map(drop)
+            .map_err(err("wake the controller"))
+    }
+
+    /// Waits for the controller's wake-up, at most `timeout`.
+    pub fn wait(&self, timeout: Duration) -> Result<(), LinkError> {
+        wait_on(self.waiting, &self.wake_me, timeout, || {
+            self.command.has_samples().unwrap_or(true)
+        })
+    }
+
+    /// The next command with its stamp, unchecked.
+    pub fn receive_command(&self) -> Result<Option<(Command, CommandStamp)>, LinkError> {
+        Ok(self
+            .command
+            .receive()
+            .map_err(err("receive command"))?
+            .map(|s| (*s.payload(), *s.user_header())))
+    }
+
+    /// The next heartbeat of the controller, unchecked.
+    pub fn receive_heartbeat(&self) -> Result<Option<Heartbeat>, LinkError> {
+        Ok(self
+            .heartbeat_in
+            .receive()
+            .map_err(err("receive heartbeat"))?
+            .map(|s| *s.payload()))
+    }
+
+    /// Whether SIGINT or SIGTERM asked this process to stop.
+    pub fn stop_requested(&self) -> bool {
+        self.node.wait(Duration::ZERO).is_err()
+    }
+}
+
+/// The controller's ports.
+pub struct ControllerLink {
+    node: Node<Svc>,
+    observation: Subscriber<Svc, Observation, ()>,
+    mission: Subscriber<Svc, MissionMessage, ()>,
+    heartbeat_in: Subscriber<Svc, Heartbeat, ()>,
+    command: Publisher<Svc, Command, CommandStamp>,
+    heartbeat_out: Publisher<Svc, Heartbeat, ()>,
+    wake_peer: Notifier<Svc>,
+    wake_me: Listener<Svc>,
+    waiting: Waiting,
+}
+
+impl ControllerLink {
+    /// Opens (or creates) the run's services as the controller.
+    pub fn open(run: &RunId, waiting: Waiting) -> Result<Self, LinkError> {
+        let node = node("vnplv-controller")?;
+        let what = |s: &str| format!("open {}", run.service(s));
+        let obs = pubsub!(node, run, "observation", Observation)
+            .open_or_create()
+            .map_err(err(what("observation")))?;
+        let mission = pubsub!(node, run, "mission", MissionMessage)
+            .open_or_create()
+            .map_err(err(what("mission")))?;
+        let cmd = pubsub!(node, run, "command", Command)
+            .user_header::<CommandStamp>()
+            .open_or_create()
+            .map_err(err(what("command")))?;
+        let hb_in = pubsub!(node, run, "heartbeat/simulator", Heartbeat)
+            .open_or_create()
+            .map_err(err(what("heartbeat/simulator")))?;
+        let hb_out = pubsub!(node, run, "heartbeat/controller", Heartbeat)
+            .open_or_create()
+            .map_err(err(what("heartbeat/controller")))?;
+        let wake_peer = event(&node, run, "wake/simulator")?
+            .notifier_builder()
+            .create()
+            .map_err(err("notifier"))?;
+        let wake_me = event(&node, run, "wake/controller")?
+            .listener_builder()
+            .create()
+            .map_err(err("listener"))?;
+        Ok(Self {
+            observation: obs
+                .subscriber_builder()
+                .buffer_size(BUFFER)
+                .create()
+                .map_err(err("subscriber"))?,
+            mission: mission
+                .subscriber_builder()
+                .buffer_size(BUFFER)
+                .create()
+                .map_err(err("subscriber"))?,
+            heartbeat_in: hb_in
+                .subscriber_builder()
+                .buffer_size(BUFFER)
+                .create()
+                .map_err(err("subscriber"))?,
+            command: cmd.publisher_builder().create().map_err(err("publisher"))?,
+            heartbeat_out: hb_out
+                .publisher_builder()
+                .create()
+                .map_err(err("publisher"))?,
+            wake_peer,
+            wake_me,
+            node,
+            waiting,
+        })
+    }
+
+    /// The next observation, unchecked.
+    pub fn receive_observation(&self) -> Result<Option<Observation>, LinkError> {
+        Ok(self
+            .observation
+            .receive()
+            .map_err(err("receive observation"))?
+            .map(|s| *s.payload()))
+    }
+
+    /// The next mission order, unchecked.
+    pub fn receive_mission(&self) -> Result<Option<MissionMessage>, LinkError> {
+        Ok(self
+            .mission
+            .receive()
+            .map_err(err("receive mission"))?
+            .map(|s| *s.payload()))
+    }
+
+    /// The next heartbeat of the simulator, unchecked.
+    pub fn receive_heartbeat(&self) -> Result<Option<Heartbeat>, LinkError> {
+        Ok(self
+            .heartbeat_in
+            .receive()
+            .map_err(err("receive heartbeat"))?
+            .map(|s| *s.payload()))
+    }
+
+    /// Publishes a command with its stamp (not yet waking the simulator).
+    pub fn send_command(&self, c: &Command, stamp: CommandStamp) -> Result<(), LinkError> {
+        let mut s = self.command.loan_uninit().map_err(err("loan command"))?;
+        *s.user_header_mut() = stamp;
+        s.write_payload(*c)
+            .send()
+            .map(drop)
+            .map_err(err("send command"))
+    }
+
+    /// Publishes a heartbeat.
+    pub fn send_heartbeat(&self, h: &Heartbeat) -> Result<(), LinkError> {
+        self.heartbeat_out
+            .send_copy(*h)
+            .map(drop)
+            .map_err(err("send heartbeat"))
+    }
+
+    /// Wakes the simulator.
+    pub fn wake_peer(&self) -> Result<(), LinkError> {
+        self.wake_peer
+            .notify()
+            .map(drop)
+            .map_err(err("wake the simulator"))
+    }
+
+    /// Waits for the simulator's wake-up, at most `timeout`.
+    pub fn wait(&self, timeout: Duration) -> Result<(), LinkError> {
+        wait_on(self.waiting, &self.wake_me, timeout, || {
+            self.observation.has_samples().unwrap_or(true)
+        })
+    }
+
+    /// Whether SIGINT or SIGTERM asked this process to stop.
+    pub fn stop_requested(&self) -> bool {
+        self.node.wait(Duration::ZERO).is_err()
+    }
+}

@@ -1,0 +1,12 @@
+#!/bin/sh
+# Retrains the shipped policies from scratch (see README.md beside this file for the measured
+# times). Run from the repository root.
+set -eu
+cargo build --release -p vnplv-trainer -p vnplv-tools
+out=${TMPDIR:-/tmp}/vnplv-policies
+./target/release/vnplv-train --algo vnplv --preset improved --steps 150000 --batch 32 --seed 1 --out "$out/vnplv"
+./target/release/vnplv-train --algo vnplv --preset improved --steps 300000 --batch 32 --seed 1 --out "$out/vnplv" --resume
+./target/release/vnplv-train --algo vvn --preset improved --steps 100000 --seed 1 --threads 1 --out "$out/vvn"
+cp "$out/vnplv/policy.onnx" data/halifax/policies/vnplv.onnx
+cp "$out/vvn/policy.onnx" data/halifax/policies/vvn.onnx
+cp "$out/vnplv/curves.png" data/halifax/policies/vnplv-curves.png

@@ -1,0 +1,19 @@
+//! The simulator as an iceoryx2 process (feature `ipc`): the closed loop with a controller
+//! process, over the transport of [`vnplv_controller::ipc`].
+//!
+//! | module | what it holds |
+//! | --- | --- |
+//! | [`sim_node`] | the simulator's loop: lockstep or real time, failsafes, statistics |
+//! | [`policy_pilot`] | a simulator [`Policy`](crate::policy::Policy) as a controller-process pilot |
+//! | [`run_record`] | what a simulator process hands back: results, statistics, events |
+//! | [`sim_process`] | a simulator process's whole run: missions drawn, sailed, reported |
+
+pub mod policy_pilot;
+pub mod run_record;
+pub mod sim_node;
+pub mod sim_process;
+
+pub use policy_pilot::PolicyPilot;
+pub use run_record::{MissionRecord, RunRecord};
+pub use sim_node::{LoopMode, LoopStats, SimEvent, SimNodeError, SimNodeOptions, run_sim_node};
+pub use sim_process::{SimRunRequest, missions_of, run_sim_process};

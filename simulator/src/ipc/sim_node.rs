@@ -1,0 +1,540 @@
+//! The simulator process's loop: publish each tick's observation, wait for its command, step
+//! the world; notice a lost controller, stop the vessel, resume when one comes back.
+//!
+//! **Lockstep** (tests, evaluation): tick N is published and the world advances only on the
+//! command for tick N, so the trajectory is exactly the in-process evaluation's. A tick left
+//! unanswered for `lockstep_timeout` is published again (a deadline miss); after
+//! `failsafe_ticks` misses in a row, or as soon as the controller's heartbeats stop, the
+//! controller is lost: that tick is sailed as an all-stop (a lost tick), the world waits, and
+//! the mission resumes (sent again with `Resume`) when a controller's heartbeat returns.
+//!
+//! **Real time**: a tick every `period`; a command not there by the end of its period is a
+//! deadline miss and the previous command holds; `failsafe_ticks` misses in a row, or silent
+//! heartbeats, engage all-stop until a controller returns. A missed tick whose command never
+//! arrives, even late, is a lost tick.
+
+use std::time::{Duration, Instant};
+
+use serde::{Deserialize, Serialize};
+use vnplv_controller::ipc::liveness::Heard;
+use vnplv_controller::ipc::{
+    Latencies, LatencySummary, LinkError, Liveness, RunId, SimLink, Waiting, clean_dead_nodes,
+};
+use vnplv_interfaces::{
+    Action, EpisodeEnd, Heartbeat, MissionKind, MissionMessage, NodeHealth, NodeRole, Observation,
+    Order,
+};
+
+use crate::env::{Env, ResetError};
+use crate::eval::{MissionResult, mission_seed};
+use crate::mission::Mission;
+
+/// How ticks are paced.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum LoopMode {
+    /// Each tick waits for its command.
+    Lockstep,
+    /// A tick every period, whatever the controller does.
+    Realtime {
+        /// The period.
+        period: Duration,
+    },
+}
+
+/// How the simulator process runs.
+#[derive(Debug, Clone)]
+pub struct SimNodeOptions {
+    /// The run whose services to open.
+    pub run: RunId,
+    /// Lockstep or real time.
+    pub mode: LoopMode,
+    /// Blocking wake-ups or busy polling.
+    pub waiting: Waiting,
+    /// Interval of its own heartbeats.
+    pub heartbeat: Duration,
+    /// Controller heartbeat silence after which it is lost.
+    pub controller_timeout: Duration,
+    /// Lockstep: how long a tick waits for its command before it is published again.
+    pub lockstep_timeout: Duration,
+    /// Missed ticks in a row that make the controller lost (3).
+    pub failsafe_ticks: u32,
+    /// How long to wait for a first controller, or for a lost one to come back.
+    pub controller_wait: Duration,
+    /// Start no mission after this long (a timed soak); `None`: sail them all.
+    pub max_duration: Option<Duration>,
+}
+
+impl SimNodeOptions {
+    /// The defaults for `run` in `mode`.
+    pub fn new(run: RunId, mode: LoopMode) -> Self {
+        Self {
+            run,
+            mode,
+            waiting: Waiting::Blocking,
+            heartbeat: Duration::from_millis(10),
+            controller_timeout: Duration::from_millis(500),
+            lockstep_timeout: Duration::from_millis(200),
+            failsafe_ticks: 3,
+            controller_wait: Duration::from_secs(30),
+            max_duration: None,
+        }
+    }
+}
+
+/// The loop's statistics (`"ipc"` in `vnplv run --json`).
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct LoopStats {
+    /// Observation sent → its command received, less the controller's own compute, ns.
+    pub rtt_ns: LatencySummary,
+    /// The controller's compute per command, as it stamped it, ns.
+    pub compute_ns: LatencySummary,
+    /// Ticks whose command was not there in time.
+    pub deadline_misses: u64,
+    /// Ticks sailed without their command ever arriving.
+    pub lost_ticks: u64,
+    /// Times the controller was lost.
+    pub controller_lost: u64,
+    /// Commands refused (malformed, or for a tick not asked).
+    pub rejected: u64,
+    /// Ticks sailed.
+    pub ticks: u64,
+}
+
+/// Something the loop noticed.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "event", rename_all = "snake_case")]
+pub enum SimEvent {
+    /// A controller's first heartbeat (or its first after a loss).
+    ControllerFound {
+        /// The tick about to be sailed.
+        tick: u64,
+        /// Its process id.
+        pid: u32,
+    },
+    /// The controller was declared lost.
+    ControllerLost {
+        /// The tick left unanswered.
+        tick: u64,
+        /// The mission sailing.
+        mission: u32,
+        /// The last tick it answered, if any.
+        last_answered: Option<u64>,
+    },
+    /// The vessel was ordered to all-stop by the failsafe.
+    AllStop {
+        /// The tick sailed as all-stop.
+        tick: u64,
+        /// The mission.
+        mission: u32,
+    },
+    /// The mission was sent again to a returning controller.
+    Resumed {
+        /// The first tick it applies to.
+        tick: u64,
+        /// The mission.
+        mission: u32,
+    },
+    /// A command was refused.
+    Rejected {
+        /// The tick being waited for.
+        tick: u64,
+        /// Why.
+        why: String,
+    },
+}
+
+/// Why the loop stopped early.
+#[derive(Debug, thiserror::Error)]
+pub enum SimNodeError {
+    /// iceoryx2 failed.
+    #[error(transparent)]
+    Link(#[from] LinkError),
+    /// A mission could not start.
+    #[error(transparent)]
+    Reset(#[from] ResetError),
+    /// No controller came (or came back) in time.
+    #[error("no controller on run {run} within {secs} s")]
+    NoController {
+        /// The run.
+        run: RunId,
+        /// The wait, seconds.
+        secs: u64,
+    },
+    /// SIGINT or SIGTERM.
+    #[error("stopped by a signal")]
+    Stopped,
+}
+
+/// What one tick's exchange gave.
+enum Answer {
+    Order(Option<Action>),
+    Lost,
+}
+
+struct Loop<'a> {
+    link: SimLink,
+    opts: &'a SimNodeOptions,
+    controller: Liveness,
+    stats: LoopStats,
+    rtt: Latencies,
+    compute: Latencies,
+    event: &'a mut dyn FnMut(&SimEvent),
+    events: Vec<SimEvent>,
+    seq: u64,
+    next_beat: Instant,
+    lost: bool,
+    /// A controller appeared (first or again) since the mission was last sent.
+    fresh_controller: bool,
+    last_answered: Option<u64>,
+    held: Option<Action>,
+    next_tick_at: Option<Instant>,
+    /// Real time: a missed tick whose command may still arrive late.
+    overdue: Option<u64>,
+    /// Real time: ticks missed in a row.
+    misses: u32,
+}
+
+impl Loop<'_> {
+    fn emit(&mut self, e: SimEvent) {
+        (self.event)(&e);
+        self.events.push(e);
+    }
+
+    /// Heartbeats both ways when due; `tick` is the tick about to be sailed.
+    fn beat(&mut self, tick: u64, health: NodeHealth) -> Result<(), SimNodeError> {
+        let now = Instant::now();
+        if now < self.next_beat {
+            return Ok(());
+        }
+        self.next_beat = now + self.opts.heartbeat;
+        if self.link.stop_requested() {
+            let h = Heartbeat::new(
+                self.seq,
+                std::process::id(),
+                NodeRole::Simulator,
+                NodeHealth::Stopping,
+            );
+            self.link.send_heartbeat(&h)?;
+            return Err(SimNodeError::Stopped);
+        }
+        let h = Heartbeat::new(self.seq, std::process::id(), NodeRole::Simulator, health);
+        self.link.send_heartbeat(&h)?;
+        self.seq += 1;
+        while let Some(h) = self.link.receive_heartbeat()? {
+            match self.controller.heard(&h, now) {
+                Ok(Heard::New { pid }) => {
+                    self.fresh_controller = true;
+                    self.emit(SimEvent::ControllerFound { tick, pid });
+                }
+                Ok(Heard::Same | Heard::Stopping) => {}
+                Err(e) => {
+                    self.stats.rejected += 1;
+                    self.emit(SimEvent::Rejected {
+                        tick,
+                        why: e.to_string(),
+                    });
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Waits until a controller's heartbeat is heard (again).
+    fn await_controller(&mut self, tick: u64) -> Result<(), SimNodeError> {
+        let until = Instant::now() + self.opts.controller_wait;
+        self.fresh_controller = false;
+        while !self.fresh_controller {
+            if Instant::now() > until {
+                return Err(SimNodeError::NoController {
+                    run: self.opts.run.clone(),
+                    secs: self.opts.controller_wait.as_secs(),
+                });
+            }
+            self.link.wait(self.opts.heartbeat)?;
+            // Commands of a controller that is gone, or answers to ticks already sailed.
+            while self.link.receive_command()?.is_some() {}
+            self.beat(tick, NodeHealth::PeerLost)?;
+        }
+        Ok(())
+    }
+
+    /// Takes in every command waiting; the valid order for `obs`, if it came.
+    fn drain(
+        &mut self,
+        obs: &Observation,
+        sent: Instant,
+    ) -> Result<Option<Option<Action>>, SimNodeError> {
+        let mut answer = None;
+        while let Some((c, stamp)) = self.link.receive_command()? {
+            if Some(c.tick) == self.overdue && c.mission == obs.mission {
+                self.overdue = None;
+                continue;
+            }
+            if c.tick != obs.tick || c.mission != obs.mission {
+                if c.tick > obs.tick {
+                    self.stats.rejected += 1;
+                    let why = format!("command for tick {} not yet asked", c.tick);
+                    self.emit(SimEvent::Rejected {
+                        tick: obs.tick,
+                        why,
+                    });
+                }
+                continue;
+            }
+            match c.validate() {
+                Ok((order, _status)) => {
+                    let rtt = sent.elapsed().as_nanos() as u64;
+                    self.rtt.record(rtt.saturating_sub(stamp.compute_ns));
+                    self.compute.record(stamp.compute_ns);
+                    answer = Some(match order {
+                        Order::Move(a) => Some(a),
+                        Order::AllStop => None,
+                    });
+                }
+                Err(e) => {
+                    self.stats.rejected += 1;
+                    self.emit(SimEvent::Rejected {
+                        tick: obs.tick,
+                        why: e.to_string(),
+                    });
+                }
+            }
+        }
+        Ok(answer)
+    }
+
+    fn publish(&mut self, obs: &Observation) -> Result<Instant, SimNodeError> {
+        self.link.send_observation(obs)?;
+        self.link.wake_peer()?;
+        Ok(Instant::now())
+    }
+
+    fn exchange(&mut self, obs: &Observation) -> Result<Answer, SimNodeError> {
+        let health = if self.lost {
+            NodeHealth::PeerLost
+        } else {
+            NodeHealth::Running
+        };
+        self.beat(obs.tick, health)?;
+        match self.opts.mode {
+            LoopMode::Lockstep => self.exchange_lockstep(obs),
+            LoopMode::Realtime { period } => self.exchange_realtime(obs, period),
+        }
+    }
+
+    fn exchange_lockstep(&mut self, obs: &Observation) -> Result<Answer, SimNodeError> {
+        let mut misses = 0;
+        let mut sent = self.publish(obs)?;
+        loop {
+            let left = self.opts.lockstep_timeout.saturating_sub(sent.elapsed());
+            self.link.wait(left.min(self.opts.heartbeat))?;
+            if let Some(order) = self.drain(obs, sent)? {
+                self.last_answered = Some(obs.tick);
+                return Ok(Answer::Order(order));
+            }
+            self.beat(obs.tick, NodeHealth::Running)?;
+            if self.controller.just_lost(Instant::now()) {
+                return Ok(Answer::Lost);
+            }
+            if sent.elapsed() >= self.opts.lockstep_timeout {
+                misses += 1;
+                self.stats.deadline_misses += 1;
+                if misses >= self.opts.failsafe_ticks {
+                    self.controller.mark_lost();
+                    return Ok(Answer::Lost);
+                }
+                sent = self.publish(obs)?;
+            }
+        }
+    }
+
+    fn exchange_realtime(
+        &mut self,
+        obs: &Observation,
+        period: Duration,
+    ) -> Result<Answer, SimNodeError> {
+        let start = self.next_tick_at.unwrap_or_else(Instant::now);
+        let deadline = start + period;
+        self.next_tick_at = Some(deadline);
+        let sent = self.publish(obs)?;
+        let mut got = None;
+        let health = if self.lost {
+            NodeHealth::PeerLost
+        } else {
+            NodeHealth::Running
+        };
+        loop {
+            let now = Instant::now();
+            if now >= deadline {
+                break;
+            }
+            self.link.wait((deadline - now).min(self.opts.heartbeat))?;
+            if let Some(order) = self.drain(obs, sent)? {
+                got = Some(order);
+            }
+            self.beat(obs.tick, health)?;
+        }
+        if self.overdue.take().is_some() {
+            self.stats.lost_ticks += 1;
+        }
+        let now = Instant::now();
+        let silent = self.controller.just_lost(now);
+        match got {
+            Some(order) if !silent => {
+                self.last_answered = Some(obs.tick);
+                self.held = order;
+                self.misses = 0;
+                Ok(Answer::Order(order))
+            }
+            _ => {
+                self.stats.deadline_misses += 1;
+                self.overdue = Some(obs.tick);
+                self.misses += 1;
+                if silent || self.misses >= self.opts.failsafe_ticks || self.lost {
+                    if !self.lost {
+                        self.controller.mark_lost();
+                    }
+                    Ok(Answer::Lost)
+                } else {
+                    Ok(Answer::Order(self.held))
+                }
+            }
+        }
+    }
+}
+
+/// Runs `missions` through the loop, one after the other in `env`, each seeded as the
+/// in-process evaluation seeds it (`mission_seed(seed, id)`). `on_result` is given each
+/// mission as it ends; `event` is told what the loop notices. Returns the statistics and the
+/// events.
+pub fn run_sim_node(
+    env: &mut Env<'_>,
+    missions: &[Mission],
+    seed: u64,
+    opts: &SimNodeOptions,
+    on_result: &mut dyn FnMut(MissionResult),
+    event: &mut dyn FnMut(&SimEvent),
+) -> Result<(LoopStats, Vec<SimEvent>), SimNodeError> {
+    clean_dead_nodes();
+    let link = SimLink::open(&opts.run, opts.waiting)?;
+    let mut lp = Loop {
+        link,
+        opts,
+        controller: Liveness::new(NodeRole::Controller, opts.controller_timeout),
+        stats: LoopStats::default(),
+        rtt: Latencies::default(),
+        compute: Latencies::default(),
+        event,
+        events: Vec::new(),
+        seq: 0,
+        next_beat: Instant::now(),
+        lost: false,
+        fresh_controller: false,
+        last_answered: None,
+        held: None,
+        next_tick_at: None,
+        overdue: None,
+        misses: 0,
+    };
+    let mut tick = 0u64;
+    let result = (|| -> Result<(), SimNodeError> {
+        lp.await_controller(tick)?;
+        let began = Instant::now();
+        for m in missions {
+            if opts.max_duration.is_some_and(|d| began.elapsed() >= d) {
+                break;
+            }
+            let mut obs = env.reset(m, mission_seed(seed, m.id))?;
+            lp.link.send_mission(&MissionMessage::new(
+                m.id,
+                MissionKind::Start,
+                tick,
+                m.origin,
+                m.destination,
+            ))?;
+            lp.fresh_controller = false;
+            lp.held = None;
+            let mut reward = 0.0f64;
+            let end = loop {
+                obs.tick = tick;
+                let order = match lp.exchange(&obs)? {
+                    Answer::Order(o) => o,
+                    Answer::Lost => {
+                        if !lp.lost {
+                            lp.lost = true;
+                            lp.stats.controller_lost += 1;
+                            let last_answered = lp.last_answered;
+                            lp.emit(SimEvent::ControllerLost {
+                                tick,
+                                mission: m.id,
+                                last_answered,
+                            });
+                            lp.emit(SimEvent::AllStop {
+                                tick,
+                                mission: m.id,
+                            });
+                        }
+                        if lp.opts.mode == LoopMode::Lockstep {
+                            lp.stats.lost_ticks += 1;
+                        }
+                        None
+                    }
+                };
+                let r = match env.step(order) {
+                    Ok(r) => r,
+                    Err(_) => break env.end().unwrap_or(EpisodeEnd::StepLimit),
+                };
+                tick += 1;
+                lp.stats.ticks += 1;
+                reward += f64::from(r.reward);
+                obs = r.observation;
+                if let Some(e) = r.end {
+                    break e;
+                }
+                if lp.lost && lp.opts.mode == LoopMode::Lockstep {
+                    // The vessel has been stopped; virtual time waits for a controller.
+                    lp.await_controller(tick)?;
+                }
+                if lp.lost && lp.fresh_controller {
+                    lp.lost = false;
+                    lp.fresh_controller = false;
+                    lp.held = None;
+                    lp.misses = 0;
+                    let here = obs.position;
+                    lp.link.send_mission(&MissionMessage::new(
+                        m.id,
+                        MissionKind::Resume,
+                        tick,
+                        here,
+                        m.destination,
+                    ))?;
+                    lp.emit(SimEvent::Resumed {
+                        tick,
+                        mission: m.id,
+                    });
+                }
+            };
+            on_result(MissionResult {
+                mission: m.clone(),
+                end,
+                decisions: env.tick(),
+                reward,
+                goals: env.goals().to_vec(),
+                track: env.track().to_vec(),
+                obstacle_track: env.obstacle_track().to_vec(),
+            });
+        }
+        Ok(())
+    })();
+    let stopping = Heartbeat::new(
+        lp.seq,
+        std::process::id(),
+        NodeRole::Simulator,
+        NodeHealth::Stopping,
+    );
+    let _ = lp.link.send_heartbeat(&stopping);
+    result?;
+    lp.stats.rtt_ns = lp.rtt.summary();
+    lp.stats.compute_ns = lp.compute.summary();
+    Ok((lp.stats, lp.events))
+}

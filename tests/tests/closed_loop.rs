@@ -1,0 +1,116 @@
+//! The closed loop over iceoryx2 as a user runs it: `vnplv run` in lockstep sails exactly what
+//! `vnplv eval` sails in-process, and two runs at once do not meet.
+
+use std::path::Path;
+use std::process::{Command, Output};
+
+use serde_json::Value;
+use vnplv_tests::{workspace_bin, workspace_root};
+
+fn vnplv(args: &[&str]) -> Output {
+    Command::new(workspace_bin("vnplv"))
+        .current_dir(workspace_root())
+        .args(args)
+        .output()
+        .expect("run vnplv")
+}
+
+fn json(o: &Output) -> Value {
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    serde_json::from_slice(&o.stdout).expect("JSON on stdout")
+}
+
+fn assert_same_report(run: &Value, eval: &Value) {
+    for k in ["seed", "ratd_by_bin", "outcomes", "bins_short", "digest"] {
+        assert_eq!(run[k], eval[k], "{k} differs");
+    }
+}
+
+const COMMON: [&str; 8] = [
+    "--missions-per-bin",
+    "1",
+    "--seed",
+    "5",
+    "--obstacles",
+    "moving",
+    "--policy",
+    "greedy",
+];
+
+#[test]
+fn lockstep_run_sails_the_evaluations_trajectories() {
+    let eval = json(&vnplv(&[&["eval", "--json"][..], &COMMON].concat()));
+    let run = json(&vnplv(
+        &[&["run", "--mode", "lockstep", "--json"][..], &COMMON].concat(),
+    ));
+    assert_same_report(&run, &eval);
+    let ipc = &run["ipc"];
+    assert_eq!(ipc["lost_ticks"], 0);
+    assert_eq!(ipc["controller_lost"], 0);
+    assert_eq!(ipc["rejected"], 0);
+    assert!(ipc["ticks"].as_u64().unwrap() > 0);
+    assert!(ipc["rtt_ns"]["p99"].as_u64().unwrap() > 0);
+}
+
+#[test]
+fn lockstep_run_equals_eval_with_the_onboard_controller() {
+    let dir = std::env::temp_dir().join(format!("vnplv-loop-onnx-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let file = dir.join("random.onnx");
+    let family = vnplv_controller::Family::Vnplv;
+    let onnx = vnplv_controller::onnx_writer::write_onnx(
+        family,
+        &vnplv_controller::onnx_writer::random_tensors(family, 3),
+    )
+    .unwrap();
+    std::fs::write(&file, onnx).unwrap();
+    let policy = file.to_str().unwrap();
+    let args = [
+        "--missions-per-bin",
+        "1",
+        "--seed",
+        "2",
+        "--obstacles",
+        "none",
+        "--policy",
+        policy,
+    ];
+    let eval = json(&vnplv(&[&["eval", "--json"][..], &args].concat()));
+    let run = json(&vnplv(&[&["run", "--json"][..], &args].concat()));
+    assert_same_report(&run, &eval);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn two_runs_at_once_do_not_meet() {
+    let start = |id: &str| {
+        Command::new(workspace_bin("vnplv"))
+            .current_dir(workspace_root())
+            .args([&["run", "--json", "--run-id", id][..], &COMMON].concat())
+            .stdout(std::process::Stdio::piped())
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .expect("start vnplv run")
+    };
+    let id = std::process::id();
+    let (a, b) = (start(&format!("par-a-{id}")), start(&format!("par-b-{id}")));
+    let (a, b) = (a.wait_with_output().unwrap(), b.wait_with_output().unwrap());
+    let (a, b) = (json(&a), json(&b));
+    assert_same_report(&a, &b);
+    for r in [&a, &b] {
+        assert_eq!(r["ipc"]["lost_ticks"], 0);
+        assert_eq!(r["ipc"]["rejected"], 0);
+    }
+}
+
+#[test]
+fn bad_input_is_one_clear_line() {
+    let o = vnplv(&["run", "--missions-per-bin", "0"]);
+    assert!(!o.status.success());
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("--missions-per-bin"), "{err}");
+    let o = vnplv(&["run", "--policy", "/nonexistent.onnx"]);
+    assert!(!o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("nonexistent"));
+    assert!(Path::new(&workspace_root()).join("data/halifax").is_dir());
+}

@@ -1,0 +1,301 @@
+//! Faults in the closed loop, injected by the test on processes it starts and kills by their
+//! ids: a controller killed mid-mission and restarted, a simulator killed, a controller
+//! stopped in real time, malformed messages on the wire. Every wait is bounded.
+
+use std::io::{BufRead, BufReader};
+use std::path::PathBuf;
+use std::process::{Child, Command, Stdio};
+use std::sync::mpsc;
+use std::time::{Duration, Instant};
+
+use serde_json::Value;
+use vnplv_controller::interfaces::{
+    Command as Cmd, ControllerStatus, Heartbeat, NodeHealth, NodeRole, Observation,
+};
+use vnplv_controller::ipc::{ControllerLink, RunId, SimLink, Waiting};
+use vnplv_tests::{workspace_bin, workspace_root};
+
+/// A child killed (by its id) when dropped.
+struct Node(Child);
+
+impl Drop for Node {
+    fn drop(&mut self) {
+        let _ = self.0.kill();
+        let _ = self.0.wait();
+    }
+}
+
+impl Node {
+    fn signal(&self, sig: &str) {
+        let ok = Command::new("kill")
+            .args([sig, &self.0.id().to_string()])
+            .status()
+            .expect("run kill")
+            .success();
+        assert!(ok, "kill {sig} failed");
+    }
+
+    fn wait_exit(&mut self, limit: Duration) -> Option<std::process::ExitStatus> {
+        let until = Instant::now() + limit;
+        while Instant::now() < until {
+            if let Some(s) = self.0.try_wait().unwrap() {
+                return Some(s);
+            }
+            std::thread::sleep(Duration::from_millis(10));
+        }
+        None
+    }
+}
+
+fn run_id(name: &str) -> String {
+    format!("{name}-{}", std::process::id())
+}
+
+fn scratch(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("vnplv-faults-{}-{name}", std::process::id()));
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn controller(run: &str, extra: &[&str], stderr: Stdio) -> Node {
+    Node(
+        Command::new(workspace_bin("vnplv"))
+            .current_dir(workspace_root())
+            .args(["node", "controller", "--run-id", run, "--policy", "greedy"])
+            .args(extra)
+            .stdout(Stdio::null())
+            .stderr(stderr)
+            .spawn()
+            .expect("start the controller"),
+    )
+}
+
+/// A simulator with its progress lines sent to the returned channel.
+fn sim(run: &str, record: &PathBuf, extra: &[&str]) -> (Node, mpsc::Receiver<String>) {
+    let mut child = Command::new(workspace_bin("vnplv"))
+        .current_dir(workspace_root())
+        .args(["node", "sim", "--run-id", run, "--obstacles", "none"])
+        .args(["--missions-per-bin", "1", "--progress-lines"])
+        .args(["--record", record.to_str().unwrap()])
+        .args(extra)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::null())
+        .spawn()
+        .expect("start the simulator");
+    let out = child.stdout.take().unwrap();
+    let (tx, rx) = mpsc::channel();
+    std::thread::spawn(move || {
+        for l in BufReader::new(out).lines().map_while(Result::ok) {
+            let _ = tx.send(l);
+        }
+    });
+    (Node(child), rx)
+}
+
+fn first_progress(rx: &mpsc::Receiver<String>) {
+    let l = rx
+        .recv_timeout(Duration::from_secs(60))
+        .expect("a first mission within 60 s");
+    assert!(l.starts_with("progress"), "{l}");
+}
+
+fn record(path: &PathBuf) -> Value {
+    serde_json::from_str(&std::fs::read_to_string(path).expect("the record")).unwrap()
+}
+
+fn events<'a>(r: &'a Value, kind: &str) -> Vec<&'a Value> {
+    r["events"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|e| e["event"] == kind)
+        .collect()
+}
+
+#[test]
+fn killed_controller_stops_the_vessel_and_a_restarted_one_finishes_the_mission() {
+    let run = run_id("kill-ctl");
+    let dir = scratch("kill-ctl");
+    let rec = dir.join("record.json");
+    let first = controller(&run, &[], Stdio::null());
+    let (mut s, rx) = sim(&run, &rec, &["--controller-timeout-ms", "300"]);
+    first_progress(&rx);
+    first.signal("-KILL");
+    drop(first);
+    std::thread::sleep(Duration::from_millis(500));
+    // A restart after a crash: the dead node's ports must not be in the way.
+    let _second = controller(&run, &[], Stdio::null());
+    let status = s.wait_exit(Duration::from_secs(120)).expect("the run ends");
+    assert!(status.success());
+    let r = record(&rec);
+    assert!(r["ipc"]["controller_lost"].as_u64().unwrap() >= 1);
+    let lost = events(&r, "controller_lost");
+    let stop = events(&r, "all_stop");
+    assert!(!lost.is_empty() && !stop.is_empty());
+    let last = lost[0]["last_answered"].as_u64().unwrap_or(0);
+    let stopped = stop[0]["tick"].as_u64().unwrap();
+    assert!(
+        stopped - last <= 3,
+        "all-stop at tick {stopped}, last answer {last}"
+    );
+    assert!(!events(&r, "resumed").is_empty(), "{r}");
+    // Every mission ended, the interrupted one included, and greedy without traffic arrives.
+    let o = &r["report"]["outcomes"];
+    let missions = r["missions"].as_array().unwrap().len() as u64;
+    assert_eq!(o["arrive"].as_u64().unwrap(), missions, "{o}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn killed_simulator_is_reported_and_a_new_one_runs_on_the_same_services() {
+    let run = run_id("kill-sim");
+    let dir = scratch("kill-sim");
+    let rec = dir.join("record.json");
+    let mut c = Node(
+        Command::new(workspace_bin("vnplv"))
+            .current_dir(workspace_root())
+            .args(["node", "controller", "--run-id", &run, "--policy", "greedy"])
+            .args(["--on-sim-lost", "exit", "--sim-timeout-ms", "300"])
+            .stdout(Stdio::null())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap(),
+    );
+    let (s, rx) = sim(&run, &rec, &[]);
+    first_progress(&rx);
+    s.signal("-KILL");
+    drop(s);
+    let status = c
+        .wait_exit(Duration::from_secs(10))
+        .expect("the controller exits");
+    assert_eq!(status.code(), Some(3));
+    let mut err = String::new();
+    std::io::Read::read_to_string(c.0.stderr.as_mut().unwrap(), &mut err).unwrap();
+    assert!(err.contains("sim_lost"), "{err}");
+    // Same run id again, after the crash: no stale-service error on either side.
+    let _c2 = controller(&run, &[], Stdio::null());
+    let (mut s2, _rx) = sim(&run, &rec, &[]);
+    let status = s2
+        .wait_exit(Duration::from_secs(120))
+        .expect("the rerun ends");
+    assert!(status.success());
+    assert_eq!(record(&rec)["ipc"]["lost_ticks"], 0);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn stopped_controller_in_real_time_counts_misses_and_engages_the_failsafe() {
+    let run = run_id("stop-ctl");
+    let dir = scratch("stop-ctl");
+    let rec = dir.join("record.json");
+    let c = controller(&run, &[], Stdio::null());
+    let (mut s, rx) = sim(&run, &rec, &["--mode", "realtime", "--period-ms", "5"]);
+    first_progress(&rx);
+    c.signal("-STOP");
+    std::thread::sleep(Duration::from_millis(300));
+    c.signal("-CONT");
+    let status = s.wait_exit(Duration::from_secs(120)).expect("the run ends");
+    assert!(status.success());
+    let r = record(&rec);
+    assert!(
+        r["ipc"]["deadline_misses"].as_u64().unwrap() >= 3,
+        "{}",
+        r["ipc"]
+    );
+    assert!(r["ipc"]["controller_lost"].as_u64().unwrap() >= 1);
+    assert!(!events(&r, "all_stop").is_empty());
+    // Recovery is the run completing after the stop. Whether it resumed the same mission or
+    // began the next depends on how many all-stop periods the stop lasted under load (the
+    // step limit may end the mission meanwhile), so `resumed` is not asserted here; the
+    // lockstep kill test asserts it.
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn malformed_commands_are_rejected_by_the_simulator() {
+    let run = run_id("bad-cmd");
+    let dir = scratch("bad-cmd");
+    let rec = dir.join("record.json");
+    let id: RunId = run.parse().unwrap();
+    let link = ControllerLink::open(&id, Waiting::Blocking).unwrap();
+    let (mut s, _rx) = sim(&run, &rec, &[]);
+    let until = Instant::now() + Duration::from_secs(60);
+    let mut seq = 0;
+    let mut bad_sent = 0;
+    while s.0.try_wait().unwrap().is_none() && Instant::now() < until {
+        link.wait(Duration::from_millis(5)).unwrap();
+        link.send_heartbeat(&Heartbeat::new(
+            seq,
+            1,
+            NodeRole::Controller,
+            NodeHealth::Running,
+        ))
+        .unwrap();
+        seq += 1;
+        while let Some(obs) = link.receive_observation().unwrap() {
+            let stop = Cmd::all_stop(obs.tick, obs.mission, ControllerStatus::Ok);
+            // A bad action byte, then an all-stop: the first is refused, the second sailed.
+            link.send_command(&Cmd { action: 9, ..stop }, Default::default())
+                .unwrap();
+            link.send_command(&stop, Default::default()).unwrap();
+            link.wake_peer().unwrap();
+            bad_sent += 1;
+        }
+    }
+    let status = s.wait_exit(Duration::from_secs(5)).expect("the run ends");
+    assert!(status.success());
+    let r = record(&rec);
+    assert_eq!(
+        r["ipc"]["rejected"].as_u64().unwrap(),
+        bad_sent,
+        "{}",
+        r["ipc"]
+    );
+    assert_eq!(r["ipc"]["lost_ticks"], 0);
+    assert!(!events(&r, "rejected").is_empty());
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn malformed_observations_are_answered_with_a_status() {
+    let run = run_id("bad-obs");
+    let id: RunId = run.parse().unwrap();
+    let link = SimLink::open(&id, Waiting::Blocking).unwrap();
+    let _c = controller(&run, &[], Stdio::null());
+    let until = Instant::now() + Duration::from_secs(30);
+    let mut answer = None;
+    let mut seq = 0;
+    let bad = Observation {
+        tick: 1,
+        mission: 1,
+        heading: f32::NAN,
+        ..Default::default()
+    };
+    while answer.is_none() && Instant::now() < until {
+        link.send_heartbeat(&Heartbeat::new(
+            seq,
+            1,
+            NodeRole::Simulator,
+            NodeHealth::Running,
+        ))
+        .unwrap();
+        seq += 1;
+        link.send_observation(&bad).unwrap();
+        link.wake_peer().unwrap();
+        link.wait(Duration::from_millis(20)).unwrap();
+        while let Some((c, _)) = link.receive_command().unwrap() {
+            answer = Some(c);
+        }
+    }
+    let c = answer.expect("an answer within 30 s");
+    assert_eq!(c.tick, 1);
+    assert_eq!(c.status, ControllerStatus::InvalidObservation as u8);
+    assert_eq!(c.action, vnplv_controller::interfaces::ALL_STOP);
+    link.send_heartbeat(&Heartbeat::new(
+        seq,
+        1,
+        NodeRole::Simulator,
+        NodeHealth::Stopping,
+    ))
+    .unwrap();
+}

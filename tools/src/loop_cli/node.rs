@@ -1,0 +1,290 @@
+//! `vnplv node sim|controller|pong` (hidden): one process of the loop, started by `vnplv run`,
+//! `soak` and `bench ipc`, calling the same library entry points as `vnplv-sim` and
+//! `vnplv-controller`.
+
+use std::io::Write;
+use std::path::PathBuf;
+use std::time::Duration;
+
+use anyhow::{Context, Result, anyhow};
+use clap::{Args, Subcommand};
+use vnplv_controller::interfaces::{Command, ControllerStatus};
+use vnplv_controller::ipc::{
+    ControllerExit, ControllerLink, ControllerNodeOptions, RunId, SimLostPolicy, Waiting,
+    clean_dead_nodes, run_controller_node,
+};
+use vnplv_simulator::config::SimConfig;
+use vnplv_simulator::ipc::{LoopMode, PolicyPilot, SimNodeOptions, SimRunRequest, run_sim_process};
+use vnplv_simulator::policy::{Greedy, RandomPolicy};
+use vnplv_simulator::scene::MapData;
+use vnplv_tools::controller_policy::{ControllerPolicy, load_policy_file};
+use vnplv_tools::eval_cmd::{ObstacleMode, traffic_source};
+
+/// Exit status of a controller that lost its simulator with `--on-sim-lost exit`.
+pub const SIM_LOST_EXIT: u8 = 3;
+
+/// One process of the loop.
+#[derive(Debug, Subcommand)]
+pub enum NodeCommand {
+    /// The simulator process.
+    Sim(SimArgs),
+    /// The controller process.
+    Controller(ControllerArgs),
+    /// A bare echo of observations as commands, for `vnplv bench ipc`.
+    Pong(PongArgs),
+}
+
+/// Lockstep or real time.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum ModeArg {
+    /// Each tick waits for its command (identical to `vnplv eval`).
+    Lockstep,
+    /// A tick every --period-ms; a late command is a deadline miss.
+    Realtime,
+}
+
+/// What to do when the simulator is lost.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum OnSimLost {
+    /// Keep waiting for it.
+    Wait,
+    /// Exit with status 3.
+    Exit,
+}
+
+/// The simulator process.
+#[derive(Debug, Args)]
+pub struct SimArgs {
+    /// The run (services vnplv/<RUN>/...).
+    #[arg(long, value_name = "RUN")]
+    pub run_id: RunId,
+    /// Map folder.
+    #[arg(long, value_name = "DIR", default_value = "data/halifax")]
+    pub map: PathBuf,
+    /// Missions per distance bin.
+    #[arg(long, default_value_t = 3, value_name = "N")]
+    pub missions_per_bin: usize,
+    /// Sail this many missions in all, cycling through those drawn (a soak).
+    #[arg(long, value_name = "N")]
+    pub total_missions: Option<usize>,
+    /// Stop at the first mission boundary after this many seconds (a timed soak).
+    #[arg(long, value_name = "S")]
+    pub max_seconds: Option<u64>,
+    /// Seed of missions and traffic.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Other vessels.
+    #[arg(long, value_enum, default_value_t = ObstacleMode::Moving)]
+    pub obstacles: ObstacleMode,
+    /// The paper's data folder, for --obstacles paper.
+    #[arg(
+        long,
+        value_name = "DIR",
+        default_value = "../shared/data/paper-halifax"
+    )]
+    pub paper_data: PathBuf,
+    /// AIS CSV for --obstacles ais.
+    #[arg(long, value_name = "FILE")]
+    pub ais: Option<PathBuf>,
+    /// Lockstep or real time.
+    #[arg(long, value_enum, default_value_t = ModeArg::Lockstep)]
+    pub mode: ModeArg,
+    /// Real-time period, milliseconds.
+    #[arg(long, default_value_t = 20, value_name = "MS")]
+    pub period_ms: u64,
+    /// Lockstep: wait for a tick's command before sending it again, milliseconds.
+    #[arg(long, default_value_t = 200, value_name = "MS")]
+    pub lockstep_timeout_ms: u64,
+    /// Controller heartbeat silence after which it is lost, milliseconds.
+    #[arg(long, default_value_t = 500, value_name = "MS")]
+    pub controller_timeout_ms: u64,
+    /// How long to wait for a controller (first, or back after a loss), seconds.
+    #[arg(long, default_value_t = 30, value_name = "S")]
+    pub controller_wait_s: u64,
+    /// Spin instead of blocking on wake-ups.
+    #[arg(long)]
+    pub busy_poll: bool,
+    /// Keep other vessels' tracks (for pictures).
+    #[arg(long)]
+    pub record_obstacles: bool,
+    /// Keep no trajectory, only counts (a soak: memory stays flat).
+    #[arg(long)]
+    pub counts_only: bool,
+    /// Write the record (report, statistics, events, trajectories) here as JSON.
+    #[arg(long, value_name = "FILE")]
+    pub record: PathBuf,
+    /// Print `progress DONE TOTAL` lines on stdout.
+    #[arg(long)]
+    pub progress_lines: bool,
+}
+
+/// The controller process.
+#[derive(Debug, Args)]
+pub struct ControllerArgs {
+    /// The run (services vnplv/<RUN>/...).
+    #[arg(long, value_name = "RUN")]
+    pub run_id: RunId,
+    /// Map folder.
+    #[arg(long, value_name = "DIR", default_value = "data/halifax")]
+    pub map: PathBuf,
+    /// greedy, random, or a policy file (policy.onnx).
+    #[arg(long, default_value = "greedy")]
+    pub policy: String,
+    /// Seed of the random policy.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// The traffic shield of greedy and controller policies (as `vnplv eval --shield`).
+    #[arg(long, value_enum, default_value_t = vnplv_tools::eval_cmd::Switch::On)]
+    pub shield: vnplv_tools::eval_cmd::Switch,
+    /// When the simulator falls silent.
+    #[arg(long, value_enum, default_value_t = OnSimLost::Wait)]
+    pub on_sim_lost: OnSimLost,
+    /// Simulator heartbeat silence after which it is lost, milliseconds.
+    #[arg(long, default_value_t = 500, value_name = "MS")]
+    pub sim_timeout_ms: u64,
+    /// Spin instead of blocking on wake-ups.
+    #[arg(long)]
+    pub busy_poll: bool,
+}
+
+/// The bare echo.
+#[derive(Debug, Args)]
+pub struct PongArgs {
+    /// The run (services vnplv/<RUN>/...).
+    #[arg(long, value_name = "RUN")]
+    pub run_id: RunId,
+    /// Spin instead of blocking on wake-ups.
+    #[arg(long)]
+    pub busy_poll: bool,
+    /// Exit after this long, seconds.
+    #[arg(long, default_value_t = 60)]
+    pub seconds: u64,
+}
+
+fn waiting(busy: bool) -> Waiting {
+    if busy {
+        Waiting::BusyPoll
+    } else {
+        Waiting::Blocking
+    }
+}
+
+/// Runs one node; the process's exit status.
+pub fn node(cmd: NodeCommand) -> Result<u8> {
+    match cmd {
+        NodeCommand::Sim(a) => sim(a).map(|()| 0),
+        NodeCommand::Controller(a) => controller(a),
+        NodeCommand::Pong(a) => pong(a).map(|()| 0),
+    }
+}
+
+fn sim(a: SimArgs) -> Result<()> {
+    let data = MapData::load(&a.map)?;
+    let scene = data.scene()?;
+    let cfg = SimConfig::default();
+    let source = traffic_source(a.obstacles, &a.paper_data, a.ais.as_deref(), &scene, &cfg)?;
+    let req = SimRunRequest {
+        cfg,
+        source,
+        missions_per_bin: a.missions_per_bin,
+        seed: a.seed,
+        total_missions: a.total_missions,
+        keep_missions: !a.counts_only,
+        record_obstacles: a.record_obstacles,
+    };
+    let mode = match a.mode {
+        ModeArg::Lockstep => LoopMode::Lockstep,
+        ModeArg::Realtime => LoopMode::Realtime {
+            period: Duration::from_millis(a.period_ms.max(1)),
+        },
+    };
+    let opts = SimNodeOptions {
+        waiting: waiting(a.busy_poll),
+        lockstep_timeout: Duration::from_millis(a.lockstep_timeout_ms.max(1)),
+        controller_timeout: Duration::from_millis(a.controller_timeout_ms.max(1)),
+        controller_wait: Duration::from_secs(a.controller_wait_s),
+        max_duration: a.max_seconds.map(Duration::from_secs),
+        ..SimNodeOptions::new(a.run_id, mode)
+    };
+    let progress_lines = a.progress_lines;
+    let record = run_sim_process(
+        &scene,
+        &req,
+        &opts,
+        &mut |done, total| {
+            if progress_lines {
+                let mut out = std::io::stdout().lock();
+                let _ = writeln!(out, "progress {done} {total}");
+                let _ = out.flush();
+            }
+        },
+        &mut |e| {
+            eprintln!(
+                "vnplv-sim: {}",
+                serde_json::to_string(e).unwrap_or_default()
+            )
+        },
+    )?;
+    let text = serde_json::to_string(&record)?;
+    std::fs::write(&a.record, text).with_context(|| a.record.display().to_string())?;
+    Ok(())
+}
+
+fn controller(a: ControllerArgs) -> Result<u8> {
+    let data = MapData::load(&a.map)?;
+    let scene = data.scene()?;
+    let cfg = SimConfig::default();
+    let shield = (a.shield == vnplv_tools::eval_cmd::Switch::On).then(|| cfg.traffic_shield());
+    let opts = ControllerNodeOptions {
+        waiting: waiting(a.busy_poll),
+        sim_timeout: Duration::from_millis(a.sim_timeout_ms.max(1)),
+        on_sim_lost: match a.on_sim_lost {
+            OnSimLost::Wait => SimLostPolicy::Wait,
+            OnSimLost::Exit => SimLostPolicy::Exit,
+        },
+        ..ControllerNodeOptions::new(a.run_id)
+    };
+    let mut log = |e: &str| eprintln!("vnplv-controller: {e}");
+    let step_m = cfg.cruise_mps * cfg.decision_s;
+    let target_m = (cfg.target_radius_deg * f64::from(scene.metres_per_degree)) as f32;
+    let (exit, _) = match a.policy.as_str() {
+        "greedy" => {
+            let mut p = PolicyPilot::new(Greedy::new(&scene, step_m, target_m).with_shield(shield));
+            run_controller_node(&opts, &mut p, &mut log)?
+        }
+        "random" => {
+            let mut p = PolicyPilot::new(RandomPolicy::new(a.seed));
+            run_controller_node(&opts, &mut p, &mut log)?
+        }
+        file => {
+            let path = PathBuf::from(file);
+            let policy = load_policy_file(&path)?;
+            let engine = policy
+                .static_engine()
+                .map_err(|e| anyhow!("{}: {e}", path.display()))?;
+            let mut p = ControllerPolicy::new(scene.planner, engine, shield)
+                .map_err(|e| anyhow!("controller: {e}"))?;
+            run_controller_node(&opts, &mut p, &mut log)?
+        }
+    };
+    Ok(match exit {
+        ControllerExit::SimLost => SIM_LOST_EXIT,
+        ControllerExit::Finished | ControllerExit::Stopped => 0,
+    })
+}
+
+/// Answers every observation at once with an all-stop of its tick: iceoryx2 and nothing else.
+fn pong(a: PongArgs) -> Result<()> {
+    clean_dead_nodes();
+    let link = ControllerLink::open(&a.run_id, waiting(a.busy_poll))?;
+    let until = std::time::Instant::now() + Duration::from_secs(a.seconds);
+    while std::time::Instant::now() < until && !link.stop_requested() {
+        link.wait(Duration::from_millis(50))?;
+        while let Some(obs) = link.receive_observation()? {
+            let c = Command::all_stop(obs.tick, obs.mission, ControllerStatus::Ok);
+            link.send_command(&c, Default::default())?;
+            link.wake_peer()?;
+        }
+    }
+    Ok(())
+}

@@ -1,0 +1,308 @@
+//! `vnplv run`: the closed loop — a simulator process and a controller process over iceoryx2 —
+//! with the same report as `vnplv eval` plus the loop's statistics, and the same picture.
+
+use std::io::BufRead;
+use std::path::{Path, PathBuf};
+use std::time::Duration;
+
+use anyhow::{Context, Result, bail};
+use clap::Args;
+use vnplv_controller::ipc::RunId;
+use vnplv_simulator::eval::MissionResult;
+use vnplv_simulator::ipc::RunRecord;
+use vnplv_simulator::scene::MapData;
+use vnplv_tools::child::NodeChild;
+use vnplv_tools::eval_cmd::{ObstacleMode, draw};
+
+use super::node::ModeArg;
+
+/// `vnplv run`.
+#[derive(Debug, Args)]
+pub struct RunArgs {
+    /// Map folder holding map.bin, waypoints.bin and land.geojson.
+    #[arg(long, value_name = "DIR", default_value = "data/halifax")]
+    pub map: PathBuf,
+    /// greedy, random, or a policy file (default: the shipped data/halifax/policies/vnplv.onnx,
+    /// else greedy).
+    #[arg(long)]
+    pub policy: Option<String>,
+    /// Missions per distance bin.
+    #[arg(long, default_value_t = 3, value_name = "N")]
+    pub missions_per_bin: usize,
+    /// Seed of the missions and the traffic.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Other vessels.
+    #[arg(long, value_enum, default_value_t = ObstacleMode::Moving)]
+    pub obstacles: ObstacleMode,
+    /// The paper's data folder, for --obstacles paper.
+    #[arg(
+        long,
+        value_name = "DIR",
+        default_value = "../shared/data/paper-halifax"
+    )]
+    pub paper_data: PathBuf,
+    /// AIS CSV for --obstacles ais.
+    #[arg(long, value_name = "FILE")]
+    pub ais: Option<PathBuf>,
+    /// lockstep (identical to `vnplv eval`) or realtime (a tick every --period-ms).
+    #[arg(long, value_enum, default_value_t = ModeArg::Lockstep)]
+    pub mode: ModeArg,
+    /// Real-time period, milliseconds.
+    #[arg(long, default_value_t = 20, value_name = "MS")]
+    pub period_ms: u64,
+    /// The traffic shield of greedy and controller policies (as `vnplv eval --shield`).
+    #[arg(long, value_enum, default_value_t = vnplv_tools::eval_cmd::Switch::On)]
+    pub shield: vnplv_tools::eval_cmd::Switch,
+    /// Run id (services vnplv/<RUN>/...); default: a fresh one.
+    #[arg(long, value_name = "RUN")]
+    pub run_id: Option<RunId>,
+    /// Print the report as JSON.
+    #[arg(long)]
+    pub json: bool,
+    /// Draw the map, routes and tracks (coloured by outcome) into this PNG.
+    #[arg(long, value_name = "FILE")]
+    pub png: Option<PathBuf>,
+}
+
+/// What the two nodes are started with (shared with `soak` and `bench ipc`).
+#[derive(Debug, Clone)]
+pub struct LoopSpec {
+    /// The run.
+    pub run: RunId,
+    /// Simulator arguments after `node sim`, less `--run-id` and `--record`.
+    pub sim_args: Vec<String>,
+    /// Controller arguments after `node controller`, less `--run-id`.
+    pub controller_args: Vec<String>,
+    /// Where the simulator writes its record, and the nodes their logs.
+    pub dir: PathBuf,
+}
+
+/// The two running nodes.
+pub struct Loop {
+    /// The simulator.
+    pub sim: NodeChild,
+    /// The controller.
+    pub controller: NodeChild,
+    /// The simulator's record file.
+    pub record: PathBuf,
+}
+
+impl LoopSpec {
+    /// A scratch folder for `run` under the system's temporary folder.
+    pub fn scratch(run: &RunId) -> Result<PathBuf> {
+        let dir = std::env::temp_dir().join(format!("vnplv-run-{run}"));
+        std::fs::create_dir_all(&dir).with_context(|| dir.display().to_string())?;
+        Ok(dir)
+    }
+
+    /// Starts the controller, then the simulator (which waits for it).
+    pub fn start(&self) -> Result<Loop> {
+        let exe = std::env::current_exe().context("this executable")?;
+        let record = self.dir.join("record.json");
+        let _ = std::fs::remove_file(&record);
+        let run = self.run.to_string();
+        let mut c = vec![
+            "node".into(),
+            "controller".into(),
+            "--run-id".into(),
+            run.clone(),
+        ];
+        c.extend(self.controller_args.iter().cloned());
+        let controller = NodeChild::spawn(
+            "the controller process",
+            &exe,
+            &c,
+            false,
+            Some(self.dir.join("controller.log").as_path()),
+        )?;
+        let mut s = vec!["node".into(), "sim".into(), "--run-id".into(), run];
+        s.extend(self.sim_args.iter().cloned());
+        s.extend(["--record".into(), record.display().to_string()]);
+        s.push("--progress-lines".into());
+        let sim = NodeChild::spawn(
+            "the simulator process",
+            &exe,
+            &s,
+            true,
+            Some(self.dir.join("sim.log").as_path()),
+        )?;
+        Ok(Loop {
+            sim,
+            controller,
+            record,
+        })
+    }
+}
+
+/// The last lines of a node's log, for an error message.
+pub fn log_tail(path: &Path) -> String {
+    let text = std::fs::read_to_string(path).unwrap_or_default();
+    let lines: Vec<&str> = text.lines().collect();
+    lines[lines.len().saturating_sub(3)..].join(" | ")
+}
+
+impl Loop {
+    /// Follows the simulator's progress lines until it exits, then the controller's exit;
+    /// returns the record.
+    pub fn finish(
+        mut self,
+        dir: &Path,
+        progress: &mut dyn FnMut(usize, usize),
+    ) -> Result<RunRecord> {
+        if let Some(out) = self.sim.take_stdout() {
+            for line in std::io::BufReader::new(out).lines().map_while(Result::ok) {
+                let mut w = line.split_whitespace();
+                if let (Some("progress"), Some(d), Some(t)) = (w.next(), w.next(), w.next()) {
+                    progress(d.parse().unwrap_or(0), t.parse().unwrap_or(0));
+                }
+            }
+        }
+        let status = self.sim.wait()?;
+        if !status.success() {
+            bail!(
+                "the simulator process failed ({status}): {}",
+                log_tail(&dir.join("sim.log"))
+            );
+        }
+        // The simulator's last heartbeat says it is done; the controller exits on it.
+        if self.controller.wait_for(Duration::from_secs(5))?.is_none() {
+            eprintln!("note: the controller process did not exit after the run; killed");
+        }
+        let text = std::fs::read_to_string(&self.record)
+            .with_context(|| self.record.display().to_string())?;
+        Ok(serde_json::from_str(&text).context("the simulator's record")?)
+    }
+}
+
+/// The node arguments shared by `run` and `soak`.
+pub fn node_args(a: &RunArgs, policy: &str) -> (Vec<String>, Vec<String>) {
+    let obstacles = match a.obstacles {
+        ObstacleMode::Moving => "moving",
+        ObstacleMode::Paper => "paper",
+        ObstacleMode::Ais => "ais",
+        ObstacleMode::None => "none",
+    };
+    let mode = match a.mode {
+        ModeArg::Lockstep => "lockstep",
+        ModeArg::Realtime => "realtime",
+    };
+    let shield = match a.shield {
+        vnplv_tools::eval_cmd::Switch::On => "on",
+        vnplv_tools::eval_cmd::Switch::Off => "off",
+    };
+    let map = a.map.display().to_string();
+    let mut sim = vec![
+        "--map".into(),
+        map.clone(),
+        "--missions-per-bin".into(),
+        a.missions_per_bin.to_string(),
+        "--seed".into(),
+        a.seed.to_string(),
+        "--obstacles".into(),
+        obstacles.into(),
+        "--paper-data".into(),
+        a.paper_data.display().to_string(),
+        "--mode".into(),
+        mode.into(),
+        "--period-ms".into(),
+        a.period_ms.to_string(),
+    ];
+    if let Some(ais) = &a.ais {
+        sim.extend(["--ais".into(), ais.display().to_string()]);
+    }
+    let controller = vec![
+        "--map".into(),
+        map,
+        "--policy".into(),
+        policy.into(),
+        "--seed".into(),
+        a.seed.to_string(),
+        "--shield".into(),
+        shield.into(),
+    ];
+    (sim, controller)
+}
+
+/// Checks what can be checked before any process starts, with one clear message.
+pub fn check(a: &RunArgs, policy: &str) -> Result<()> {
+    if a.missions_per_bin == 0 {
+        bail!("--missions-per-bin must be at least 1");
+    }
+    if a.mode == ModeArg::Realtime && a.period_ms == 0 {
+        bail!("--period-ms must be at least 1");
+    }
+    MapData::load(&a.map)?;
+    if !matches!(policy, "greedy" | "random") {
+        vnplv_tools::controller_policy::load_policy_file(Path::new(policy))?;
+    }
+    if a.obstacles == ObstacleMode::Ais && a.ais.is_none() {
+        bail!("--obstacles ais needs --ais FILE");
+    }
+    Ok(())
+}
+
+/// Runs `vnplv run`.
+pub fn run(a: RunArgs) -> Result<()> {
+    let policy = super::default_policy(a.policy.clone());
+    check(&a, &policy)?;
+    let run = a.run_id.clone().unwrap_or_else(RunId::fresh);
+    let dir = LoopSpec::scratch(&run)?;
+    let (mut sim_args, controller_args) = node_args(&a, &policy);
+    if a.png.is_some() {
+        sim_args.push("--record-obstacles".into());
+    }
+    let spec = LoopSpec {
+        run,
+        sim_args,
+        controller_args,
+        dir: dir.clone(),
+    };
+    let bar = indicatif::ProgressBar::new(0).with_style(
+        indicatif::ProgressStyle::with_template(
+            "{msg} [{bar:30}] {pos}/{len} missions, {per_sec}, eta {eta}",
+        )
+        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+    );
+    bar.set_message(format!("run ({policy}, {:?})", a.mode).to_lowercase());
+    let record = spec.start()?.finish(&dir, &mut |done, total| {
+        bar.set_length(total as u64);
+        bar.set_position(done as u64);
+    })?;
+    bar.finish_and_clear();
+    let results: Vec<MissionResult> = record
+        .missions
+        .iter()
+        .cloned()
+        .filter_map(|m| m.into_result())
+        .collect();
+    if let Some(png) = &a.png {
+        let data = MapData::load(&a.map)?;
+        let scene = data.scene()?;
+        draw(&scene.grid, &a.map, &results, png)?;
+    }
+    if a.json {
+        let mut v = serde_json::to_value(&record.report)?;
+        v["ipc"] = serde_json::to_value(record.ipc)?;
+        println!("{v}");
+    } else {
+        crate::print_report(&record.report);
+        let i = record.ipc;
+        println!(
+            "loop: {} ticks, round trip p50 {} ns, p99 {} ns, max {} ns (less the controller's {} ns p50); {} deadline misses, {} lost ticks, controller lost {} times",
+            i.ticks,
+            i.rtt_ns.p50,
+            i.rtt_ns.p99,
+            i.rtt_ns.max,
+            i.compute_ns.p50,
+            i.deadline_misses,
+            i.lost_ticks,
+            i.controller_lost
+        );
+    }
+    if let Some(p) = &a.png {
+        eprintln!("drew {}", p.display());
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+    Ok(())
+}

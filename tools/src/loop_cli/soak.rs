@@ -1,0 +1,172 @@
+//! `vnplv soak`: the loop for long — many missions or many minutes — sampling both processes'
+//! memory, reporting crashes, lost ticks, deadline misses and memory growth.
+
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, AtomicU32, Ordering};
+use std::time::{Duration, Instant};
+
+use anyhow::{Result, bail};
+use clap::Args;
+use serde::Serialize;
+use vnplv_controller::ipc::RunId;
+use vnplv_simulator::ipc::LoopStats;
+use vnplv_tools::child::rss_kib;
+
+use super::node::ModeArg;
+use super::run::{LoopSpec, RunArgs, node_args};
+
+/// `vnplv soak`.
+#[derive(Debug, Args)]
+pub struct SoakArgs {
+    /// Missions to sail (cycling through those drawn, under new numbers).
+    #[arg(long, value_name = "N", conflicts_with = "minutes")]
+    pub missions: Option<usize>,
+    /// Or: sail for this many minutes.
+    #[arg(long, value_name = "M")]
+    pub minutes: Option<u64>,
+    /// Map folder.
+    #[arg(long, value_name = "DIR", default_value = "data/halifax")]
+    pub map: std::path::PathBuf,
+    /// greedy, random, or a policy file.
+    #[arg(long, default_value = "greedy")]
+    pub policy: String,
+    /// Other vessels.
+    #[arg(long, value_enum, default_value_t = vnplv_tools::eval_cmd::ObstacleMode::None)]
+    pub obstacles: vnplv_tools::eval_cmd::ObstacleMode,
+    /// Seed.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// lockstep or realtime.
+    #[arg(long, value_enum, default_value_t = ModeArg::Lockstep)]
+    pub mode: ModeArg,
+    /// Real-time period, milliseconds.
+    #[arg(long, default_value_t = 20, value_name = "MS")]
+    pub period_ms: u64,
+    /// Print the result as JSON.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// Memory of one process, KiB.
+#[derive(Debug, Clone, Copy, Default, Serialize)]
+pub struct Rss {
+    /// After the first tenth of the soak (warm: maps loaded, buffers sized).
+    pub warm_kib: u64,
+    /// At the end.
+    pub end_kib: u64,
+    /// Largest seen.
+    pub peak_kib: u64,
+    /// `end - warm`, KiB (negative: it shrank).
+    pub growth_kib: i64,
+}
+
+/// The result.
+#[derive(Debug, Serialize)]
+pub struct Soak {
+    /// Missions sailed.
+    pub missions: usize,
+    /// Wall time, seconds.
+    pub wall_s: f64,
+    /// Processes that exited abnormally.
+    pub crashes: u32,
+    /// The loop's statistics.
+    pub ipc: LoopStats,
+    /// Simulator memory.
+    pub sim_rss: Rss,
+    /// Controller memory.
+    pub controller_rss: Rss,
+    /// Missions that arrived.
+    pub arrived: usize,
+}
+
+/// Runs the soak; `progress(done, total)` as missions end.
+pub fn soak(a: SoakArgs, progress: &mut dyn FnMut(usize, usize)) -> Result<Soak> {
+    if a.missions.is_none() && a.minutes.is_none() {
+        bail!("give --missions N or --minutes M");
+    }
+    if a.missions == Some(0) || a.minutes == Some(0) {
+        bail!("--missions and --minutes must be at least 1");
+    }
+    let run_args = RunArgs {
+        map: a.map.clone(),
+        policy: Some(a.policy.clone()),
+        missions_per_bin: 20,
+        seed: a.seed,
+        obstacles: a.obstacles,
+        paper_data: "../shared/data/paper-halifax".into(),
+        ais: None,
+        mode: a.mode,
+        period_ms: a.period_ms,
+        shield: vnplv_tools::eval_cmd::Switch::On,
+        run_id: None,
+        json: false,
+        png: None,
+    };
+    super::run::check(&run_args, &a.policy)?;
+    let (mut sim_args, controller_args) = node_args(&run_args, &a.policy);
+    sim_args.push("--counts-only".into());
+    let total = a.missions.unwrap_or(usize::MAX / 2);
+    sim_args.extend(["--total-missions".into(), total.to_string()]);
+    if let Some(m) = a.minutes {
+        sim_args.extend(["--max-seconds".into(), (m * 60).to_string()]);
+    }
+    let run = RunId::fresh();
+    let dir = LoopSpec::scratch(&run)?;
+    let spec = LoopSpec {
+        run,
+        sim_args,
+        controller_args,
+        dir: dir.clone(),
+    };
+    let started = Instant::now();
+    let lp = spec.start()?;
+    let (sim_pid, ctl_pid) = (lp.sim.id(), lp.controller.id());
+    let done_frac = Arc::new(AtomicU32::new(0));
+    let stop = Arc::new(AtomicBool::new(false));
+    let sampler = {
+        let (done_frac, stop) = (done_frac.clone(), stop.clone());
+        std::thread::spawn(move || {
+            let (mut s, mut c) = (Rss::default(), Rss::default());
+            while !stop.load(Ordering::Relaxed) {
+                let warm = done_frac.load(Ordering::Relaxed) >= 100;
+                for (r, pid) in [(&mut s, sim_pid), (&mut c, ctl_pid)] {
+                    if let Some(kib) = rss_kib(pid) {
+                        if !warm || r.warm_kib == 0 {
+                            r.warm_kib = kib;
+                        }
+                        r.end_kib = kib;
+                        r.peak_kib = r.peak_kib.max(kib);
+                    }
+                }
+                std::thread::sleep(Duration::from_millis(200));
+            }
+            (s, c)
+        })
+    };
+    let minutes = a.minutes;
+    let result = lp.finish(&dir, &mut |d, t| {
+        let frac = match minutes {
+            Some(m) => (started.elapsed().as_secs_f64() / (m as f64 * 60.0) * 1000.0) as u32,
+            None => (d as f64 / t.max(1) as f64 * 1000.0) as u32,
+        };
+        done_frac.store(frac, Ordering::Relaxed);
+        progress(d, if minutes.is_some() { 0 } else { t });
+    });
+    stop.store(true, Ordering::Relaxed);
+    let (mut sim_rss, mut controller_rss) = sampler.join().unwrap_or_default();
+    let record = result?;
+    for r in [&mut sim_rss, &mut controller_rss] {
+        r.growth_kib = r.end_kib as i64 - r.warm_kib as i64;
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+    let o = record.report.outcomes;
+    Ok(Soak {
+        missions: o.arrive + o.land + o.obstacle + o.vanish + o.step_limit,
+        wall_s: started.elapsed().as_secs_f64(),
+        crashes: 0,
+        ipc: record.ipc,
+        sim_rss,
+        controller_rss,
+        arrived: o.arrive,
+    })
+}

@@ -1,0 +1,236 @@
+//! The training log: one CSV row per report interval, and the curves drawn from it.
+
+use std::io::Write;
+use std::path::Path;
+
+use tiny_skia::{Color, Paint, PathBuilder, Pixmap, Rect, Stroke, Transform};
+
+use vnplv_simulator::mission::BINS_DEG;
+
+/// One report row.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Row {
+    /// Environment steps so far.
+    pub step: u64,
+    /// Gradient updates so far.
+    pub updates: u64,
+    /// Exploration now.
+    pub epsilon: f64,
+    /// Mean loss of the updates since the last row (NaN before the first).
+    pub loss: f64,
+    /// Mean summed reward of the missions ended since the last row (NaN if none).
+    pub mission_return: f64,
+    /// Arrival rate of each bin over its recent training missions (NaN if none yet).
+    pub ratd: [f64; BINS_DEG.len()],
+    /// Environment steps per second since the last row.
+    pub steps_per_s: f64,
+    /// Seconds since the run (or its resumption) began.
+    pub elapsed_s: f64,
+}
+
+/// The CSV header.
+pub fn header() -> String {
+    let bins: Vec<String> = BINS_DEG.iter().map(|b| format!("ratd_{b}")).collect();
+    format!(
+        "step,updates,epsilon,loss,mission_return,{},steps_per_s,elapsed_s",
+        bins.join(",")
+    )
+}
+
+impl Row {
+    /// The row as CSV.
+    pub fn csv(&self) -> String {
+        let bins: Vec<String> = self.ratd.iter().map(|v| format!("{v:.4}")).collect();
+        format!(
+            "{},{},{:.4},{:.6},{:.4},{},{:.1},{:.1}",
+            self.step,
+            self.updates,
+            self.epsilon,
+            self.loss,
+            self.mission_return,
+            bins.join(","),
+            self.steps_per_s,
+            self.elapsed_s
+        )
+    }
+
+    /// Parses a row written by [`Row::csv`].
+    pub fn parse(line: &str) -> Option<Row> {
+        let f: Vec<&str> = line.split(',').collect();
+        if f.len() != 7 + BINS_DEG.len() {
+            return None;
+        }
+        let num = |s: &str| s.trim().parse::<f64>().ok();
+        let mut ratd = [f64::NAN; BINS_DEG.len()];
+        for (k, v) in ratd.iter_mut().enumerate() {
+            *v = num(f[5 + k])?;
+        }
+        Some(Row {
+            step: f[0].trim().parse().ok()?,
+            updates: f[1].trim().parse().ok()?,
+            epsilon: num(f[2])?,
+            loss: num(f[3])?,
+            mission_return: num(f[4])?,
+            ratd,
+            steps_per_s: num(f[5 + BINS_DEG.len()])?,
+            elapsed_s: num(f[6 + BINS_DEG.len()])?,
+        })
+    }
+}
+
+/// Appends rows to `train.csv`, writing the header when the file is new.
+pub struct CsvLog {
+    file: std::fs::File,
+}
+
+impl CsvLog {
+    /// Opens (or continues) the log at `path`.
+    pub fn open(path: &Path, resume: bool) -> std::io::Result<Self> {
+        let fresh = !resume || !path.exists();
+        let mut file = std::fs::OpenOptions::new()
+            .create(true)
+            .append(!fresh)
+            .write(true)
+            .truncate(fresh)
+            .open(path)?;
+        if fresh {
+            writeln!(file, "{}", header())?;
+        }
+        Ok(Self { file })
+    }
+
+    /// Writes one row and flushes it, so that nothing is lost on a crash.
+    pub fn write(&mut self, row: &Row) -> std::io::Result<()> {
+        writeln!(self.file, "{}", row.csv())?;
+        self.file.flush()
+    }
+}
+
+/// Reads the rows of a log.
+pub fn read(path: &Path) -> std::io::Result<Vec<Row>> {
+    Ok(std::fs::read_to_string(path)?
+        .lines()
+        .skip(1)
+        .filter_map(Row::parse)
+        .collect())
+}
+
+const W: u32 = 900;
+const PANEL_H: u32 = 220;
+const BIN_COLOURS: [[u8; 3]; 6] = [
+    [31, 119, 180],
+    [255, 127, 14],
+    [44, 160, 44],
+    [214, 39, 40],
+    [148, 103, 189],
+    [140, 86, 75],
+];
+
+/// Draws three panels, top to bottom: the mission return, the loss (log scale), and the
+/// recent arrival rate of each bin (0 to 1; bins 0.01° … 0.32° in blue, orange, green, red,
+/// purple, brown), all against environment steps. Grey lines mark a tenth of each range.
+pub fn draw(rows: &[Row], png: &Path) -> Result<(), String> {
+    let mut pm = Pixmap::new(W, 3 * PANEL_H).ok_or("cannot make the picture")?;
+    pm.fill(Color::WHITE);
+    let max_step = rows.iter().map(|r| r.step).max().unwrap_or(1).max(1) as f32;
+    let finite = |v: f64| v.is_finite().then_some(v as f32);
+    let returns: Vec<(f32, f32)> = rows
+        .iter()
+        .filter_map(|r| Some((r.step as f32, finite(r.mission_return)?)))
+        .collect();
+    let losses: Vec<(f32, f32)> = rows
+        .iter()
+        .filter_map(|r| Some((r.step as f32, finite(r.loss)?.max(1e-9).log10())))
+        .collect();
+    panel(&mut pm, 0, max_step, &[(returns, [20, 20, 20])], None);
+    panel(&mut pm, 1, max_step, &[(losses, [20, 20, 20])], None);
+    let bins: Vec<(Vec<(f32, f32)>, [u8; 3])> = (0..BINS_DEG.len())
+        .map(|b| {
+            (
+                rows.iter()
+                    .filter_map(|r| Some((r.step as f32, finite(r.ratd[b])?)))
+                    .collect(),
+                BIN_COLOURS[b],
+            )
+        })
+        .collect();
+    panel(&mut pm, 2, max_step, &bins, Some((0.0, 1.0)));
+    pm.save_png(png).map_err(|e| e.to_string())
+}
+
+type Series = (Vec<(f32, f32)>, [u8; 3]);
+
+fn panel(pm: &mut Pixmap, k: u32, max_x: f32, series: &[Series], range: Option<(f32, f32)>) {
+    let top = (k * PANEL_H) as f32;
+    let (l, r, t, b) = (
+        40.0,
+        W as f32 - 10.0,
+        top + 10.0,
+        top + PANEL_H as f32 - 20.0,
+    );
+    let (lo, hi) = range.unwrap_or_else(|| {
+        let ys = series.iter().flat_map(|s| s.0.iter().map(|p| p.1));
+        let (lo, hi) = ys.fold((f32::INFINITY, f32::NEG_INFINITY), |(a, b), y| {
+            (a.min(y), b.max(y))
+        });
+        if lo.is_finite() && hi > lo {
+            (lo, hi)
+        } else {
+            (lo.min(0.0), lo.max(0.0) + 1.0)
+        }
+    });
+    let mut grid = Paint::default();
+    grid.set_color_rgba8(200, 200, 200, 255);
+    for g in 0..=10 {
+        let y = b - (b - t) * g as f32 / 10.0;
+        if let Some(rect) = Rect::from_xywh(l, y, r - l, 1.0) {
+            pm.fill_rect(rect, &grid, Transform::identity(), None);
+        }
+    }
+    for (points, rgb) in series {
+        let mut pb = PathBuilder::new();
+        for (i, &(x, y)) in points.iter().enumerate() {
+            let px = l + (r - l) * x / max_x;
+            let py = b - (b - t) * ((y - lo) / (hi - lo)).clamp(0.0, 1.0);
+            if i == 0 {
+                pb.move_to(px, py);
+            } else {
+                pb.line_to(px, py);
+            }
+        }
+        if let Some(path) = pb.finish() {
+            let mut paint = Paint::default();
+            paint.set_color_rgba8(rgb[0], rgb[1], rgb[2], 255);
+            paint.anti_alias = true;
+            let stroke = Stroke {
+                width: 1.5,
+                ..Stroke::default()
+            };
+            pm.stroke_path(&path, &paint, &stroke, Transform::identity(), None);
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn rows_survive_the_csv() {
+        let row = Row {
+            step: 1200,
+            updates: 300,
+            epsilon: 0.5,
+            loss: 0.125,
+            mission_return: -2.5,
+            ratd: [1.0, 0.5, f64::NAN, 0.25, 0.0, 0.75],
+            steps_per_s: 321.5,
+            elapsed_s: 12.0,
+        };
+        let back = Row::parse(&row.csv()).unwrap();
+        assert_eq!(back.step, 1200);
+        assert_eq!(back.ratd[1], 0.5);
+        assert!(back.ratd[2].is_nan());
+        assert_eq!(header().split(',').count(), row.csv().split(',').count());
+    }
+}

@@ -1,0 +1,164 @@
+//! `vnplv-train`: trains a VNPLV or VVN policy and exports `DIR/policy.onnx`.
+
+use std::path::PathBuf;
+
+use anyhow::{Context, Result};
+use clap::{Parser, ValueEnum};
+use vnplv_controller::network::Family;
+use vnplv_simulator::scene::MapData;
+use vnplv_trainer::preset::Hyper;
+use vnplv_trainer::train::{TrainRequest, train};
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+enum Algo {
+    /// The CNN over the local view, toward the planner's intermediary goals.
+    Vnplv,
+    /// The MLP on origin and destination only (the paper's baseline).
+    Vvn,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+enum Preset {
+    /// The paper's DQN settings (RMSprop, batch 32, an update every 100 steps, no mask).
+    Paper,
+    /// Double DQN, Huber, Adam, 3-step returns, 8 symmetries, trained under the safety mask.
+    Improved,
+}
+
+/// Trains a policy with DQN in the in-process simulator and writes DIR/policy.onnx,
+/// DIR/train.csv, DIR/curves.png, DIR/summary.json and DIR/checkpoint/.
+#[derive(Debug, Parser)]
+#[command(version, about)]
+struct Args {
+    /// Which agent.
+    #[arg(long, value_enum, default_value_t = Algo::Vnplv)]
+    algo: Algo,
+    /// Which settings.
+    #[arg(long, value_enum, default_value_t = Preset::Improved)]
+    preset: Preset,
+    /// Environment steps (decisions) in all.
+    #[arg(long, default_value_t = 200_000)]
+    steps: u64,
+    /// Seed of the network, missions, traffic and exploration.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Output folder.
+    #[arg(long, value_name = "DIR")]
+    out: PathBuf,
+    /// Map folder holding map.bin, waypoints.bin and land.geojson.
+    #[arg(long, value_name = "DIR", default_value = "data/halifax")]
+    map: PathBuf,
+    /// Train without other vessels.
+    #[arg(long)]
+    no_traffic: bool,
+    /// Training missions per distance bin.
+    #[arg(long, default_value_t = 200)]
+    missions_per_bin: usize,
+    /// Steps between rows of train.csv.
+    #[arg(long, default_value_t = 2_000)]
+    log_every: u64,
+    /// Steps between checkpoints.
+    #[arg(long, default_value_t = 20_000)]
+    checkpoint_every: u64,
+    /// Continue from DIR/checkpoint (weights, optimiser state, step count; the replay buffer
+    /// is refilled).
+    #[arg(long)]
+    resume: bool,
+    /// Inputs on which the export is checked against tract and the fixed-size engine.
+    #[arg(long, default_value_t = 1_000)]
+    check_inputs: usize,
+    /// Threads for burn's kernels (0: all cores).
+    #[arg(long, default_value_t = 0)]
+    threads: usize,
+    /// Override the preset's environment steps per update.
+    #[arg(long)]
+    train_every: Option<usize>,
+    /// Only redraw DIR/curves.png from DIR/train.csv, then exit.
+    #[arg(long)]
+    curves_only: bool,
+    /// Override the preset's batch size.
+    #[arg(long)]
+    batch: Option<usize>,
+    /// Override the preset's learning rate.
+    #[arg(long)]
+    lr: Option<f64>,
+}
+
+fn main() -> Result<()> {
+    let a = Args::parse();
+    if a.curves_only {
+        let csv = a.out.join("train.csv");
+        let rows = vnplv_trainer::curves::read(&csv)
+            .with_context(|| format!("reading {}", csv.display()))?;
+        let png = a.out.join("curves.png");
+        vnplv_trainer::curves::draw(&rows, &png).map_err(anyhow::Error::msg)?;
+        eprintln!("wrote {} from {} rows", png.display(), rows.len());
+        return Ok(());
+    }
+    if a.steps == 0 {
+        anyhow::bail!("--steps must be at least 1");
+    }
+    if a.threads > 0 {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(a.threads)
+            .build_global()
+            .context("starting the thread pool")?;
+    }
+    let family = match a.algo {
+        Algo::Vnplv => Family::Vnplv,
+        Algo::Vvn => Family::Vvn,
+    };
+    let mut hyper = match a.preset {
+        Preset::Paper => Hyper::paper(family),
+        Preset::Improved => Hyper::improved(family),
+    };
+    if let Some(k) = a.train_every {
+        hyper.train_every = k.max(1);
+    }
+    if let Some(b) = a.batch {
+        hyper.batch = b.max(1);
+    }
+    if let Some(lr) = a.lr {
+        anyhow::ensure!(lr.is_finite() && lr > 0.0, "--lr must be positive");
+        hyper.lr = lr;
+    }
+    let data = MapData::load(&a.map).with_context(|| format!("loading {}", a.map.display()))?;
+    let scene = data.scene()?;
+    let req = TrainRequest {
+        family,
+        preset: format!("{:?}", a.preset).to_lowercase(),
+        hyper,
+        steps: a.steps,
+        seed: a.seed,
+        out: a.out.clone(),
+        traffic: !a.no_traffic,
+        missions_per_bin: a.missions_per_bin,
+        log_every: a.log_every,
+        checkpoint_every: a.checkpoint_every,
+        resume: a.resume,
+        check_inputs: a.check_inputs,
+    };
+    let bar = indicatif::ProgressBar::new(a.steps).with_style(
+        indicatif::ProgressStyle::with_template(
+            "[{elapsed_precise}] [{bar:25}] {pos}/{len} steps  {msg}  eta {eta}",
+        )
+        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+    );
+    let summary = train(&scene, &req, &|step, _, msg| {
+        bar.set_position(step);
+        bar.set_message(msg.to_string());
+    })?;
+    bar.finish_and_clear();
+    println!("{}", serde_json::to_string_pretty(&summary)?);
+    eprintln!(
+        "wrote {} ({} steps, {:.0} s, {:.0} steps/s; tract max rel |ΔQ| {:.1e}, fixed-size {:.1e} on {} inputs)",
+        summary.policy.display(),
+        summary.steps,
+        summary.wall_s,
+        summary.steps_per_s,
+        summary.agreement.tract_max_rel,
+        summary.agreement.static_max_rel,
+        summary.agreement.inputs
+    );
+    Ok(())
+}

@@ -1,0 +1,422 @@
+//! One training run: the actor sails, the learner learns, the log and checkpoints are written,
+//! and the policy is exported once both controller engines reproduce it.
+
+use std::collections::VecDeque;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use burn::prelude::*;
+use rand::SeedableRng;
+use rand::seq::SliceRandom;
+use rand_pcg::Pcg64Mcg;
+use vnplv_controller::interfaces::EpisodeEnd;
+use vnplv_controller::network::Family;
+use vnplv_controller::onnx_reader::read_onnx;
+use vnplv_controller::onnx_writer::{random_tensors, write_onnx};
+use vnplv_simulator::config::SimConfig;
+use vnplv_simulator::env::Env;
+use vnplv_simulator::mission::{BINS_DEG, DIRECT_STEP_LIMIT, Mission, direct, sample_missions};
+use vnplv_simulator::scene::Scene;
+use vnplv_simulator::traffic::TrafficSource;
+
+use crate::curves::{self, CsvLog, Row};
+use crate::dqn::Learner;
+use crate::export::{self, Agreement, ExportError};
+use crate::preset::Hyper;
+use crate::qnet::{QNetwork, VnplvNet, VvnNet};
+use crate::replay::{ReplayBuffer, StateCodec, Transition};
+use crate::rollout::Actor;
+
+/// What to train.
+#[derive(Debug, Clone)]
+pub struct TrainRequest {
+    /// The network family.
+    pub family: Family,
+    /// The preset's name, for the log.
+    pub preset: String,
+    /// Its settings.
+    pub hyper: Hyper,
+    /// Environment steps in all (a resumed run continues up to this).
+    pub steps: u64,
+    /// Seed of the network, the missions, the traffic and exploration.
+    pub seed: u64,
+    /// Output folder.
+    pub out: PathBuf,
+    /// Random traffic on the training missions.
+    pub traffic: bool,
+    /// Training missions per distance bin.
+    pub missions_per_bin: usize,
+    /// Steps between log rows.
+    pub log_every: u64,
+    /// Steps between checkpoints.
+    pub checkpoint_every: u64,
+    /// Continue from `out/checkpoint`.
+    pub resume: bool,
+    /// Inputs on which the export is checked.
+    pub check_inputs: usize,
+}
+
+/// What a run produced.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct TrainSummary {
+    /// Family, as named on the command line.
+    pub algo: String,
+    /// Preset.
+    pub preset: String,
+    /// Seed.
+    pub seed: u64,
+    /// Steps done in all.
+    pub steps: u64,
+    /// Updates done in all.
+    pub updates: u64,
+    /// Wall time of this invocation, seconds.
+    pub wall_s: f64,
+    /// Steps per second of this invocation.
+    pub steps_per_s: f64,
+    /// Rayon threads.
+    pub threads: usize,
+    /// The export's check.
+    pub agreement: Agreement,
+    /// The policy file.
+    pub policy: PathBuf,
+    /// The settings.
+    pub hyper: Hyper,
+}
+
+/// Why a run failed.
+#[derive(Debug, thiserror::Error)]
+pub enum TrainError {
+    /// A file could not be written or read.
+    #[error("{path}: {source}")]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// Why.
+        source: std::io::Error,
+    },
+    /// The checkpoint is unusable.
+    #[error("checkpoint {path}: {why}")]
+    Checkpoint {
+        /// The folder.
+        path: PathBuf,
+        /// Why.
+        why: String,
+    },
+    /// The map has no missions to train on.
+    #[error("the map yields no training missions")]
+    NoMissions,
+    /// The export failed its check.
+    #[error(transparent)]
+    Export(#[from] ExportError),
+    /// The curves could not be drawn.
+    #[error("curves: {0}")]
+    Curves(String),
+}
+
+fn io(path: &Path) -> impl FnOnce(std::io::Error) -> TrainError + '_ {
+    move |source| TrainError::Io {
+        path: path.to_path_buf(),
+        source,
+    }
+}
+
+/// The checkpoint's counters.
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
+struct CheckpointState {
+    family: String,
+    step: u64,
+    updates: u64,
+    seed: u64,
+}
+
+/// Family name as on the command line.
+pub fn family_name(f: Family) -> &'static str {
+    match f {
+        Family::Vnplv => "vnplv",
+        Family::Vvn => "vvn",
+    }
+}
+
+/// The training missions: every bin of the map, from a seed the evaluation never uses, in a
+/// seeded shuffled order. VVN has no planner: it sails straight for the destination.
+pub fn training_missions(
+    scene: &Scene<'_>,
+    family: Family,
+    per_bin: usize,
+    seed: u64,
+) -> Vec<Mission> {
+    let (mut missions, _) =
+        sample_missions(scene, &BINS_DEG, per_bin, seed ^ 0x7EA1_7EA1_0000_0000);
+    if family == Family::Vvn {
+        missions = direct(&missions);
+    }
+    missions.shuffle(&mut Pcg64Mcg::seed_from_u64(seed));
+    missions
+}
+
+/// Runs a training; `progress(step, total, message)` is told as it goes.
+pub fn train(
+    scene: &Scene<'_>,
+    req: &TrainRequest,
+    progress: &dyn Fn(u64, u64, &str),
+) -> Result<TrainSummary, TrainError> {
+    let device = Device::flex();
+    let train = device.clone().autodiff();
+    // The first weights come from the run's own seed (He-uniform, the controller's generator),
+    // not burn's device-wide random state, which other work in the process may draw from.
+    let first = random_tensors(req.family, req.seed);
+    match req.family {
+        Family::Vnplv => {
+            let net = VnplvNet::new(&train).with_tensors(&first, &train);
+            run(scene, req, net, device, progress)
+        }
+        Family::Vvn => {
+            let net = VvnNet::new(&train).with_tensors(&first, &train);
+            run(scene, req, net, device, progress)
+        }
+    }
+}
+
+struct Window {
+    per_bin: Vec<VecDeque<bool>>,
+    returns: Vec<f64>,
+    losses: Vec<f64>,
+}
+
+const RATD_WINDOW: usize = 50;
+
+impl Window {
+    fn ratd(&self) -> [f64; BINS_DEG.len()] {
+        core::array::from_fn(|b| {
+            let w = &self.per_bin[b];
+            if w.is_empty() {
+                f64::NAN
+            } else {
+                w.iter().filter(|&&a| a).count() as f64 / w.len() as f64
+            }
+        })
+    }
+}
+
+fn mean(v: &[f64]) -> f64 {
+    if v.is_empty() {
+        f64::NAN
+    } else {
+        v.iter().sum::<f64>() / v.len() as f64
+    }
+}
+
+fn run<M: QNetwork>(
+    scene: &Scene<'_>,
+    req: &TrainRequest,
+    net: M,
+    device: Device,
+    progress: &dyn Fn(u64, u64, &str),
+) -> Result<TrainSummary, TrainError> {
+    let out = &req.out;
+    std::fs::create_dir_all(out).map_err(io(out))?;
+    let family = req.family;
+    let hyper = &req.hyper;
+    let mut learner = Learner::new(net, hyper.clone(), device.clone())?;
+    let ckpt = out.join("checkpoint");
+    let mut start = 0;
+    if req.resume && ckpt.join("state.json").exists() {
+        start = restore(&ckpt, family, &mut learner)?;
+    }
+    let missions = training_missions(scene, family, req.missions_per_bin, req.seed);
+    if missions.is_empty() {
+        return Err(TrainError::NoMissions);
+    }
+    let mut cfg = SimConfig::default();
+    if family == Family::Vvn {
+        // One episode from origin to destination, as it is evaluated.
+        cfg.max_steps_per_episode = DIRECT_STEP_LIMIT;
+    }
+    let source = if req.traffic {
+        TrafficSource::Random
+    } else {
+        TrafficSource::None
+    };
+    let env = Env::new(scene, cfg, source);
+    // A resumed run starts its randomness afresh from the step it resumes at.
+    let stream = req.seed ^ start.wrapping_mul(0xD134_2543_DE82_EF95);
+    let mut actor = Actor::new(scene, env, family, missions, stream, hyper);
+    let mut replay = ReplayBuffer::new(StateCodec::new(family), hyper.replay);
+    let mut rng = Pcg64Mcg::seed_from_u64(stream ^ 0x5EED);
+    let mut engine = export::static_engine(family, &learner.online().tensors())?;
+    let csv_path = out.join("train.csv");
+    let mut log = CsvLog::open(&csv_path, req.resume).map_err(io(&csv_path))?;
+    let mut window = Window {
+        per_bin: vec![VecDeque::new(); BINS_DEG.len()],
+        returns: Vec::new(),
+        losses: Vec::new(),
+    };
+    let began = Instant::now();
+    let mut last_report = (Instant::now(), start);
+    let mut step = start;
+    while step < req.steps {
+        let epsilon = hyper.epsilon_at(step, req.steps);
+        let result = actor.step(&mut engine, epsilon);
+        for t in &result.transitions {
+            replay.push(t);
+        }
+        if let Some(end) = result.ended {
+            if let Some(b) = BINS_DEG.iter().position(|&x| x == end.bin_deg) {
+                let w = &mut window.per_bin[b];
+                w.push_back(end.end == EpisodeEnd::Arrived);
+                if w.len() > RATD_WINDOW {
+                    w.pop_front();
+                }
+            }
+            window.returns.push(end.reward);
+        }
+        step += 1;
+        if replay.len() >= hyper.warmup.min(hyper.replay)
+            && step.is_multiple_of(hyper.train_every.max(1) as u64)
+        {
+            window
+                .losses
+                .push(f64::from(learner.update(&replay, &mut rng)?));
+        }
+        if step.is_multiple_of(hyper.sync_every.max(1) as u64) {
+            engine = export::static_engine(family, &learner.online().tensors())?;
+        }
+        if step.is_multiple_of(req.log_every.max(1)) || step == req.steps {
+            let dt = last_report.0.elapsed().as_secs_f64().max(1e-9);
+            let row = Row {
+                step,
+                updates: learner.updates(),
+                epsilon,
+                loss: mean(&window.losses),
+                mission_return: mean(&window.returns),
+                ratd: window.ratd(),
+                steps_per_s: (step - last_report.1) as f64 / dt,
+                elapsed_s: began.elapsed().as_secs_f64(),
+            };
+            log.write(&row).map_err(io(&csv_path))?;
+            let ratd: Vec<String> = row
+                .ratd
+                .iter()
+                .map(|v| {
+                    if v.is_finite() {
+                        format!("{:.0}", v * 100.0)
+                    } else {
+                        "-".into()
+                    }
+                })
+                .collect();
+            progress(
+                step,
+                req.steps,
+                &format!(
+                    "{:.0} steps/s  ε {:.2}  loss {:.4}  RATD% {}",
+                    row.steps_per_s,
+                    epsilon,
+                    row.loss,
+                    ratd.join("/")
+                ),
+            );
+            window.returns.clear();
+            window.losses.clear();
+            last_report = (Instant::now(), step);
+        }
+        if step.is_multiple_of(req.checkpoint_every.max(1)) && step < req.steps {
+            save_checkpoint(&ckpt, family, step, req.seed, &learner)?;
+        }
+    }
+    save_checkpoint(&ckpt, family, step, req.seed, &learner)?;
+    let real: Vec<Vec<f32>> = {
+        let mut t = Transition {
+            state: Vec::new(),
+            action: 0,
+            reward: 0.0,
+            next: Vec::new(),
+            next_allowed: 0,
+            discount: 0.0,
+        };
+        replay
+            .sample(req.check_inputs / 2, &mut rng)
+            .into_iter()
+            .map(|k| {
+                replay.get(k, &mut t);
+                t.state.clone()
+            })
+            .collect()
+    };
+    let inputs = export::check_inputs(family, &real, req.check_inputs, req.seed);
+    let plain = learner.online().valid();
+    let (onnx, agreement) = export::export_checked(&plain, &inputs, &device, 1e-4)?;
+    let policy = out.join("policy.onnx");
+    export::write_atomically(&policy, &onnx)?;
+    let rows = curves::read(&csv_path).map_err(io(&csv_path))?;
+    curves::draw(&rows, &out.join("curves.png")).map_err(TrainError::Curves)?;
+    let wall_s = began.elapsed().as_secs_f64();
+    let summary = TrainSummary {
+        algo: family_name(family).into(),
+        preset: req.preset.clone(),
+        seed: req.seed,
+        steps: step,
+        updates: learner.updates(),
+        wall_s,
+        steps_per_s: (step - start) as f64 / wall_s.max(1e-9),
+        threads: rayon::current_num_threads(),
+        agreement,
+        policy,
+        hyper: hyper.clone(),
+    };
+    let json = serde_json::to_string_pretty(&summary).unwrap_or_default();
+    let path = out.join("summary.json");
+    std::fs::write(&path, json).map_err(io(&path))?;
+    Ok(summary)
+}
+
+fn save_checkpoint<M: QNetwork>(
+    dir: &Path,
+    family: Family,
+    step: u64,
+    seed: u64,
+    learner: &Learner<M>,
+) -> Result<(), TrainError> {
+    std::fs::create_dir_all(dir).map_err(io(dir))?;
+    let onnx = write_onnx(family, &learner.online().tensors())
+        .map_err(|e| ExportError::Write(e.to_string()))?;
+    export::write_atomically(&dir.join("weights.onnx"), &onnx)?;
+    if let Some(bytes) = learner.optimizer_bytes() {
+        export::write_atomically(&dir.join("optimizer.bin"), &bytes)?;
+    }
+    let state = CheckpointState {
+        family: family_name(family).into(),
+        step,
+        updates: learner.updates(),
+        seed,
+    };
+    let json = serde_json::to_string(&state).unwrap_or_default();
+    export::write_atomically(&dir.join("state.json"), json.as_bytes())?;
+    Ok(())
+}
+
+fn restore<M: QNetwork>(
+    dir: &Path,
+    family: Family,
+    learner: &mut Learner<M>,
+) -> Result<u64, TrainError> {
+    let bad = |why: String| TrainError::Checkpoint {
+        path: dir.to_path_buf(),
+        why,
+    };
+    let path = dir.join("state.json");
+    let text = std::fs::read_to_string(&path).map_err(io(&path))?;
+    let state: CheckpointState = serde_json::from_str(&text).map_err(|e| bad(e.to_string()))?;
+    if state.family != family_name(family) {
+        return Err(bad(format!("it is a {} run", state.family)));
+    }
+    let path = dir.join("weights.onnx");
+    let onnx = std::fs::read(&path).map_err(io(&path))?;
+    let w = read_onnx(&onnx).map_err(|e| bad(e.to_string()))?;
+    if w.family != family {
+        return Err(bad("its weights are of the other family".into()));
+    }
+    let optim = std::fs::read(dir.join("optimizer.bin")).ok();
+    learner.restore(&w.tensors, optim.as_deref(), state.updates)?;
+    Ok(state.step)
+}

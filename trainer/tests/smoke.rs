@@ -1,0 +1,121 @@
+//! A short training on the real map, end to end: it runs, logs, checkpoints, exports an ONNX
+//! both controller engines reproduce, resumes, and does the same again for the same seed.
+
+use std::path::{Path, PathBuf};
+
+use vnplv_controller::network::Family;
+use vnplv_controller::{QEngine, load_policy};
+use vnplv_simulator::scene::MapData;
+use vnplv_trainer::curves;
+use vnplv_trainer::preset::Hyper;
+use vnplv_trainer::train::{TrainRequest, train};
+
+fn map_dir() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../data/halifax")
+}
+
+fn request(family: Family, out: PathBuf, steps: u64) -> TrainRequest {
+    let mut hyper = Hyper::improved(family);
+    hyper.warmup = 100;
+    hyper.batch = 16;
+    hyper.train_every = 4;
+    hyper.target_every = 20;
+    TrainRequest {
+        family,
+        preset: "improved".into(),
+        hyper,
+        steps,
+        seed: 7,
+        out,
+        traffic: true,
+        missions_per_bin: 5,
+        log_every: 100,
+        checkpoint_every: 200,
+        resume: false,
+        check_inputs: 1_000,
+    }
+}
+
+fn scratch(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("vnplv-train-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    dir
+}
+
+#[test]
+fn a_short_vnplv_training_exports_a_policy_both_engines_run() {
+    let data = MapData::load(&map_dir()).unwrap();
+    let scene = data.scene().unwrap();
+    let out = scratch("vnplv");
+    let summary = train(
+        &scene,
+        &request(Family::Vnplv, out.clone(), 400),
+        &|_, _, _| {},
+    )
+    .unwrap();
+    assert_eq!(summary.steps, 400);
+    assert!(summary.updates > 50, "{}", summary.updates);
+    assert_eq!(summary.agreement.inputs, 1_000);
+    assert!(summary.agreement.tract_max_rel <= 1e-4);
+    assert!(summary.agreement.static_max_rel <= 1e-4);
+    for f in [
+        "policy.onnx",
+        "train.csv",
+        "curves.png",
+        "summary.json",
+        "checkpoint/state.json",
+    ] {
+        assert!(out.join(f).exists(), "{f} missing");
+    }
+    let rows = curves::read(&out.join("train.csv")).unwrap();
+    assert_eq!(rows.len(), 4);
+    assert!(rows.last().unwrap().loss.is_finite());
+
+    // The exported file loads in the controller: tract and the fixed-size engine agree on it.
+    let policy = load_policy(out.join("policy.onnx")).unwrap();
+    assert_eq!(policy.family(), Family::Vnplv);
+    let mut tract = policy.tract_engine().unwrap();
+    let mut fixed = policy.static_engine().unwrap();
+    let x: Vec<f32> = (0..Family::Vnplv.input_len())
+        .map(|i| f32::from(u8::from(i % 7 == 0)))
+        .collect();
+    let (mut a, mut b) = ([0.0; 8], [0.0; 8]);
+    tract.q_values(&x, &mut a).unwrap();
+    fixed.q_values(&x, &mut b).unwrap();
+    for (u, v) in a.iter().zip(&b) {
+        assert!((u - v).abs() <= 1e-4 * u.abs().max(1.0), "{a:?} vs {b:?}");
+    }
+
+    // Resuming continues from the checkpoint's step up to the new total.
+    let mut more = request(Family::Vnplv, out.clone(), 600);
+    more.resume = true;
+    let resumed = train(&scene, &more, &|_, _, _| {}).unwrap();
+    assert_eq!(resumed.steps, 600);
+    assert!(resumed.updates > summary.updates);
+    assert_eq!(curves::read(&out.join("train.csv")).unwrap().len(), 6);
+    let _ = std::fs::remove_dir_all(&out);
+}
+
+#[test]
+fn the_same_seed_trains_the_same_vvn_policy() {
+    let data = MapData::load(&map_dir()).unwrap();
+    let scene = data.scene().unwrap();
+    let runs: Vec<Vec<u8>> = (0..2)
+        .map(|k| {
+            let out = scratch(&format!("vvn{k}"));
+            train(
+                &scene,
+                &request(Family::Vvn, out.clone(), 600),
+                &|_, _, _| {},
+            )
+            .unwrap();
+            let bytes = std::fs::read(out.join("policy.onnx")).unwrap();
+            let _ = std::fs::remove_dir_all(&out);
+            bytes
+        })
+        .collect();
+    assert!(
+        runs[0] == runs[1],
+        "two runs of one seed trained different weights"
+    );
+}
