@@ -42,6 +42,18 @@ enum Command {
     /// Measure the stack's speed.
     #[command(subcommand)]
     Bench(BenchCommand),
+    /// Draw RATD per bin of `vnplv eval --json` reports as a grouped bar chart (PNG).
+    Chart(Chart),
+}
+
+#[derive(Debug, Args)]
+struct Chart {
+    /// Reports (`vnplv eval --json` output), one bar each per bin, in this order.
+    #[arg(required = true, value_name = "REPORT.json")]
+    reports: Vec<PathBuf>,
+    /// The picture.
+    #[arg(long, value_name = "FILE")]
+    png: PathBuf,
 }
 
 #[derive(Debug, Subcommand)]
@@ -284,7 +296,20 @@ fn run(cli: Cli) -> Result<()> {
         Command::Run(a) => loop_cli::run::run(a),
         Command::Soak(a) => soak(a),
         Command::Node(_) => Ok(()),
+        Command::Chart(a) => chart(a),
     }
+}
+
+fn chart(a: Chart) -> Result<()> {
+    use vnplv_tools::ratd_chart::{draw, read_ratd};
+    let reports = a
+        .reports
+        .iter()
+        .map(|p| read_ratd(p))
+        .collect::<Result<Vec<_>, _>>()?;
+    draw(&reports, &a.png)?;
+    eprintln!("wrote {}", a.png.display());
+    Ok(())
 }
 
 fn bench_controller(a: BenchController) -> Result<()> {
