@@ -3,7 +3,7 @@
 //! stopped in real time, malformed messages on the wire. Every wait is bounded.
 
 use std::io::{BufRead, BufReader};
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
 use std::sync::mpsc;
 use std::time::{Duration, Instant};
@@ -71,7 +71,7 @@ fn controller(run: &str, extra: &[&str], stderr: Stdio) -> Node {
 }
 
 /// A simulator with its progress lines sent to the returned channel.
-fn sim(run: &str, record: &PathBuf, extra: &[&str]) -> (Node, mpsc::Receiver<String>) {
+fn sim(run: &str, record: &Path, extra: &[&str]) -> (Node, mpsc::Receiver<String>) {
     let mut child = Command::new(workspace_bin("vnplv"))
         .current_dir(workspace_root())
         .args(["node", "sim", "--run-id", run, "--obstacles", "none"])

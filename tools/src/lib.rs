@@ -41,6 +41,6 @@ pub mod nav_graph;
 pub mod next_hop;
 pub mod picture;
 pub mod plan;
-pub mod ratd_chart;
 pub mod raster;
+pub mod ratd_chart;
 pub mod route_query;

@@ -144,7 +144,7 @@ pub fn draw(rows: &[Row], png: &Path) -> Result<(), String> {
         .collect();
     panel(&mut pm, 0, max_step, &[(returns, [20, 20, 20])], None);
     panel(&mut pm, 1, max_step, &[(losses, [20, 20, 20])], None);
-    let bins: Vec<(Vec<(f32, f32)>, [u8; 3])> = (0..BINS_DEG.len())
+    let bins: Vec<Series> = (0..BINS_DEG.len())
         .map(|b| {
             (
                 rows.iter()

@@ -20,7 +20,7 @@ use vnplv_controller::{Controller, ControllerConfig};
 #[derive(Debug, Parser)]
 #[command(name = "vnplv-controller", version, about, long_about = None)]
 struct Cli {
-    /// The run to join (services vnplv/<RUN>/...).
+    /// The run to join (services vnplv/RUN/...).
     #[arg(long, value_name = "RUN")]
     run_id: RunId,
     /// Map folder holding map.bin and waypoints.bin.

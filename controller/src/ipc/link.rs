@@ -1,6 +1,6 @@
 //! The ports of one side of the loop, and dead-node clean-up.
 //!
-//! Both sides open every service with the same settings ([`open_services`]), so whichever
+//! Both sides open every service with the same settings ([`SimLink::open`], [`ControllerLink::open`]), so whichever
 //! process starts first creates them and the other opens them; a service left by a killed
 //! process is reopened, its dead ports removed by [`clean_dead_nodes`] first.
 

@@ -19,7 +19,7 @@ use vnplv_simulator::traffic::TrafficSource;
 #[derive(Debug, Parser)]
 #[command(name = "vnplv-sim", version, about, long_about = None)]
 struct Cli {
-    /// The run to open (services vnplv/<RUN>/...).
+    /// The run to open (services vnplv/RUN/...).
     #[arg(long, value_name = "RUN")]
     run_id: RunId,
     /// Map folder holding map.bin, waypoints.bin and land.geojson.

@@ -55,7 +55,7 @@ pub enum OnSimLost {
 /// The simulator process.
 #[derive(Debug, Args)]
 pub struct SimArgs {
-    /// The run (services vnplv/<RUN>/...).
+    /// The run (services vnplv/RUN/...).
     #[arg(long, value_name = "RUN")]
     pub run_id: RunId,
     /// Map folder.
@@ -121,7 +121,7 @@ pub struct SimArgs {
 /// The controller process.
 #[derive(Debug, Args)]
 pub struct ControllerArgs {
-    /// The run (services vnplv/<RUN>/...).
+    /// The run (services vnplv/RUN/...).
     #[arg(long, value_name = "RUN")]
     pub run_id: RunId,
     /// Map folder.
@@ -150,7 +150,7 @@ pub struct ControllerArgs {
 /// The bare echo.
 #[derive(Debug, Args)]
 pub struct PongArgs {
-    /// The run (services vnplv/<RUN>/...).
+    /// The run (services vnplv/RUN/...).
     #[arg(long, value_name = "RUN")]
     pub run_id: RunId,
     /// Spin instead of blocking on wake-ups.

@@ -54,7 +54,7 @@ pub struct RunArgs {
     /// The traffic shield of greedy and controller policies (as `vnplv eval --shield`).
     #[arg(long, value_enum, default_value_t = vnplv_tools::eval_cmd::Switch::On)]
     pub shield: vnplv_tools::eval_cmd::Switch,
-    /// Run id (services vnplv/<RUN>/...); default: a fresh one.
+    /// Run id (services vnplv/RUN/...); default: a fresh one.
     #[arg(long, value_name = "RUN")]
     pub run_id: Option<RunId>,
     /// Print the report as JSON.
@@ -171,7 +171,7 @@ impl Loop {
         }
         let text = std::fs::read_to_string(&self.record)
             .with_context(|| self.record.display().to_string())?;
-        Ok(serde_json::from_str(&text).context("the simulator's record")?)
+        serde_json::from_str(&text).context("the simulator's record")
     }
 }
 
