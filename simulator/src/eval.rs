@@ -181,9 +181,21 @@ pub struct Report {
 
 /// The RATD table of `results`, bins as `fills` say.
 pub fn report(seed: u64, fills: &[BinFill], results: &[MissionResult]) -> Report {
+    let ends: Vec<(f64, EpisodeEnd)> = results.iter().map(|r| (r.mission.bin_deg, r.end)).collect();
+    report_of_ends(seed, fills, &ends, format!("{:016x}", digest(results)))
+}
+
+/// The RATD table of missions known only by their bin and how they ended (a run that keeps
+/// no trajectories, like a soak), with the `digest` given.
+pub fn report_of_ends(
+    seed: u64,
+    fills: &[BinFill],
+    ends: &[(f64, EpisodeEnd)],
+    digest: String,
+) -> Report {
     let mut outcomes = Outcomes::default();
-    for r in results {
-        match r.end {
+    for (_, e) in ends {
+        match e {
             EpisodeEnd::Arrived => outcomes.arrive += 1,
             EpisodeEnd::HitLand => outcomes.land += 1,
             EpisodeEnd::HitObstacle => outcomes.obstacle += 1,
@@ -194,16 +206,14 @@ pub fn report(seed: u64, fills: &[BinFill], results: &[MissionResult]) -> Report
     let ratd_by_bin = fills
         .iter()
         .map(|f| {
-            let in_bin: Vec<&MissionResult> = results
-                .iter()
-                .filter(|r| r.mission.bin_deg == f.bin_deg)
-                .collect();
-            let arrived = in_bin.iter().filter(|r| r.end.is_success()).count();
+            let in_bin = ends.iter().filter(|(b, _)| *b == f.bin_deg);
+            let n = in_bin.clone().count();
+            let arrived = in_bin.filter(|(_, e)| e.is_success()).count();
             BinReport {
                 bin_deg: f.bin_deg,
-                missions: in_bin.len(),
+                missions: n,
                 arrived,
-                ratd: (!in_bin.is_empty()).then(|| 100.0 * arrived as f64 / in_bin.len() as f64),
+                ratd: (n > 0).then(|| 100.0 * arrived as f64 / n as f64),
                 requested: f.requested,
             }
         })
@@ -217,7 +227,7 @@ pub fn report(seed: u64, fills: &[BinFill], results: &[MissionResult]) -> Report
             .filter(|f| !f.full())
             .map(|f| f.bin_deg)
             .collect(),
-        digest: format!("{:016x}", digest(results)),
+        digest,
     }
 }
 

@@ -5,7 +5,7 @@ use vnplv_interfaces::EpisodeEnd;
 
 use crate::config::SimConfig;
 use crate::env::Env;
-use crate::eval::{BinReport, MissionResult, Outcomes, Report, report};
+use crate::eval::{MissionResult, report, report_of_ends};
 use crate::ipc::run_record::{MissionRecord, RunRecord};
 use crate::ipc::sim_node::{SimEvent, SimNodeError, SimNodeOptions, run_sim_node};
 use crate::mission::{BINS_DEG, BinFill, Mission, sample_missions};
@@ -52,48 +52,6 @@ pub fn missions_of(scene: &Scene<'_>, req: &SimRunRequest) -> (Vec<Mission>, Vec
     (missions, fills)
 }
 
-/// Per-bin counts, for a record that keeps no trajectories.
-fn counted_report(seed: u64, fills: &[BinFill], ends: &[(f64, EpisodeEnd)]) -> Report {
-    let mut outcomes = Outcomes::default();
-    for (_, e) in ends {
-        match e {
-            EpisodeEnd::Arrived => outcomes.arrive += 1,
-            EpisodeEnd::HitLand => outcomes.land += 1,
-            EpisodeEnd::HitObstacle => outcomes.obstacle += 1,
-            EpisodeEnd::Vanished => outcomes.vanish += 1,
-            EpisodeEnd::StepLimit => outcomes.step_limit += 1,
-        }
-    }
-    let ratd_by_bin = fills
-        .iter()
-        .map(|f| {
-            let n = ends.iter().filter(|(b, _)| *b == f.bin_deg).count();
-            let arrived = ends
-                .iter()
-                .filter(|(b, e)| *b == f.bin_deg && e.is_success())
-                .count();
-            BinReport {
-                bin_deg: f.bin_deg,
-                missions: n,
-                arrived,
-                ratd: (n > 0).then(|| 100.0 * arrived as f64 / n as f64),
-                requested: f.requested,
-            }
-        })
-        .collect();
-    Report {
-        seed,
-        ratd_by_bin,
-        outcomes,
-        bins_short: fills
-            .iter()
-            .filter(|f| !f.full())
-            .map(|f| f.bin_deg)
-            .collect(),
-        digest: String::new(),
-    }
-}
-
 /// Sails `req` on `scene` through the loop of `opts`; `progress(done, total)` after each
 /// mission, `event` for what the loop notices.
 pub fn run_sim_process(
@@ -129,7 +87,7 @@ pub fn run_sim_process(
     let report = if req.keep_missions {
         report(req.seed, &fills, &kept)
     } else {
-        counted_report(req.seed, &fills, &ends)
+        report_of_ends(req.seed, &fills, &ends, String::new())
     };
     Ok(RunRecord {
         report,
