@@ -194,6 +194,8 @@ impl<'s> Actor<'s> {
             } else {
                 choose(&q, &[true; ACTIONS])
             };
+            // No land-safe move at all (a hull already inside the buffer): any move is as good,
+            // and the simulator will score what follows.
             choice.map_or(Action::N, |c| c.action)
         };
         let state = self.state.clone();
