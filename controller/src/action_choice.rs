@@ -93,9 +93,12 @@ pub fn choose_safe(
         action: Action::ALL[i],
         q: q[i],
     };
+    let turning = traffic
+        .map(|(s, o)| s.may_turn(grid, o))
+        .unwrap_or_default();
     for m in MARGINS_CELLS {
         for i in ranked() {
-            let clear = traffic.is_none_or(|(s, c)| s.is_clear(c, Action::ALL[i]));
+            let clear = traffic.is_none_or(|(s, c)| s.is_clear(c, Action::ALL[i], &turning));
             if clear && land_safe(i, m) {
                 return Some(pick(i));
             }
@@ -105,7 +108,7 @@ pub fn choose_safe(
     MARGINS_CELLS.iter().find_map(|&m| {
         ranked()
             .filter(|&i| land_safe(i, m))
-            .map(|i| (shield.clearance(obs, Action::ALL[i]), i))
+            .map(|i| (shield.clearance(obs, Action::ALL[i], &turning), i))
             .fold(None, |best: Option<(f32, usize)>, x| match best {
                 Some(b) if b.0 >= x.0 => Some(b),
                 _ => Some(x),
@@ -125,7 +128,10 @@ pub fn allowed_actions(
     traffic: Option<(&TrafficShield, &Observation)>,
 ) -> [bool; ACTIONS] {
     let cell = grid.cell_m();
-    let clear = Action::ALL.map(|a| traffic.is_none_or(|(s, o)| s.is_clear(o, a)));
+    let turning = traffic
+        .map(|(s, o)| s.may_turn(grid, o))
+        .unwrap_or_default();
+    let clear = Action::ALL.map(|a| traffic.is_none_or(|(s, o)| s.is_clear(o, a, &turning)));
     for m in MARGINS_CELLS {
         let allowed = Action::ALL
             .map(|a| clear[a.index()] && move_is_safe(grid, position, a, decision_m, m * cell));
@@ -228,7 +234,10 @@ mod tests {
             horizon_s: 40.0,
             margin_m: 20.0,
             turn_rate: 0.35,
+            turn_lookahead_s: 0.0,
+            turn_horizon_s: 0.0,
         };
+        let hold = [false; crate::interfaces::MAX_CONTACTS];
         // Open water in the south-west quarter; the network wants north.
         let p = [100.0, 100.0];
         let mut q = [0.0; ACTIONS];
@@ -258,7 +267,7 @@ mod tests {
         assert_eq!(free.unwrap().action, Action::N);
         let turned = choose_safe(&q, &grid, p, 94.0, Some((&shield, &ahead))).unwrap();
         assert_ne!(turned.action, Action::N);
-        assert!(shield.is_clear(&ahead, turned.action));
+        assert!(shield.is_clear(&ahead, turned.action, &hold));
         // Boxed in by vessels all round: still a move, the one with the most clearance.
         let ring: std::vec::Vec<Contact> = Action::ALL
             .iter()
@@ -276,8 +285,50 @@ mod tests {
         let boxed = choose_safe(&q, &grid, p, 94.0, Some((&shield, &ring))).unwrap();
         let best = Action::ALL
             .iter()
-            .map(|&a| shield.clearance(&ring, a))
+            .map(|&a| shield.clearance(&ring, a, &hold))
             .fold(f32::NEG_INFINITY, f32::max);
-        assert_eq!(shield.clearance(&ring, boxed.action), best);
+        assert_eq!(shield.clearance(&ring, boxed.action, &hold), best);
+    }
+
+    #[test]
+    fn vessels_whose_course_meets_land_may_turn() {
+        use crate::interfaces::Contact;
+        let f = map();
+        let grid = LandGrid::from_bytes(&f).unwrap();
+        let shield = TrafficShield {
+            own_radius_m: 10.0,
+            speed_mps: 5.0,
+            horizon_s: 60.0,
+            margin_m: 30.0,
+            turn_rate: 0.35,
+            turn_lookahead_s: 40.0,
+            turn_horizon_s: 20.0,
+        };
+        let contact = |position: [f32; 2], velocity: [f32; 2]| Contact {
+            position,
+            velocity,
+            radius: 20.0,
+            id: 1,
+        };
+        let mut obs = Observation::default();
+        let contacts = [
+            // Land (x ≥ 300 m, y ≥ 300 m) 100 m ahead: it will turn.
+            contact([250.0, 350.0], [4.0, 0.0]),
+            // The same vessel heading away from the shore.
+            contact([250.0, 350.0], [-4.0, 0.0]),
+            // At anchor by the shore: going nowhere.
+            contact([290.0, 350.0], [0.0, 0.0]),
+            // Land 200 m ahead: beyond the look-ahead.
+            contact([100.0, 350.0], [4.0, 0.0]),
+        ];
+        obs.contacts[..contacts.len()].copy_from_slice(&contacts);
+        obs.contact_count = contacts.len() as u32;
+        let turning = shield.may_turn(&grid, &obs);
+        assert_eq!(turning[..5], [true, false, false, false, false]);
+        let trusting = TrafficShield {
+            turn_lookahead_s: 0.0,
+            ..shield
+        };
+        assert!(!trusting.may_turn(&grid, &obs).contains(&true));
     }
 }

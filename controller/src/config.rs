@@ -14,11 +14,20 @@ pub const DEFAULT_HULL_M: f32 = 10.0;
 /// Default shield horizon, in decisions: a move is usually held for the next ones too
 /// (measured like the margin: 1 decision left 28 collisions in 180 missions, 3 left 22).
 pub const SHIELD_HORIZON_DECISIONS: f32 = 3.0;
-/// Default clearance the shield asks for between hulls, metres: measured on `vnplv eval
-/// --policy greedy --obstacles moving --missions-per-bin 30`, 20 m left 37 collisions, 40 m 22.
-pub const SHIELD_MARGIN_M: f32 = 40.0;
+/// Default clearance the shield asks for between hulls, metres. Measured with the shielded
+/// greedy follower (`simulator/examples/collision_autopsy.rs`, 100 missions a bin, seed 7):
+/// with the turn model below, 20, 25, 30 and 35 m all arrive 581–586 of 600; 50 m, 564.
+pub const SHIELD_MARGIN_M: f32 = 30.0;
 /// Default turn rate the shield assumes, radians per second (the simulator's autopilot: 20°/s).
 pub const SHIELD_TURN_RATE: f32 = 0.349;
+/// Default look-ahead along a contact's course for land that will make it turn, in decisions.
+/// Measured as the margin (at 40 m): 1.5 decisions left 38 collisions in 600 missions, 2 left
+/// 6, 3 left 8 but 15 step limits (contacts kept at arm's length too often); no turn model, 68.
+pub const SHIELD_TURN_LOOKAHEAD_DECISIONS: f32 = 2.0;
+/// Default time a contact that may turn is kept clear of on every heading, in decisions
+/// (measured at a 2-decision look-ahead: 0.75 left 15 collisions, 1 left 6, 1.5 left 5 but
+/// 11 step limits).
+pub const SHIELD_TURN_HORIZON_DECISIONS: f32 = 1.0;
 
 /// How the controller steers.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -82,6 +91,8 @@ impl ControllerConfig {
                 horizon_s: SHIELD_HORIZON_DECISIONS * DECISION_S,
                 margin_m: SHIELD_MARGIN_M,
                 turn_rate: SHIELD_TURN_RATE,
+                turn_lookahead_s: SHIELD_TURN_LOOKAHEAD_DECISIONS * DECISION_S,
+                turn_horizon_s: SHIELD_TURN_HORIZON_DECISIONS * DECISION_S,
             }),
         }
     }
@@ -103,8 +114,9 @@ impl ControllerConfig {
                 && ok(s.speed_mps)
                 && ok(s.turn_rate)
                 && ok(s.horizon_s)
-                && s.margin_m.is_finite()
-                && s.margin_m >= 0.0;
+                && [s.margin_m, s.turn_lookahead_s, s.turn_horizon_s]
+                    .iter()
+                    .all(|v| v.is_finite() && *v >= 0.0);
             if !shield_ok {
                 return Err(ConfigError::TrafficShield);
             }

@@ -151,13 +151,18 @@ impl SimConfig {
     /// The controller's traffic shield sized for this vessel: its hull, cruise speed and turn
     /// rate, the controller's default horizon and margin.
     pub fn traffic_shield(&self) -> vnplv_controller::traffic_shield::TrafficShield {
-        use vnplv_controller::config::{SHIELD_HORIZON_DECISIONS, SHIELD_MARGIN_M};
+        use vnplv_controller::config::{
+            SHIELD_HORIZON_DECISIONS, SHIELD_MARGIN_M, SHIELD_TURN_HORIZON_DECISIONS,
+            SHIELD_TURN_LOOKAHEAD_DECISIONS,
+        };
         vnplv_controller::traffic_shield::TrafficShield {
             own_radius_m: self.vessel_radius_m,
             speed_mps: self.cruise_mps,
             horizon_s: SHIELD_HORIZON_DECISIONS * self.decision_s,
             margin_m: SHIELD_MARGIN_M,
             turn_rate: self.max_turn_rate,
+            turn_lookahead_s: SHIELD_TURN_LOOKAHEAD_DECISIONS * self.decision_s,
+            turn_horizon_s: SHIELD_TURN_HORIZON_DECISIONS * self.decision_s,
         }
     }
 }

@@ -4,6 +4,7 @@
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 
+use vnplv_controller::traffic_shield::TrafficShield;
 use vnplv_simulator::ais::{TrafficFileError, read_ais, read_static};
 use vnplv_simulator::config::SimConfig;
 use vnplv_simulator::eval::{EvalOptions, Report, report, run_missions};
@@ -30,6 +31,7 @@ fn greedy_run(
     missions: &[Mission],
     seed: u64,
     threads: usize,
+    shield: Option<TrafficShield>,
 ) -> Report {
     let cfg = SimConfig::default();
     let step = cfg.cruise_mps * cfg.decision_s;
@@ -44,7 +46,7 @@ fn greedy_run(
         cfg,
         source,
         missions,
-        || Greedy::new(scene, step, target),
+        || Greedy::new(scene, step, target).with_shield(shield),
         opts,
         &|_| {},
     )
@@ -90,7 +92,7 @@ fn missions_fill_every_bin_halifax_holds_within_tolerance() {
 fn greedy_arrives_without_traffic_in_every_bin() {
     let scene = data().scene().unwrap();
     let (missions, _) = sample_missions(&scene, &BINS_DEG, 30, 11);
-    let r = greedy_run(&scene, &TrafficSource::None, &missions, 11, 0);
+    let r = greedy_run(&scene, &TrafficSource::None, &missions, 11, 0, None);
     for b in &r.ratd_by_bin {
         assert!(b.ratd.unwrap() >= 96.0, "bin {}: {:?}", b.bin_deg, b);
     }
@@ -101,7 +103,7 @@ fn greedy_arrives_without_traffic_in_every_bin() {
 fn random_traffic_is_met_and_counted() {
     let scene = data().scene().unwrap();
     let (missions, _) = sample_missions(&scene, &BINS_DEG[..3], 10, 5);
-    let r = greedy_run(&scene, &TrafficSource::Random, &missions, 5, 0);
+    let r = greedy_run(&scene, &TrafficSource::Random, &missions, 5, 0, None);
     assert!(
         r.outcomes.obstacle > 0,
         "greedy does not avoid: {:?}",
@@ -114,6 +116,26 @@ fn random_traffic_is_met_and_counted() {
     );
 }
 
+/// Regression: the shield trusted every contact to hold its course, and most collisions left
+/// with it were vessels turning away from the shore into the follower's path.
+#[test]
+fn the_shield_keeps_clear_of_vessels_turning_at_the_shore() {
+    let scene = data().scene().unwrap();
+    let (missions, _) = sample_missions(&scene, &BINS_DEG[4..], 20, 7);
+    let shield = SimConfig::default().traffic_shield();
+    let trusting = TrafficShield {
+        turn_lookahead_s: 0.0,
+        ..shield
+    };
+    let run = |s| greedy_run(&scene, &TrafficSource::Random, &missions, 7, 0, Some(s)).outcomes;
+    let (wary, trusted) = (run(shield), run(trusting));
+    assert!(
+        trusted.obstacle >= 5 && wary.obstacle * 3 <= trusted.obstacle,
+        "turn model {wary:?}, none {trusted:?}"
+    );
+    assert!(wary.arrive > trusted.arrive, "{wary:?} vs {trusted:?}");
+}
+
 /// Digest of `trajectories_are_deterministic_across_runs_and_threads`' evaluation.
 const GOLDEN: &str = "8864b384a6c8e949";
 
@@ -122,9 +144,9 @@ const GOLDEN: &str = "8864b384a6c8e949";
 fn trajectories_are_deterministic_across_runs_and_threads() {
     let scene = data().scene().unwrap();
     let (missions, _) = sample_missions(&scene, &BINS_DEG, 2, 42);
-    let a = greedy_run(&scene, &TrafficSource::Random, &missions, 42, 1);
-    let b = greedy_run(&scene, &TrafficSource::Random, &missions, 42, 2);
-    let c = greedy_run(&scene, &TrafficSource::Random, &missions, 42, 2);
+    let a = greedy_run(&scene, &TrafficSource::Random, &missions, 42, 1, None);
+    let b = greedy_run(&scene, &TrafficSource::Random, &missions, 42, 2, None);
+    let c = greedy_run(&scene, &TrafficSource::Random, &missions, 42, 2, None);
     assert_eq!(a.digest, b.digest);
     assert_eq!(b.digest, c.digest);
     assert_eq!(
@@ -132,7 +154,7 @@ fn trajectories_are_deterministic_across_runs_and_threads() {
         "the dynamics changed: if on purpose, update GOLDEN"
     );
     assert_eq!(a, b);
-    let other = greedy_run(&scene, &TrafficSource::Random, &missions, 43, 2);
+    let other = greedy_run(&scene, &TrafficSource::Random, &missions, 43, 2, None);
     assert_ne!(a.digest, other.digest, "the seed drives the traffic");
     let cfg = SimConfig::default();
     let opts = EvalOptions {
@@ -186,7 +208,7 @@ fn the_papers_scenario_loads_and_sails() {
         track_radius_m: 20.0,
     };
     let (missions, _) = sample_missions(&scene, &BINS_DEG[..2], 5, 1);
-    let r = greedy_run(&scene, &source, &missions, 1, 0);
+    let r = greedy_run(&scene, &source, &missions, 1, 0, None);
     assert_eq!(r.outcomes.land, 0);
 }
 
