@@ -136,8 +136,9 @@ fn the_shield_keeps_clear_of_vessels_turning_at_the_shore() {
     assert!(wary.arrive > trusted.arrive, "{wary:?} vs {trusted:?}");
 }
 
-/// Digest of `trajectories_are_deterministic_across_runs_and_threads`' evaluation.
-const GOLDEN: &str = "8864b384a6c8e949";
+/// Digest of `trajectories_are_deterministic_across_runs_and_threads`' evaluation (last changed
+/// on purpose when the safety mask first asked for a whole cell of room).
+const GOLDEN: &str = "f8d6caf922e28036";
 
 /// Golden: the digest of a fixed evaluation, the same in two runs and on one or two workers.
 #[test]

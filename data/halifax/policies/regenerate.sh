@@ -4,8 +4,7 @@
 set -eu
 cargo build --release -p vnplv-trainer -p vnplv-tools
 out=${TMPDIR:-/tmp}/vnplv-policies
-./target/release/vnplv-train --algo vnplv --preset improved --steps 150000 --batch 32 --seed 1 --out "$out/vnplv"
-./target/release/vnplv-train --algo vnplv --preset improved --steps 300000 --batch 32 --seed 1 --out "$out/vnplv" --resume
+./target/release/vnplv-train --algo vnplv --preset improved --steps 300000 --batch 32 --seed 1 --out "$out/vnplv"
 ./target/release/vnplv-train --algo vvn --preset improved --steps 100000 --seed 1 --threads 1 --out "$out/vvn"
 cp "$out/vnplv/policy.onnx" data/halifax/policies/vnplv.onnx
 cp "$out/vvn/policy.onnx" data/halifax/policies/vvn.onnx
