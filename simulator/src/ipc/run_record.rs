@@ -25,8 +25,9 @@ pub struct MissionRecord {
     pub goals: Vec<[f32; 2]>,
     /// The vessel after every physics step.
     pub track: Vec<[f32; 2]>,
-    /// Other vessels after every decision (when recorded).
-    pub obstacle_track: Vec<Vec<[f32; 2]>>,
+    /// Other vessels after every decision (when recorded); `None` for a vessel idle then,
+    /// whose position is not finite (JSON has no NaN).
+    pub obstacle_track: Vec<Vec<Option<[f32; 2]>>>,
 }
 
 impl From<MissionResult> for MissionRecord {
@@ -38,7 +39,15 @@ impl From<MissionResult> for MissionRecord {
             reward: r.reward,
             goals: r.goals,
             track: r.track,
-            obstacle_track: r.obstacle_track,
+            obstacle_track: r
+                .obstacle_track
+                .into_iter()
+                .map(|at| {
+                    at.into_iter()
+                        .map(|p| p.iter().all(|v| v.is_finite()).then_some(p))
+                        .collect()
+                })
+                .collect(),
         }
     }
 }
@@ -53,7 +62,11 @@ impl MissionRecord {
             reward: self.reward,
             goals: self.goals,
             track: self.track,
-            obstacle_track: self.obstacle_track,
+            obstacle_track: self
+                .obstacle_track
+                .into_iter()
+                .map(|at| at.into_iter().map(|p| p.unwrap_or([f32::NAN; 2])).collect())
+                .collect(),
         })
     }
 }
@@ -81,4 +94,41 @@ fn end_from_byte(b: u8) -> Option<EpisodeEnd> {
     ]
     .into_iter()
     .find(|e| *e as u8 == b)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Regression: a random vessel with no room to appear is idle at NaN, serde_json wrote it
+    /// as `null`, and `vnplv run --png` failed reading the record back.
+    #[test]
+    fn a_record_with_an_idle_vessel_round_trips_through_json() {
+        let result = MissionResult {
+            mission: Mission {
+                id: 3,
+                origin: [0.0, 0.0],
+                destination: [100.0, 0.0],
+                bin_deg: 0.01,
+                path_length_m: 100.0,
+                goals: None,
+            },
+            end: EpisodeEnd::Arrived,
+            decisions: 2,
+            reward: 1.5,
+            goals: vec![[100.0, 0.0]],
+            track: vec![[0.0, 0.0], [50.0, 0.0]],
+            obstacle_track: vec![
+                vec![[10.0, 20.0], [f32::NAN; 2]],
+                vec![[11.0, 21.0], [5.0, 6.0]],
+            ],
+        };
+        let json = serde_json::to_string(&MissionRecord::from(result.clone())).unwrap();
+        let back: MissionRecord = serde_json::from_str(&json).unwrap();
+        let back = back.into_result().unwrap();
+        assert!(back.obstacle_track[0][1].iter().all(|v| v.is_nan()));
+        assert_eq!(back.obstacle_track[0][0], result.obstacle_track[0][0]);
+        assert_eq!(back.obstacle_track[1], result.obstacle_track[1]);
+        assert_eq!((back.end, back.track), (result.end, result.track));
+    }
 }
