@@ -303,10 +303,14 @@ impl Loop<'_> {
         Ok(answer)
     }
 
+    /// Sends `obs` and wakes the controller; the instant the round trip began. It is taken
+    /// before the send: a controller already awake can answer before the wake-up call returns,
+    /// and a clock started after it read round trips shorter than the controller's compute.
     fn publish(&mut self, obs: &Observation) -> Result<Instant, SimNodeError> {
+        let sent = Instant::now();
         self.link.send_observation(obs)?;
         self.link.wake_peer()?;
-        Ok(Instant::now())
+        Ok(sent)
     }
 
     fn exchange(&mut self, obs: &Observation) -> Result<Answer, SimNodeError> {
