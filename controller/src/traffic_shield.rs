@@ -115,11 +115,12 @@ impl TrafficShield {
             .fold(f32::INFINITY, |least, (c, &may_turn)| {
                 let mut closest = path.closest_approach(p, c);
                 if may_turn {
-                    closest = closest.min(path.closest_to_reach(
-                        p,
-                        c,
-                        self.turn_horizon_s.min(self.horizon_s),
-                    ));
+                    let reach =
+                        path.closest_to_reach(p, c, self.turn_horizon_s.min(self.horizon_s));
+                    // Not min(): a NaN must carry through to the check below.
+                    if reach.is_nan() || reach < closest {
+                        closest = reach;
+                    }
                 }
                 let gap = closest - self.own_radius_m - c.radius;
                 // NaN (a corrupt contact) must never read as "clear": min() would drop it.
@@ -284,6 +285,18 @@ mod tests {
     fn a_corrupt_contact_is_never_clear() {
         let obs = seen(&[contact([f32::NAN, 0.0], [0.0, 0.0])]);
         assert_eq!(SHIELD.clearance(&obs, Action::N, &HOLD), f32::NEG_INFINITY);
+        let mut turning = HOLD;
+        turning[0] = true;
+        for bad in [
+            contact([f32::NAN, 0.0], [1.0, 0.0]),
+            contact([0.0, 100.0], [f32::INFINITY, 0.0]),
+        ] {
+            let obs = seen(&[bad]);
+            assert_eq!(
+                SHIELD.clearance(&obs, Action::N, &turning),
+                f32::NEG_INFINITY
+            );
+        }
     }
 
     #[test]
