@@ -1,8 +1,9 @@
 //! The ports of one side of the loop, and dead-node clean-up.
 //!
-//! Both sides open every service with the same settings ([`SimLink::open`], [`ControllerLink::open`]), so whichever
-//! process starts first creates them and the other opens them; a service left by a killed
-//! process is reopened, its dead ports removed by [`clean_dead_nodes`] first.
+//! Both sides open every service with the same settings (one `RunServices`, from which
+//! [`SimLink::open`] and [`ControllerLink::open`] take their ports), so whichever process
+//! starts first creates them and the other opens them; a service left by a killed process is
+//! reopened, its dead ports removed by [`clean_dead_nodes`] first.
 
 // The crate is `no_std`; this module is `std` (feature `ipc`).
 #[allow(unused_imports)]
@@ -120,11 +121,7 @@ macro_rules! pubsub {
     };
 }
 
-fn event(
-    node: &Node<Svc>,
-    run: &RunId,
-    suffix: &str,
-) -> Result<iceoryx2::service::port_factory::event::PortFactory<Svc>, LinkError> {
+fn event(node: &Node<Svc>, run: &RunId, suffix: &str) -> Result<EventService, LinkError> {
     node.service_builder(&service_name(run, suffix)?)
         .event()
         .max_notifiers(MAX_PORTS)
@@ -132,6 +129,93 @@ fn event(
         .max_nodes(MAX_NODES)
         .open_or_create()
         .map_err(err(format!("open {}", run.service(suffix))))
+}
+
+type PubSub<P, H = ()> = iceoryx2::service::port_factory::publish_subscribe::PortFactory<Svc, P, H>;
+type EventService = iceoryx2::service::port_factory::event::PortFactory<Svc>;
+
+/// Every service of one run, opened (or created) by a node; each side then takes its ports.
+struct RunServices {
+    node: Node<Svc>,
+    observation: PubSub<Observation>,
+    mission: PubSub<MissionMessage>,
+    command: PubSub<Command, CommandStamp>,
+    heartbeat_sim: PubSub<Heartbeat>,
+    heartbeat_ctl: PubSub<Heartbeat>,
+    wake_sim: EventService,
+    wake_ctl: EventService,
+}
+
+impl RunServices {
+    fn open(node_name: &str, run: &RunId) -> Result<Self, LinkError> {
+        let node = node(node_name)?;
+        let what = |s: &str| format!("open {}", run.service(s));
+        let observation = pubsub!(node, run, "observation", Observation)
+            .open_or_create()
+            .map_err(err(what("observation")))?;
+        let mission = pubsub!(node, run, "mission", MissionMessage)
+            .open_or_create()
+            .map_err(err(what("mission")))?;
+        let command = pubsub!(node, run, "command", Command)
+            .user_header::<CommandStamp>()
+            .open_or_create()
+            .map_err(err(what("command")))?;
+        let heartbeat_sim = pubsub!(node, run, "heartbeat/simulator", Heartbeat)
+            .open_or_create()
+            .map_err(err(what("heartbeat/simulator")))?;
+        let heartbeat_ctl = pubsub!(node, run, "heartbeat/controller", Heartbeat)
+            .open_or_create()
+            .map_err(err(what("heartbeat/controller")))?;
+        let wake_sim = event(&node, run, "wake/simulator")?;
+        let wake_ctl = event(&node, run, "wake/controller")?;
+        Ok(Self {
+            node,
+            observation,
+            mission,
+            command,
+            heartbeat_sim,
+            heartbeat_ctl,
+            wake_sim,
+            wake_ctl,
+        })
+    }
+}
+
+macro_rules! publisher {
+    ($service:expr) => {
+        $service
+            .publisher_builder()
+            .create()
+            .map_err(err("publisher"))?
+    };
+}
+
+macro_rules! subscriber {
+    ($service:expr) => {
+        $service
+            .subscriber_builder()
+            .buffer_size(BUFFER)
+            .create()
+            .map_err(err("subscriber"))?
+    };
+}
+
+macro_rules! notifier {
+    ($service:expr) => {
+        $service
+            .notifier_builder()
+            .create()
+            .map_err(err("notifier"))?
+    };
+}
+
+macro_rules! listener {
+    ($service:expr) => {
+        $service
+            .listener_builder()
+            .create()
+            .map_err(err("listener"))?
+    };
 }
 
 /// Blocks on `listener` until woken or `timeout` passes, or spins on `ready` when busy-polling.
@@ -179,55 +263,16 @@ pub struct SimLink {
 impl SimLink {
     /// Opens (or creates) the run's services as the simulator.
     pub fn open(run: &RunId, waiting: Waiting) -> Result<Self, LinkError> {
-        let node = node("vnplv-sim")?;
-        let what = |s: &str| format!("open {}", run.service(s));
-        let obs = pubsub!(node, run, "observation", Observation)
-            .open_or_create()
-            .map_err(err(what("observation")))?;
-        let mission = pubsub!(node, run, "mission", MissionMessage)
-            .open_or_create()
-            .map_err(err(what("mission")))?;
-        let cmd = pubsub!(node, run, "command", Command)
-            .user_header::<CommandStamp>()
-            .open_or_create()
-            .map_err(err(what("command")))?;
-        let hb_out = pubsub!(node, run, "heartbeat/simulator", Heartbeat)
-            .open_or_create()
-            .map_err(err(what("heartbeat/simulator")))?;
-        let hb_in = pubsub!(node, run, "heartbeat/controller", Heartbeat)
-            .open_or_create()
-            .map_err(err(what("heartbeat/controller")))?;
-        let wake_peer = event(&node, run, "wake/controller")?
-            .notifier_builder()
-            .create()
-            .map_err(err("notifier"))?;
-        let wake_me = event(&node, run, "wake/simulator")?
-            .listener_builder()
-            .create()
-            .map_err(err("listener"))?;
+        let s = RunServices::open("vnplv-sim", run)?;
         Ok(Self {
-            observation: obs.publisher_builder().create().map_err(err("publisher"))?,
-            mission: mission
-                .publisher_builder()
-                .create()
-                .map_err(err("publisher"))?,
-            heartbeat_out: hb_out
-                .publisher_builder()
-                .create()
-                .map_err(err("publisher"))?,
-            command: cmd
-                .subscriber_builder()
-                .buffer_size(BUFFER)
-                .create()
-                .map_err(err("subscriber"))?,
-            heartbeat_in: hb_in
-                .subscriber_builder()
-                .buffer_size(BUFFER)
-                .create()
-                .map_err(err("subscriber"))?,
-            wake_peer,
-            wake_me,
-            node,
+            observation: publisher!(s.observation),
+            mission: publisher!(s.mission),
+            heartbeat_out: publisher!(s.heartbeat_sim),
+            command: subscriber!(s.command),
+            heartbeat_in: subscriber!(s.heartbeat_ctl),
+            wake_peer: notifier!(s.wake_ctl),
+            wake_me: listener!(s.wake_sim),
+            node: s.node,
             waiting,
         })
     }
@@ -311,56 +356,16 @@ pub struct ControllerLink {
 impl ControllerLink {
     /// Opens (or creates) the run's services as the controller.
     pub fn open(run: &RunId, waiting: Waiting) -> Result<Self, LinkError> {
-        let node = node("vnplv-controller")?;
-        let what = |s: &str| format!("open {}", run.service(s));
-        let obs = pubsub!(node, run, "observation", Observation)
-            .open_or_create()
-            .map_err(err(what("observation")))?;
-        let mission = pubsub!(node, run, "mission", MissionMessage)
-            .open_or_create()
-            .map_err(err(what("mission")))?;
-        let cmd = pubsub!(node, run, "command", Command)
-            .user_header::<CommandStamp>()
-            .open_or_create()
-            .map_err(err(what("command")))?;
-        let hb_in = pubsub!(node, run, "heartbeat/simulator", Heartbeat)
-            .open_or_create()
-            .map_err(err(what("heartbeat/simulator")))?;
-        let hb_out = pubsub!(node, run, "heartbeat/controller", Heartbeat)
-            .open_or_create()
-            .map_err(err(what("heartbeat/controller")))?;
-        let wake_peer = event(&node, run, "wake/simulator")?
-            .notifier_builder()
-            .create()
-            .map_err(err("notifier"))?;
-        let wake_me = event(&node, run, "wake/controller")?
-            .listener_builder()
-            .create()
-            .map_err(err("listener"))?;
+        let s = RunServices::open("vnplv-controller", run)?;
         Ok(Self {
-            observation: obs
-                .subscriber_builder()
-                .buffer_size(BUFFER)
-                .create()
-                .map_err(err("subscriber"))?,
-            mission: mission
-                .subscriber_builder()
-                .buffer_size(BUFFER)
-                .create()
-                .map_err(err("subscriber"))?,
-            heartbeat_in: hb_in
-                .subscriber_builder()
-                .buffer_size(BUFFER)
-                .create()
-                .map_err(err("subscriber"))?,
-            command: cmd.publisher_builder().create().map_err(err("publisher"))?,
-            heartbeat_out: hb_out
-                .publisher_builder()
-                .create()
-                .map_err(err("publisher"))?,
-            wake_peer,
-            wake_me,
-            node,
+            observation: subscriber!(s.observation),
+            mission: subscriber!(s.mission),
+            heartbeat_in: subscriber!(s.heartbeat_sim),
+            command: publisher!(s.command),
+            heartbeat_out: publisher!(s.heartbeat_ctl),
+            wake_peer: notifier!(s.wake_sim),
+            wake_me: listener!(s.wake_ctl),
+            node: s.node,
             waiting,
         })
     }
