@@ -155,14 +155,7 @@ impl<M: QNetwork> Learner<M> {
             allowed: Vec::with_capacity(idx.len()),
             discounts: Vec::with_capacity(idx.len()),
         };
-        let mut t = Transition {
-            state: Vec::new(),
-            action: 0,
-            reward: 0.0,
-            next: Vec::new(),
-            next_allowed: 0,
-            discount: 0.0,
-        };
+        let mut t = Transition::default();
         let mut turned = vec![0.0; n];
         for k in idx {
             replay.get(k, &mut t);

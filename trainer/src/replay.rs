@@ -79,7 +79,7 @@ impl StateCodec {
 }
 
 /// One transition, as the learner sees it (n-step returns already folded in).
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Default)]
 pub struct Transition {
     /// The state the action was taken in.
     pub state: Vec<f32>,

@@ -326,14 +326,7 @@ fn run<M: QNetwork>(
     }
     save_checkpoint(&ckpt, family, step, req.seed, &learner)?;
     let real: Vec<Vec<f32>> = {
-        let mut t = Transition {
-            state: Vec::new(),
-            action: 0,
-            reward: 0.0,
-            next: Vec::new(),
-            next_allowed: 0,
-            discount: 0.0,
-        };
+        let mut t = Transition::default();
         replay
             .sample(req.check_inputs / 2, &mut rng)
             .into_iter()

@@ -121,14 +121,8 @@ pub fn bench_ipc(a: BenchIpcArgs) -> Result<BenchIpc> {
         sim_args.push("--busy-poll".into());
         controller_args.push("--busy-poll".into());
     }
-    let run = RunId::fresh();
-    let dir = LoopSpec::scratch(&run)?;
-    let spec = LoopSpec {
-        run,
-        sim_args,
-        controller_args,
-        dir: dir.clone(),
-    };
+    let spec = LoopSpec::new(RunId::fresh(), sim_args, controller_args)?;
+    let dir = spec.dir.clone();
     eprintln!(
         "the loop: greedy, {} missions per bin, lockstep",
         a.missions_per_bin

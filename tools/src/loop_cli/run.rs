@@ -89,11 +89,16 @@ pub struct Loop {
 }
 
 impl LoopSpec {
-    /// A scratch folder for `run` under the system's temporary folder.
-    pub fn scratch(run: &RunId) -> Result<PathBuf> {
+    /// The nodes of `run`, with a scratch folder for it under the system's temporary folder.
+    pub fn new(run: RunId, sim_args: Vec<String>, controller_args: Vec<String>) -> Result<Self> {
         let dir = std::env::temp_dir().join(format!("vnplv-run-{run}"));
         std::fs::create_dir_all(&dir).with_context(|| dir.display().to_string())?;
-        Ok(dir)
+        Ok(Self {
+            run,
+            sim_args,
+            controller_args,
+            dir,
+        })
     }
 
     /// Starts the controller, then the simulator (which waits for it).
@@ -247,17 +252,12 @@ pub fn run(a: RunArgs) -> Result<()> {
     let policy = super::default_policy(a.policy.clone());
     check(&a, &policy)?;
     let run = a.run_id.clone().unwrap_or_else(RunId::fresh);
-    let dir = LoopSpec::scratch(&run)?;
     let (mut sim_args, controller_args) = node_args(&a, &policy);
     if a.png.is_some() {
         sim_args.push("--record-obstacles".into());
     }
-    let spec = LoopSpec {
-        run,
-        sim_args,
-        controller_args,
-        dir: dir.clone(),
-    };
+    let spec = LoopSpec::new(run, sim_args, controller_args)?;
+    let dir = spec.dir.clone();
     let bar = indicatif::ProgressBar::new(0).with_style(
         indicatif::ProgressStyle::with_template(
             "{msg} [{bar:30}] {pos}/{len} missions, {per_sec}, eta {eta}",

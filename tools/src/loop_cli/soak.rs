@@ -110,14 +110,8 @@ pub fn soak(a: SoakArgs, progress: &mut dyn FnMut(usize, usize)) -> Result<Soak>
     if let Some(m) = a.minutes {
         sim_args.extend(["--max-seconds".into(), (m * 60).to_string()]);
     }
-    let run = RunId::fresh();
-    let dir = LoopSpec::scratch(&run)?;
-    let spec = LoopSpec {
-        run,
-        sim_args,
-        controller_args,
-        dir: dir.clone(),
-    };
+    let spec = LoopSpec::new(RunId::fresh(), sim_args, controller_args)?;
+    let dir = spec.dir.clone();
     let started = Instant::now();
     let lp = spec.start()?;
     let (sim_pid, ctl_pid) = (lp.sim.id(), lp.controller.id());
