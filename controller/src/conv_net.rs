@@ -5,14 +5,23 @@
 //! every layer is a sequence of "scalar × weight row, added to an accumulator row" that the
 //! compiler vectorises without intrinsics.
 //!
-//! The first convolution is ~60 % of a dense pass's arithmetic, and its input is special: a
-//! real local view is binary (every channel is 0 or 1). For a binary view, each output's
-//! 5 × 5 × 3 window is 15 rows of 5 bits, and the response of one kernel row to each of its
-//! 32 bit patterns is tabulated at load, so the layer is 15 look-ups and adds per output
-//! instead of 75 multiply-adds. Any other input (the tests feed random values) takes a general
-//! path that scatters its non-zero values, and for a channel with more ones than zeros uses
-//! `conv(x) = Σw + conv(x − 1)`. Both give the dense convolution's values up to rounding, and
-//! each is a fixed sequence of operations, so the result is deterministic.
+//! Two properties of real inputs do most of the work:
+//!
+//! * **A real local view is binary** (every channel is 0 or 1). For a binary view, each
+//!   output's 5 × 5 × 3 window is 15 rows of 5 bits, and the response of one kernel row to each
+//!   of its 32 bit patterns is tabulated at load, so the first layer is look-ups and adds
+//!   instead of 75 multiply-adds an output, and outputs whose window holds no one in a channel
+//!   (all of the goal channel but a few, most of the obstacles') skip that channel. Any other
+//!   input (the tests feed random values) takes a general path that scatters its non-zero
+//!   values, and for a channel with more ones than zeros uses `conv(x) = Σw + conv(x − 1)`.
+//! * **The activations are mostly zero** after each ReLU (with the shipped policy on the
+//!   bench's Halifax walk, 93 % of the first layer's outputs, 89 % of the second's and a third
+//!   of the third's), so the second and third layers skip every tap whose inputs along an
+//!   output row are all zero, and the first dense layer skips the rows of zero inputs.
+//!
+//! Skipping only ever leaves out terms that are exactly zero (the weights are finite: both
+//! loaders refuse others), so the result is the dense computation's bit for bit, and each path
+//! is a fixed sequence of operations, so it is deterministic.
 
 use crate::interfaces::WeightsFile;
 use crate::interfaces::local_view::{VIEW_AREA, VIEW_LEN, VIEW_SIZE};
@@ -21,6 +30,7 @@ use crate::isa::{Isa, Level};
 use crate::mac::{Fused256, Fused512};
 use crate::mac::{Mac, Plain};
 use crate::network::{ACTIONS, CONV1, CONV2, CONV3, FLAT, Family, HIDDEN, VNPLV_TENSORS};
+use crate::row_bits::RowBits;
 use crate::static_net::{WeightsError, tensor};
 
 const S1: usize = CONV1.out_side();
@@ -208,8 +218,8 @@ impl ConvQNet {
     }
 
     #[inline(always)]
-    fn forward_with<M: Mac>(&mut self, x: &[f32; VIEW_LEN], q: &mut [f32; ACTIONS]) {
-        self.conv1(x);
+    fn forward_with<M: Mac + RowBits>(&mut self, x: &[f32; VIEW_LEN], q: &mut [f32; ACTIONS]) {
+        self.conv1::<M>(x);
         conv_s2::<M, { CONV2.in_c }, C2, { CONV2.k }, S1, S2>(
             &self.a1,
             &self.w2,
@@ -224,12 +234,19 @@ impl ConvQNet {
         );
         // Four partial sums (pixel index mod 4) so the 400 adds are four independent chains;
         // they are added in a fixed order, so the result is still one deterministic value.
+        // Four pixels at a time, so the sums stay in 16 vector registers at 512 bits.
         let mut parts = [[0.0f32; HIDDEN]; 4];
-        for (k, (rows, a)) in self.fc1.chunks_exact(C3).zip(self.a3.iter()).enumerate() {
-            let part = &mut parts[k % 4];
-            for (w, &v) in rows.iter().zip(a) {
-                M::axpy(part, v, w);
+        let (quads, last) = self.fc1.as_chunks::<{ 4 * C3 }>();
+        let (pixel_quads, last_pixels) = self.a3.as_chunks::<4>();
+        for (rows, pixels) in quads.iter().zip(pixel_quads) {
+            for ((part, rows), pixel) in parts.iter_mut().zip(rows.as_chunks::<C3>().0).zip(pixels)
+            {
+                add_live_rows::<M, C3>(part, rows, pixel);
             }
+        }
+        // 25 pixels: the last starts a new round, so it goes to the first sum.
+        for ((part, rows), pixel) in parts.iter_mut().zip(last.chunks_exact(C3)).zip(last_pixels) {
+            add_live_rows::<M, C3>(part, rows, pixel);
         }
         let mut h = self.fc1_b;
         for part in &parts {
@@ -244,30 +261,12 @@ impl ConvQNet {
         *q = out;
     }
 
-    /// `a1 = relu(conv1(x))`: by look-ups for a binary view (every real one), by scattering
+    /// `a1 = relu(conv1(x))`: from bits for a binary view (every real one), by scattering
     /// the non-zero inputs otherwise (see the module docs).
     #[inline(always)]
-    fn conv1(&mut self, x: &[f32; VIEW_LEN]) {
-        // One branch-free pass: the rows' bit masks, and whether every value is 0 or 1.
+    fn conv1<M: RowBits>(&mut self, x: &[f32; VIEW_LEN]) {
         let mut masks = [[0u64; VIEW_SIZE]; 3];
-        let mut binary = true;
-        for (m, row) in masks
-            .as_flattened_mut()
-            .iter_mut()
-            .zip(x.chunks_exact(VIEW_SIZE))
-        {
-            let (bits, ok) = row
-                .iter()
-                .enumerate()
-                .fold((0u64, true), |(m, ok), (j, &v)| {
-                    (
-                        m | (u64::from(v != 0.0) << j),
-                        ok & ((v == 0.0) | (v == 1.0)),
-                    )
-                });
-            *m = bits;
-            binary &= ok;
-        }
+        let binary = M::view_bits(x, &mut masks);
         if binary {
             self.conv1_binary(&masks);
         } else {
@@ -277,30 +276,51 @@ impl ConvQNet {
 
     #[inline(always)]
     fn conv1_binary(&mut self, masks: &[[u64; VIEW_SIZE]; 3]) {
-        // Every input row's 5-bit window at each output column, once: a row serves up to
-        // three output rows.
-        let mut patterns = [[[0u8; S1]; VIEW_SIZE]; 3];
-        for (pc, mc) in patterns.iter_mut().zip(masks) {
-            for (p, &m) in pc.iter_mut().zip(mc) {
-                for (ox, v) in p.iter_mut().enumerate() {
-                    *v = ((m >> (2 * ox)) & ((1 << K1) - 1)) as u8;
-                }
-            }
+        for a in self.a1.iter_mut() {
+            *a = self.b1;
         }
-        let (lut, b1) = (&self.lut1, self.b1);
+        for (c, mask) in masks.iter().enumerate() {
+            self.conv1_lookup(c, mask);
+        }
+        for a in self.a1.iter_mut() {
+            *a = a.map(relu);
+        }
+    }
+
+    /// Adds channel `c`'s part of the first layer by look-ups, 5 per output, skipping the
+    /// outputs whose window holds no one: their look-ups are all the zero row, so skipping
+    /// them changes no bit of the result. The goal channel has one cell and the obstacles a
+    /// few discs, so they cost a handful of outputs instead of 576.
+    #[inline(always)]
+    fn conv1_lookup(&mut self, c: usize, mask: &[u64; VIEW_SIZE]) {
+        let lut = &self.lut1[c];
         for (oy, out_row) in self.a1.chunks_exact_mut(S1).enumerate() {
-            for (ox, out) in out_row.iter_mut().enumerate() {
-                let t =
-                    |c: usize, ky: usize| &lut[c][ky][usize::from(patterns[c][2 * oy + ky][ox])];
-                let mut acc = b1;
-                // Each channel's five rows summed as a shallow tree: short dependency chains.
-                for c in 0..CONV1.in_c {
-                    let (r0, r1, r2, r3, r4) = (t(c, 0), t(c, 1), t(c, 2), t(c, 3), t(c, 4));
-                    for (i, a) in acc.iter_mut().enumerate() {
-                        *a += ((r0[i] + r1[i]) + (r2[i] + r3[i])) + r4[i];
-                    }
+            let Some(rows) = mask.get(2 * oy..2 * oy + K1) else {
+                return;
+            };
+            let window: [u64; K1] = core::array::from_fn(|ky| rows[ky]);
+            let any = window.iter().fold(0, |a, &m| a | m);
+            // Bit i of `reach` is set when any of input columns i..i+4 holds a one; output
+            // column ox starts at input column 2·ox.
+            let reach = (0..K1).fold(0, |r, k| r | any >> k);
+            let mut live = even_bits(reach);
+            while live != 0 {
+                let ox = live.trailing_zeros() as usize;
+                live &= live - 1;
+                let Some(out) = out_row.get_mut(ox) else {
+                    return;
+                };
+                let t = |ky: usize| {
+                    let pattern = (window[ky] >> (2 * ox)) as usize & ((1 << K1) - 1);
+                    &lut[ky][pattern]
+                };
+                let (r0, r1, r2, r3, r4) = (t(0), t(1), t(2), t(3), t(4));
+                // Summed in a local row, as a shallow tree: one vector add chain of three.
+                let mut acc = *out;
+                for (i, a) in acc.iter_mut().enumerate() {
+                    *a += ((r0[i] + r1[i]) + (r2[i] + r3[i])) + r4[i];
                 }
-                *out = acc.map(relu);
+                *out = acc;
             }
         }
     }
@@ -413,7 +433,47 @@ fn axpy<const N: usize>(acc: &mut [f32; N], v: f32, w: &[f32; N]) {
     }
 }
 
+/// `part += Σ pixel[c] · rows[c]` over the pixel's non-zero channels, in channel order: a
+/// third of the third layer's outputs are zero, and their rows need not even be loaded.
+#[inline(always)]
+fn add_live_rows<M: Mac, const C: usize>(
+    part: &mut [f32; HIDDEN],
+    rows: &[[f32; HIDDEN]],
+    pixel: &[f32; C],
+) {
+    let mut live = pixel
+        .iter()
+        .enumerate()
+        .fold(0u64, |m, (c, &v)| m | u64::from(v != 0.0) << c);
+    while live != 0 {
+        let c = live.trailing_zeros() as usize;
+        live &= live - 1;
+        if let (Some(w), Some(&v)) = (rows.get(c), pixel.get(c)) {
+            M::axpy(part, v, w);
+        }
+    }
+}
+
+/// Bits 0, 2, 4, … of `x` packed into bits 0, 1, 2, …: which outputs of a stride-2 row are
+/// live.
+#[inline(always)]
+fn even_bits(x: u64) -> u32 {
+    let mut x = x & 0x5555_5555_5555_5555;
+    x = (x | x >> 1) & 0x3333_3333_3333_3333;
+    x = (x | x >> 2) & 0x0f0f_0f0f_0f0f_0f0f;
+    x = (x | x >> 4) & 0x00ff_00ff_00ff_00ff;
+    x = (x | x >> 8) & 0x0000_ffff_0000_ffff;
+    x = (x | x >> 16) & 0x0000_0000_ffff_ffff;
+    x as u32 & ((1 << S1) - 1)
+}
+
 /// A stride-2, unpadded convolution over channel-last activations, followed by ReLU.
+///
+/// The inputs are ReLU outputs and mostly zero (see the module docs), so a tap whose inputs
+/// along the output row are all zero is skipped. Its multiply-adds would each have added an
+/// exact zero, so skipping them changes no bit of the result (at most the sign of a zero sum,
+/// which the ReLU erases); the weights are finite (both loaders refuse others), so `0 · w` is
+/// always zero.
 #[inline(always)]
 fn conv_s2<
     M: Mac,
@@ -428,55 +488,185 @@ fn conv_s2<
     b: &[f32; CO],
     out: &mut [[f32; CO]],
 ) {
-    // A whole output row at once: 11 or 5 independent accumulators are enough to keep the
-    // adds from waiting on each other's latency, and every weight row is loaded once a row.
+    const { assert!(K * CI <= 64 && CI <= 32) };
+    let live: [[u64; 2]; IN] = core::array::from_fn(|y| live_channels::<CI, IN>(input, y));
     for oy in 0..OUT {
-        conv_block::<M, CI, CO, K, IN, OUT, OUT>(input, w, b, out, oy, 0);
+        conv_row::<M, CI, CO, K, IN, OUT>(input, w, b, &live, out, oy);
     }
 }
 
-/// `P` neighbouring outputs of one row at once: independent accumulators keep the adds from
-/// waiting on each other. In channel-last layout the `K` taps of one kernel row and all their
-/// channels are `K · CI` contiguous values, so each kernel row is one slice per output.
+/// Bit `ci` of `[0]` (`[1]`) is set when channel `ci` of input row `y` is non-zero in some
+/// even (odd) column: a stride-2 output row reads one parity per kernel column.
 #[inline(always)]
-fn conv_block<
+fn live_channels<const CI: usize, const IN: usize>(input: &[[f32; CI]], y: usize) -> [u64; 2] {
+    let mut any = [[0u32; CI]; 2];
+    let row = input.get(y * IN..(y + 1) * IN).unwrap_or(&[]);
+    for (x, pixel) in row.iter().enumerate() {
+        for (a, v) in any[x % 2].iter_mut().zip(pixel) {
+            // Without the sign bit: −0 is zero too.
+            *a |= v.to_bits() & 0x7fff_ffff;
+        }
+    }
+    any.map(|a| {
+        a.iter()
+            .enumerate()
+            .fold(0, |m, (ci, &bits)| m | u64::from(bits != 0) << ci)
+    })
+}
+
+/// One output row: its `OUT` outputs in independent accumulators (11 or 5), which keeps the
+/// adds from waiting on each other's latency and loads every weight row once a row. In
+/// channel-last layout the `K` taps of one kernel row and all their channels are `K · CI`
+/// contiguous values, so each kernel row is one slice per output.
+#[inline(always)]
+fn conv_row<
     M: Mac,
     const CI: usize,
     const CO: usize,
     const K: usize,
     const IN: usize,
     const OUT: usize,
-    const P: usize,
 >(
     input: &[[f32; CI]],
     w: &[[f32; CO]],
     b: &[f32; CO],
+    live: &[[u64; 2]; IN],
     out: &mut [[f32; CO]],
     oy: usize,
-    ox: usize,
 ) {
     let flat = input.as_flattened();
     let span = K * CI;
-    let mut acc = [*b; P];
+    let mut acc = [*b; OUT];
     for ky in 0..K {
         let Some(wk) = w.get(ky * span..(ky + 1) * span) else {
             return;
         };
+        let Some(parity) = live.get(2 * oy + ky) else {
+            return;
+        };
         let row = (2 * oy + ky) * IN;
-        let patch: [&[f32]; P] = core::array::from_fn(|p| {
-            let start = (row + 2 * (ox + p)) * CI;
+        let patch: [&[f32]; OUT] = core::array::from_fn(|ox| {
+            let start = (row + 2 * ox) * CI;
             flat.get(start..start + span).unwrap_or(&[])
         });
         if patch.iter().any(|s| s.len() != span) {
             return;
         }
-        for (t, wr) in wk.iter().enumerate() {
+        // Tap kx·CI + ci reads channel ci at columns of kx's parity; taps in ascending order,
+        // as the dense sum would add them.
+        let mut taps = (0..K).fold(0u64, |m, kx| m | parity[kx % 2] << (kx * CI));
+        while taps != 0 {
+            let t = taps.trailing_zeros() as usize;
+            taps &= taps - 1;
+            let Some(wr) = wk.get(t) else {
+                return;
+            };
             for (a, s) in acc.iter_mut().zip(&patch) {
-                M::axpy(a, s[t], wr);
+                M::axpy(a, s.get(t).copied().unwrap_or(0.0), wr);
             }
         }
     }
-    for (p, a) in acc.iter().enumerate() {
-        out[oy * OUT + ox + p] = a.map(relu);
+    for (ox, a) in acc.iter().enumerate() {
+        out[oy * OUT + ox] = a.map(relu);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::vec::Vec;
+
+    /// Sparse non-negative activations as a ReLU leaves them, and weights of either sign.
+    fn values(seed: u32, n: usize, zeros_in_16: u32) -> impl Iterator<Item = f32> {
+        let mut s = seed.wrapping_mul(2_654_435_761) | 1;
+        (0..n).map(move |_| {
+            s ^= s << 13;
+            s ^= s >> 17;
+            s ^= s << 5;
+            if s % 16 < zeros_in_16 {
+                0.0
+            } else {
+                (s >> 8) as f32 / (1 << 24) as f32 - if zeros_in_16 > 0 { 0.0 } else { 0.5 }
+            }
+        })
+    }
+
+    /// The second layer with every tap taken against the same layer with the all-zero taps
+    /// skipped: bit-identical, at every sparsity from dense to empty.
+    #[test]
+    fn skipping_zero_taps_changes_no_bit() {
+        let mut w = [[0.0f32; C2]; T2];
+        for (d, v) in w.as_flattened_mut().iter_mut().zip(values(1, T2 * C2, 0)) {
+            *d = v;
+        }
+        let b: [f32; C2] = core::array::from_fn(|i| i as f32 * 0.01 - 0.08);
+        for (seed, zeros) in (0..8).flat_map(|s| [0, 8, 14, 15, 16].map(|z| (s, z))) {
+            let mut input = [[0.0f32; C1]; S1 * S1];
+            for (d, v) in
+                input
+                    .as_flattened_mut()
+                    .iter_mut()
+                    .zip(values(seed + 2, S1 * S1 * C1, zeros))
+            {
+                *d = v;
+            }
+            let live: [[u64; 2]; S1] = core::array::from_fn(|y| live_channels::<C1, S1>(&input, y));
+            let all = [[(1u64 << C1) - 1; 2]; S1];
+            let (mut sparse, mut dense) = ([[0.0f32; C2]; S2 * S2], [[0.0f32; C2]; S2 * S2]);
+            for oy in 0..S2 {
+                conv_row::<Plain, C1, C2, 3, S1, S2>(&input, &w, &b, &live, &mut sparse, oy);
+                conv_row::<Plain, C1, C2, 3, S1, S2>(&input, &w, &b, &all, &mut dense, oy);
+            }
+            let bits = |a: &[[f32; C2]]| {
+                a.as_flattened()
+                    .iter()
+                    .map(|v| v.to_bits())
+                    .collect::<Vec<_>>()
+            };
+            assert_eq!(bits(&sparse), bits(&dense), "seed {seed}, {zeros}/16 zeros");
+        }
+    }
+
+    #[test]
+    fn live_channels_see_each_parity_and_ignore_the_sign_of_zero() {
+        let mut input = [[0.0f32; C1]; S1 * S1];
+        input[3 * S1 + 4][2] = 0.5; // row 3, even column 4, channel 2
+        input[3 * S1 + 7][5] = 1e-30; // odd column 7, channel 5
+        input[3 * S1 + 9][1] = -0.0;
+        assert_eq!(live_channels::<C1, S1>(&input, 3), [1 << 2, 1 << 5]);
+        assert_eq!(live_channels::<C1, S1>(&input, 4), [0, 0]);
+    }
+
+    #[test]
+    fn skipping_zero_inputs_of_the_dense_layer_changes_no_bit() {
+        let rows: Vec<[f32; HIDDEN]> = values(5, C3 * HIDDEN, 0)
+            .collect::<Vec<_>>()
+            .chunks_exact(HIDDEN)
+            .map(|c| c.try_into().unwrap())
+            .collect();
+        for zeros in [0, 5, 12, 16] {
+            let pixel: [f32; C3] = values(6 + zeros, C3, zeros)
+                .collect::<Vec<_>>()
+                .try_into()
+                .unwrap();
+            let (mut sparse, mut dense) = ([0.25f32; HIDDEN], [0.25f32; HIDDEN]);
+            add_live_rows::<Plain, C3>(&mut sparse, &rows, &pixel);
+            for (w, &v) in rows.iter().zip(&pixel) {
+                Plain::axpy(&mut dense, v, w);
+            }
+            assert_eq!(
+                sparse.map(f32::to_bits),
+                dense.map(f32::to_bits),
+                "{zeros}/16 zeros"
+            );
+        }
+    }
+
+    #[test]
+    fn even_bits_pack_every_other_bit() {
+        assert_eq!(even_bits(0b0101), 0b11);
+        assert_eq!(even_bits(0b1010), 0);
+        assert_eq!(even_bits(1 << 46), 1 << 23);
+        assert_eq!(even_bits(u64::MAX), (1 << S1) - 1);
     }
 }

@@ -60,6 +60,7 @@ pub mod mlp_net;
 pub mod network;
 pub mod q_engine;
 pub mod rolling_plan;
+mod row_bits;
 pub mod shadow_goal;
 pub mod static_net;
 pub mod traffic_shield;

@@ -64,8 +64,9 @@ fn on_random_views() {
     let mut r = Lcg(11);
     let mut views = Vec::new();
     for k in 0..3_000 {
-        // Dense random values, and random binary views of every density.
-        let density = (k % 10) as f32 / 10.0;
+        // Dense random values, and random binary views of every density, the sparse ones
+        // several times: the kernel skips the windows and taps they leave empty.
+        let density = [0.0, 0.01, 0.05, 0.09, 0.1, 0.2, 0.4, 0.6, 0.8, 0.95][k % 10];
         let v: Vec<f32> = (0..VIEW_LEN)
             .map(|_| {
                 if k % 3 == 0 {
