@@ -2,11 +2,10 @@
 
 use crate::action_choice::{choose, choose_safe};
 use crate::config::{ConfigError, ControllerConfig};
-use crate::interfaces::local_view::VIEW_LEN;
 use crate::interfaces::{
     Command, ControllerStatus, Observation, RouteError, RoutePlanner, RouteSummary,
 };
-use crate::local_view::build_local_view;
+use crate::local_view::{ViewBits, build_view_bits};
 use crate::network::{ACTIONS, Family, VVN_INPUTS};
 use crate::q_engine::QEngine;
 use crate::rolling_plan::{Progress, ROUTE_CAPACITY, RollingPlan};
@@ -49,7 +48,8 @@ pub struct Controller<'a, E: QEngine, const N: usize = ROUTE_CAPACITY> {
     plan: RollingPlan<N>,
     mission: Mission,
     last_tick: Option<u64>,
-    input: [f32; VIEW_LEN],
+    view: ViewBits,
+    state: [f32; VVN_INPUTS],
     q: [f32; ACTIONS],
     shadow: Option<ShadowGoal>,
 }
@@ -69,7 +69,8 @@ impl<'a, E: QEngine, const N: usize> Controller<'a, E, N> {
             plan: RollingPlan::new(),
             mission: Mission::None,
             last_tick: None,
-            input: [0.0; VIEW_LEN],
+            view: ViewBits::empty(),
+            state: [0.0; VVN_INPUTS],
             q: [f32::NAN; ACTIONS],
             shadow: None,
         })
@@ -128,22 +129,21 @@ impl<'a, E: QEngine, const N: usize> Controller<'a, E, N> {
                 d
             }
         };
-        let input: &[f32] = match family {
+        let mut q = [f32::NAN; ACTIONS];
+        let computed = match family {
             Family::Vnplv => {
-                match build_local_view(self.planner.grid(), obs, goal, &mut self.input) {
+                match build_view_bits(self.planner.grid(), obs, goal, &mut self.view) {
                     Ok(shadow) => self.shadow = Some(shadow),
                     Err(_) => return stop(ControllerStatus::OffMap),
                 }
-                &self.input
+                self.engine.q_values_of_view(&self.view, &mut q)
             }
             Family::Vvn => {
-                let x = vvn_input(self.planner.grid(), pos, goal);
-                self.input[..VVN_INPUTS].copy_from_slice(&x);
-                &self.input[..VVN_INPUTS]
+                self.state = vvn_input(self.planner.grid(), pos, goal);
+                self.engine.q_values(&self.state, &mut q)
             }
         };
-        let mut q = [f32::NAN; ACTIONS];
-        if self.engine.q_values(input, &mut q).is_err() {
+        if computed.is_err() {
             return stop(ControllerStatus::NoSafeAction);
         }
         self.q = q;
@@ -233,13 +233,14 @@ impl<'a, E: QEngine, const N: usize> Controller<'a, E, N> {
         &mut self.engine
     }
 
-    /// The network input of the last step that ran the network: the local view for VNPLV
-    /// (the first four values for VVN). For the trainer, which stores what the policy saw.
-    pub fn last_input(&self) -> &[f32] {
-        match self.engine.family() {
-            Family::Vnplv => &self.input,
-            Family::Vvn => &self.input[..VVN_INPUTS],
-        }
+    /// The local view of the last step that built one (VNPLV).
+    pub fn last_view(&self) -> &ViewBits {
+        &self.view
+    }
+
+    /// The four inputs of the last step that ran the network (VVN).
+    pub fn last_state(&self) -> &[f32; VVN_INPUTS] {
+        &self.state
     }
 
     /// The Q-values of the last step (NaN where the step stopped before the network).

@@ -26,6 +26,7 @@
 use crate::interfaces::WeightsFile;
 use crate::interfaces::local_view::{VIEW_AREA, VIEW_LEN, VIEW_SIZE};
 use crate::isa::{Isa, Level};
+use crate::local_view::ViewBits;
 #[cfg(target_arch = "x86_64")]
 use crate::mac::{Fused256, Fused512};
 use crate::mac::{Mac, Plain};
@@ -45,6 +46,13 @@ const C1: usize = CONV1.out_c;
 const _: () = assert!(K1 == 5 && CONV1.in_c == 3);
 const C2: usize = CONV2.out_c;
 const C3: usize = CONV3.out_c;
+
+/// What the kernel is given: the spec's tensor, or the same view as bits.
+#[derive(Clone, Copy)]
+enum Input<'a> {
+    Tensor(&'a [f32; VIEW_LEN]),
+    Bits(&'a ViewBits),
+}
 
 /// The VNPLV Q-network with its weights and scratch in fixed-size arrays (about 140 KiB).
 #[derive(Clone)]
@@ -179,6 +187,16 @@ impl ConvQNet {
 
     /// The eight Q-values of a local view.
     pub fn forward(&mut self, x: &[f32; VIEW_LEN], q: &mut [f32; ACTIONS]) {
+        self.dispatch(Input::Tensor(x), q);
+    }
+
+    /// The eight Q-values of a local view given as bits: the same values as [`Self::forward`]
+    /// on its tensor, bit for bit, without reading 31 KiB of `f32`.
+    pub fn forward_bits(&mut self, view: &ViewBits, q: &mut [f32; ACTIONS]) {
+        self.dispatch(Input::Bits(view), q);
+    }
+
+    fn dispatch(&mut self, x: Input<'_>, q: &mut [f32; ACTIONS]) {
         match self.isa.0 {
             #[cfg(target_arch = "x86_64")]
             Level::Avx512 => {
@@ -203,23 +221,26 @@ impl ConvQNet {
 
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2,avx512f,fma")]
-    fn forward_avx512(&mut self, x: &[f32; VIEW_LEN], q: &mut [f32; ACTIONS]) {
+    fn forward_avx512(&mut self, x: Input<'_>, q: &mut [f32; ACTIONS]) {
         self.forward_with::<Fused512>(x, q);
     }
 
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2,fma")]
-    fn forward_avx2(&mut self, x: &[f32; VIEW_LEN], q: &mut [f32; ACTIONS]) {
+    fn forward_avx2(&mut self, x: Input<'_>, q: &mut [f32; ACTIONS]) {
         self.forward_with::<Fused256>(x, q);
     }
 
-    fn forward_portable(&mut self, x: &[f32; VIEW_LEN], q: &mut [f32; ACTIONS]) {
+    fn forward_portable(&mut self, x: Input<'_>, q: &mut [f32; ACTIONS]) {
         self.forward_with::<Plain>(x, q);
     }
 
     #[inline(always)]
-    fn forward_with<M: Mac + RowBits>(&mut self, x: &[f32; VIEW_LEN], q: &mut [f32; ACTIONS]) {
-        self.conv1::<M>(x);
+    fn forward_with<M: Mac + RowBits>(&mut self, x: Input<'_>, q: &mut [f32; ACTIONS]) {
+        match x {
+            Input::Tensor(x) => self.conv1::<M>(x),
+            Input::Bits(view) => self.conv1_binary(view.rows()),
+        }
         conv_s2::<M, { CONV2.in_c }, C2, { CONV2.k }, S1, S2>(
             &self.a1,
             &self.w2,

@@ -87,7 +87,7 @@ pub use config::{ConfigError, ControllerConfig};
 pub use controller::Controller;
 pub use conv_net::ConvQNet;
 pub use isa::Isa;
-pub use local_view::{ViewError, build_local_view};
+pub use local_view::{ViewBits, ViewError, build_local_view, build_view_bits};
 pub use mlp_net::MlpQNet;
 pub use network::Family;
 pub use q_engine::{EngineError, QEngine};

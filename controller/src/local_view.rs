@@ -1,13 +1,16 @@
-//! The local-view builder: observation + map + goal → the network's input tensor.
+//! The local-view builder: observation + map + goal → the network's input.
 //!
 //! The geometry and encoding are the spec in [`crate::interfaces::local_view`]; this is the
 //! one implementation of it, used by the controller's step, the trainer and the simulator's
-//! evaluation alike. It never allocates and costs a few microseconds: the land channel is
-//! copied from the map's bits one 64-bit word per view row.
+//! evaluation alike. Every channel of the view is binary, so it is built as bits first
+//! ([`ViewBits`], 1.2 KiB: the land channel is the map's bits, one 64-bit word per view row);
+//! [`build_local_view`] expands them into the `f32` tensor of the spec, and the fixed-size
+//! kernel reads the bits directly, which spares the step writing and re-reading 31 KiB. It
+//! never allocates.
 
 use crate::interfaces::local_view::{
-    CHANNEL_GOAL, CHANNEL_LAND, CHANNEL_OBSTACLES, GOAL, LAND, OBSTACLE, VIEW_AREA, VIEW_CENTRE,
-    VIEW_LEN, VIEW_SIZE, index,
+    CHANNEL_GOAL, CHANNEL_LAND, CHANNEL_OBSTACLES, CHANNELS, GOAL, LAND, OBSTACLE, VIEW_CENTRE,
+    VIEW_LEN, VIEW_SIZE,
 };
 use crate::interfaces::{Cell, Contact, LandGrid, Observation};
 use crate::shadow_goal::{ShadowGoal, shadow_goal};
@@ -27,6 +30,62 @@ impl core::fmt::Display for ViewError {
 
 impl core::error::Error for ViewError {}
 
+// The bits stand for ones in every channel; the kernel's binary path relies on it too.
+const _: () = assert!(LAND == 1.0 && OBSTACLE == 1.0 && GOAL == 1.0);
+// A view row fits one word.
+const _: () = assert!(VIEW_SIZE <= 64);
+
+/// The local view as bits: bit `j` of [`ViewBits::rows`]`()[c][i]` is view value `(c, i, j)`
+/// of the spec (1 where set, 0 elsewhere).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct ViewBits([[u64; VIEW_SIZE]; CHANNELS]);
+
+impl ViewBits {
+    /// A view of zeros (no land, no obstacle, no goal).
+    pub const fn empty() -> Self {
+        Self([[0; VIEW_SIZE]; CHANNELS])
+    }
+
+    /// Each channel's rows, north first; bit `j` is column `j`, west first.
+    pub fn rows(&self) -> &[[u64; VIEW_SIZE]; CHANNELS] {
+        &self.0
+    }
+
+    /// Whether view value `(channel, i, j)` is 1 (false off the view).
+    pub fn get(&self, channel: usize, i: usize, j: usize) -> bool {
+        j < VIEW_SIZE
+            && self
+                .0
+                .get(channel)
+                .and_then(|c| c.get(i))
+                .is_some_and(|row| row >> j & 1 == 1)
+    }
+
+    /// The `f32` tensor of the spec.
+    ///
+    /// ```
+    /// use vnplv_controller::local_view::ViewBits;
+    /// use vnplv_controller::interfaces::local_view::VIEW_LEN;
+    /// let mut out = [0.5f32; VIEW_LEN];
+    /// ViewBits::empty().to_tensor(&mut out);
+    /// assert!(out.iter().all(|&v| v == 0.0));
+    /// ```
+    pub fn to_tensor(&self, out: &mut [f32; VIEW_LEN]) {
+        for (row, &bits) in out.chunks_exact_mut(VIEW_SIZE).zip(self.0.as_flattened()) {
+            for (k, cells) in row.chunks_mut(8).enumerate() {
+                let byte = ((bits >> (8 * k)) & 0xFF) as usize;
+                cells.copy_from_slice(&BYTE_ONES[byte][..cells.len()]);
+            }
+        }
+    }
+}
+
+impl Default for ViewBits {
+    fn default() -> Self {
+        Self::empty()
+    }
+}
+
 /// Fills `out` with the local view of `obs` steering for `goal` (metres); returns where the
 /// goal was drawn.
 pub fn build_local_view(
@@ -35,33 +94,50 @@ pub fn build_local_view(
     goal: [f32; 2],
     out: &mut [f32; VIEW_LEN],
 ) -> Result<ShadowGoal, ViewError> {
-    let vessel = grid
-        .cell_at(obs.position[0], obs.position[1])
-        .ok_or(ViewError::OffMap)?;
-    fill_land(grid, vessel, out);
-    let obstacles = &mut out[CHANNEL_OBSTACLES * VIEW_AREA..(CHANNEL_OBSTACLES + 1) * VIEW_AREA];
-    obstacles.fill(0.0);
-    for c in obs.contacts() {
-        mark_contact(grid, vessel, c, obstacles);
-    }
-    out[CHANNEL_GOAL * VIEW_AREA..].fill(0.0);
-    let shadow = shadow_goal(grid, vessel, goal);
-    let (i, j) = shadow.view_cell();
-    out[index(CHANNEL_GOAL, i, j)] = GOAL;
+    let mut bits = ViewBits::empty();
+    let shadow = build_view_bits(grid, obs, goal, &mut bits)?;
+    bits.to_tensor(out);
     Ok(shadow)
 }
 
-/// The eight land values of each byte of map bits, least significant bit first.
-static BYTE_CELLS: [[f32; 8]; 256] = byte_cells();
+/// [`build_local_view`] as bits: what the controller's step and the fixed-size kernel use.
+/// On error `out` is left unchanged.
+pub fn build_view_bits(
+    grid: &LandGrid<'_>,
+    obs: &Observation,
+    goal: [f32; 2],
+    out: &mut ViewBits,
+) -> Result<ShadowGoal, ViewError> {
+    let vessel = grid
+        .cell_at(obs.position[0], obs.position[1])
+        .ok_or(ViewError::OffMap)?;
+    fill_land(grid, vessel, &mut out.0[CHANNEL_LAND]);
+    let obstacles = &mut out.0[CHANNEL_OBSTACLES];
+    *obstacles = [0; VIEW_SIZE];
+    for c in obs.contacts() {
+        mark_contact(grid, vessel, c, obstacles);
+    }
+    let shadow = shadow_goal(grid, vessel, goal);
+    let (i, j) = shadow.view_cell();
+    let goal_rows = &mut out.0[CHANNEL_GOAL];
+    *goal_rows = [0; VIEW_SIZE];
+    if let (Some(row), true) = (goal_rows.get_mut(i), j < VIEW_SIZE) {
+        *row |= 1 << j;
+    }
+    Ok(shadow)
+}
 
-const fn byte_cells() -> [[f32; 8]; 256] {
+/// The eight ones and zeros of each byte of bits, least significant bit first.
+static BYTE_ONES: [[f32; 8]; 256] = byte_ones();
+
+const fn byte_ones() -> [[f32; 8]; 256] {
     let mut t = [[0.0; 8]; 256];
     let mut b = 0;
     while b < 256 {
         let mut k = 0;
         while k < 8 {
             if b & (1 << k) != 0 {
-                t[b][k] = LAND;
+                t[b][k] = 1.0;
             }
             k += 1;
         }
@@ -70,44 +146,38 @@ const fn byte_cells() -> [[f32; 8]; 256] {
     t
 }
 
-fn fill_land(grid: &LandGrid<'_>, vessel: Cell, out: &mut [f32; VIEW_LEN]) {
+/// The view's land rows: the map's bits, off-map cells as land.
+fn fill_land(grid: &LandGrid<'_>, vessel: Cell, rows: &mut [u64; VIEW_SIZE]) {
+    const ALL: u64 = (1 << VIEW_SIZE) - 1;
     let (w, h) = (i64::from(grid.width()), i64::from(grid.height()));
     let stride = grid.header().row_stride();
     let bits = grid.bits();
     let half = VIEW_CENTRE as i64;
     let col0 = i64::from(vessel.col) - half;
-    for i in 0..VIEW_SIZE {
+    for (i, out) in rows.iter_mut().enumerate() {
         let r = i64::from(vessel.row) + half - i as i64;
-        let row = &mut out[index(CHANNEL_LAND, i, 0)..index(CHANNEL_LAND, i, 0) + VIEW_SIZE];
-        if r < 0 || r >= h {
-            row.fill(LAND);
+        *out = if r < 0 || r >= h {
+            ALL
         } else if col0 >= 0 && col0 + VIEW_SIZE as i64 <= w {
-            // 51 bits from bit col0 % 8 span at most 58 bits: one little-endian word. Bytes
-            // past the row belong to the next row or the end of the file, and are masked off.
+            // 8 bytes from the view's first column: 64 − 7 ≥ 51 bits after the shift.
             let base = r as usize * stride + col0 as usize / 8;
             let mut b = [0u8; 8];
             let avail = bits.len().saturating_sub(base).min(8);
-            b[..avail].copy_from_slice(&bits[base..base + avail]);
-            let word = u64::from_le_bytes(b) >> (col0 % 8);
-            // Eight cells per table look-up: plain copies, fast without wide vectors too.
-            for (k, cells) in row.chunks_mut(8).enumerate() {
-                let byte = ((word >> (8 * k)) & 0xFF) as usize;
-                cells.copy_from_slice(&BYTE_CELLS[byte][..cells.len()]);
+            if let Some(src) = bits.get(base..base + avail) {
+                b[..avail].copy_from_slice(src);
             }
+            (u64::from_le_bytes(b) >> (col0 % 8)) & ALL
         } else {
-            for (j, v) in row.iter_mut().enumerate() {
-                *v = if grid.is_land_cell(col0 + j as i64, r) {
-                    LAND
-                } else {
-                    0.0
-                };
-            }
-        }
+            (0..VIEW_SIZE).fold(0, |m, j| {
+                m | u64::from(grid.is_land_cell(col0 + j as i64, r)) << j
+            })
+        };
     }
 }
 
-/// Marks the cells whose centre lies within the contact's radius plus half a cell.
-fn mark_contact(grid: &LandGrid<'_>, vessel: Cell, c: &Contact, obstacles: &mut [f32]) {
+/// Sets the obstacle bits of one contact: every cell whose centre lies within its hull radius
+/// plus half a cell.
+fn mark_contact(grid: &LandGrid<'_>, vessel: Cell, c: &Contact, obstacles: &mut [u64; VIEW_SIZE]) {
     let s = grid.cell_m();
     let (vx, vy) = grid.cell_centre(vessel);
     // Cells east and north of the vessel's cell centre.
@@ -130,8 +200,8 @@ fn mark_contact(grid: &LandGrid<'_>, vessel: Cell, c: &Contact, obstacles: &mut 
             if ex * ex + ey * ey <= rr * rr {
                 let i = (VIEW_CENTRE as i32 - dy) as usize;
                 let j = (VIEW_CENTRE as i32 + dx) as usize;
-                if let Some(v) = obstacles.get_mut(i * VIEW_SIZE + j) {
-                    *v = OBSTACLE;
+                if let (Some(row), true) = (obstacles.get_mut(i), j < VIEW_SIZE) {
+                    *row |= 1 << j;
                 }
             }
         }

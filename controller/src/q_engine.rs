@@ -1,6 +1,8 @@
 //! One trait over every way of computing Q-values, so the controller, the trainer and the
 //! benchmarks run the fixed-size kernel and the tract reference through the same code path.
 
+use crate::interfaces::local_view::VIEW_LEN;
+use crate::local_view::ViewBits;
 use crate::network::{ACTIONS, Family};
 
 /// Why an engine produced no Q-values.
@@ -44,6 +46,20 @@ pub trait QEngine {
     /// Q-values of `input` ([`Family::input_len`] values, the family's layout) into `q`,
     /// `q[i]` for [`Action::ALL`](crate::interfaces::Action::ALL)`[i]`.
     fn q_values(&mut self, input: &[f32], q: &mut [f32; ACTIONS]) -> Result<(), EngineError>;
+
+    /// Q-values of a local view given as bits (VNPLV), what the controller's step calls.
+    ///
+    /// The default expands the view into its tensor on the stack (31 KiB) and calls
+    /// [`QEngine::q_values`]; the fixed-size kernel reads the bits directly.
+    fn q_values_of_view(
+        &mut self,
+        view: &ViewBits,
+        q: &mut [f32; ACTIONS],
+    ) -> Result<(), EngineError> {
+        let mut x = [0.0f32; VIEW_LEN];
+        view.to_tensor(&mut x);
+        self.q_values(&x, q)
+    }
 }
 
 impl<E: QEngine + ?Sized> QEngine for &mut E {
@@ -53,6 +69,14 @@ impl<E: QEngine + ?Sized> QEngine for &mut E {
 
     fn q_values(&mut self, input: &[f32], q: &mut [f32; ACTIONS]) -> Result<(), EngineError> {
         (**self).q_values(input, q)
+    }
+
+    fn q_values_of_view(
+        &mut self,
+        view: &ViewBits,
+        q: &mut [f32; ACTIONS],
+    ) -> Result<(), EngineError> {
+        (**self).q_values_of_view(view, q)
     }
 }
 
@@ -64,5 +88,13 @@ impl<E: QEngine + ?Sized> QEngine for std::boxed::Box<E> {
 
     fn q_values(&mut self, input: &[f32], q: &mut [f32; ACTIONS]) -> Result<(), EngineError> {
         (**self).q_values(input, q)
+    }
+
+    fn q_values_of_view(
+        &mut self,
+        view: &ViewBits,
+        q: &mut [f32; ACTIONS],
+    ) -> Result<(), EngineError> {
+        (**self).q_values_of_view(view, q)
     }
 }

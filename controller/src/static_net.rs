@@ -4,6 +4,7 @@
 use crate::conv_net::ConvQNet;
 use crate::interfaces::local_view::VIEW_LEN;
 use crate::interfaces::weights_file::{TensorView, WeightsDecodeError, WeightsFile};
+use crate::local_view::ViewBits;
 use crate::mlp_net::MlpQNet;
 use crate::network::{ACTIONS, Family, TensorSpec, VVN_INPUTS};
 use crate::q_engine::{EngineError, QEngine};
@@ -123,6 +124,17 @@ impl QEngine for StaticQNet {
             Self::Vvn(net) => net.q_values(input, q),
         }
     }
+
+    fn q_values_of_view(
+        &mut self,
+        view: &ViewBits,
+        q: &mut [f32; ACTIONS],
+    ) -> Result<(), EngineError> {
+        match self {
+            Self::Vnplv(net) => net.q_values_of_view(view, q),
+            Self::Vvn(net) => net.q_values_of_view(view, q),
+        }
+    }
 }
 
 impl QEngine for ConvQNet {
@@ -136,6 +148,15 @@ impl QEngine for ConvQNet {
             got: input.len(),
         })?;
         self.forward(x, q);
+        finite(q)
+    }
+
+    fn q_values_of_view(
+        &mut self,
+        view: &ViewBits,
+        q: &mut [f32; ACTIONS],
+    ) -> Result<(), EngineError> {
+        self.forward_bits(view, q);
         finite(q)
     }
 }
@@ -152,6 +173,18 @@ impl QEngine for MlpQNet {
         })?;
         self.forward(x, q);
         finite(q)
+    }
+
+    fn q_values_of_view(
+        &mut self,
+        _view: &ViewBits,
+        _q: &mut [f32; ACTIONS],
+    ) -> Result<(), EngineError> {
+        // Without expanding 31 KiB to be refused: the MLP takes four values.
+        Err(EngineError::InputLength {
+            expected: VVN_INPUTS,
+            got: VIEW_LEN,
+        })
     }
 }
 

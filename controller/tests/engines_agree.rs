@@ -6,7 +6,7 @@ mod common;
 use vnplv_controller::interfaces::local_view::VIEW_LEN;
 use vnplv_controller::network::Family;
 use vnplv_controller::synthetic_walk::{WalkConfig, synthetic_missions};
-use vnplv_controller::{Isa, QEngine, StaticQNet, build_local_view};
+use vnplv_controller::{Isa, QEngine, StaticQNet, ViewBits, build_local_view, build_view_bits};
 
 fn argmax(q: &[f32; 8]) -> usize {
     let mut best = 0;
@@ -141,4 +141,57 @@ fn instruction_levels_agree_and_each_repeats_bit_for_bit() {
         }
         assert_eq!(argmax(&a), argmax(&c));
     }
+}
+
+/// The step hands the kernel the view as bits; the trainer and tract see its tensor. Both
+/// must give the same Q-values bit for bit, with the shipped policy and a random one, and the
+/// default (expanding) path of an engine without a bits reader must match its tensor path.
+#[test]
+fn the_kernel_reads_the_bits_as_it_reads_the_tensor() {
+    let planner = common::halifax();
+    let missions = synthetic_missions(
+        &planner,
+        3_000,
+        &WalkConfig {
+            seed: 8,
+            ..WalkConfig::default()
+        },
+    );
+    let shipped = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../data/halifax/policies/vnplv.onnx");
+    let policies = [
+        vnplv_controller::policy::load_policy(&shipped).unwrap(),
+        common::random_policy(Family::Vnplv, 31),
+    ];
+    let mut views = 0;
+    for policy in &policies {
+        let mut fast = policy.static_engine().unwrap();
+        let mut tract = policy.tract_engine().unwrap();
+        let mut tensor = Box::new([0.0f32; VIEW_LEN]);
+        let mut bits = ViewBits::empty();
+        for (k, (m, o)) in missions
+            .iter()
+            .flat_map(|m| m.observations.iter().map(move |o| (m, o)))
+            .enumerate()
+        {
+            let a = build_local_view(planner.grid(), o, m.destination, &mut tensor).unwrap();
+            let b = build_view_bits(planner.grid(), o, m.destination, &mut bits).unwrap();
+            assert_eq!(a, b);
+            let (mut qt, mut qb) = ([0.0; 8], [0.0; 8]);
+            fast.q_values(tensor.as_slice(), &mut qt).unwrap();
+            fast.q_values_of_view(&bits, &mut qb).unwrap();
+            assert_eq!(qt.map(f32::to_bits), qb.map(f32::to_bits), "view {k}");
+            if k % 20 == 0 {
+                tract.q_values(tensor.as_slice(), &mut qt).unwrap();
+                tract.q_values_of_view(&bits, &mut qb).unwrap();
+                assert_eq!(
+                    qt.map(f32::to_bits),
+                    qb.map(f32::to_bits),
+                    "tract, view {k}"
+                );
+            }
+            views += 1;
+        }
+    }
+    assert!(views >= 6_000);
 }

@@ -7,7 +7,7 @@ use vnplv_controller::interfaces::local_view::{
     VIEW_SIZE, index,
 };
 use vnplv_controller::interfaces::{Cell, Contact, LandGrid, Observation};
-use vnplv_controller::{build_local_view, shadow_goal};
+use vnplv_controller::{ViewBits, ViewError, build_local_view, build_view_bits, shadow_goal};
 
 /// 200 × 200 cells of 20 m, land in the west quarter; the vessel in cell (100, 100).
 fn grid() -> &'static LandGrid<'static> {
@@ -125,6 +125,15 @@ fn the_view_copies_the_map_and_marks_goal_and_contacts() {
         };
         let mut v = Box::new([0.0f32; VIEW_LEN]);
         let s = build_local_view(g, &o, [x + 5000.0, y], &mut v).unwrap();
+        let mut bits = ViewBits::empty();
+        assert_eq!(build_view_bits(g, &o, [x + 5000.0, y], &mut bits), Ok(s));
+        for c in 0..3 {
+            for i in 0..VIEW_SIZE {
+                for j in 0..VIEW_SIZE {
+                    assert_eq!(bits.get(c, i, j), v[index(c, i, j)] == 1.0, "({c},{i},{j})");
+                }
+            }
+        }
         for i in 0..VIEW_SIZE {
             for j in 0..VIEW_SIZE {
                 let (c, r) = (col as i64 - 25 + j as i64, row as i64 + 25 - i as i64);
@@ -175,4 +184,10 @@ fn the_view_copies_the_map_and_marks_goal_and_contacts() {
         ..Default::default()
     };
     assert!(build_local_view(g, &off, [0.0, 0.0], &mut Box::new([0.0; VIEW_LEN])).is_err());
+    let mut bits = ViewBits::empty();
+    assert_eq!(
+        build_view_bits(g, &off, [0.0, 0.0], &mut bits),
+        Err(ViewError::OffMap)
+    );
+    assert_eq!(bits, ViewBits::empty(), "left unchanged on error");
 }
