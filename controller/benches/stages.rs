@@ -11,7 +11,8 @@ use vnplv_controller::onnx_writer::{random_tensors, write_onnx};
 use vnplv_controller::policy::Policy;
 use vnplv_controller::synthetic_walk::{WalkConfig, synthetic_missions};
 use vnplv_controller::{
-    Controller, ControllerConfig, Isa, QEngine, StaticQNet, build_local_view, shadow_goal,
+    Controller, ControllerConfig, Isa, QEngine, StaticQNet, ViewBits, build_local_view,
+    build_view_bits, shadow_goal,
 };
 
 fn stages(c: &mut Criterion) {
@@ -58,6 +59,13 @@ fn stages(c: &mut Criterion) {
             black_box(build_local_view(&grid, &obs[k], goals[k], &mut out).unwrap())
         })
     });
+    let mut bits_out = ViewBits::empty();
+    c.bench_function("local_view_bits", |b| {
+        b.iter(|| {
+            let k = next();
+            black_box(build_view_bits(&grid, &obs[k], goals[k], &mut bits_out).unwrap())
+        })
+    });
     c.bench_function("safety_mask", |b| {
         b.iter(|| black_box(safe_actions(&grid, obs[next()].position, 94.0)))
     });
@@ -77,6 +85,22 @@ fn stages(c: &mut Criterion) {
             })
         });
     }
+    let bits: Vec<ViewBits> = obs
+        .iter()
+        .zip(&goals)
+        .map(|(o, g)| {
+            let mut v = ViewBits::empty();
+            build_view_bits(&grid, o, *g, &mut v).unwrap();
+            v
+        })
+        .collect();
+    let mut net = policy.static_engine().unwrap();
+    c.bench_function("q_static_bits", |b| {
+        b.iter(|| {
+            net.q_values_of_view(&bits[next()], &mut q).unwrap();
+            black_box(q)
+        })
+    });
     let mut tract = policy.tract_engine().unwrap();
     c.bench_function("q_tract", |b| {
         b.iter(|| {

@@ -5,11 +5,10 @@
 use std::time::Instant;
 
 use vnplv_controller::action_choice::choose_safe;
-use vnplv_controller::interfaces::local_view::VIEW_LEN;
 use vnplv_controller::interfaces::{LandGrid, RoutePlanner, WaypointTable};
 use vnplv_controller::policy::load_policy;
 use vnplv_controller::synthetic_walk::{WalkConfig, synthetic_missions};
-use vnplv_controller::{Controller, ControllerConfig, QEngine, build_local_view};
+use vnplv_controller::{Controller, ControllerConfig, QEngine, ViewBits, build_view_bits};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let args: Vec<String> = std::env::args().skip(1).collect();
@@ -27,7 +26,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let config = ControllerConfig::for_map(&grid);
     let mut ctl = Controller::<_>::new(planner, policy.static_engine()?, config)?;
     let mut engine = policy.static_engine()?;
-    let mut view = Box::new([0.0f32; VIEW_LEN]);
+    let mut view = ViewBits::empty();
     let mut rows: Vec<[u64; 5]> = Vec::with_capacity(steps);
     'all: for m in &missions {
         let _ = ctl.start_mission(m.origin, m.destination);
@@ -41,11 +40,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             let step = t.elapsed().as_nanos() as u64;
             let replanned = u64::from(ctl.plan().waypoints() != before.as_slice());
             let t = Instant::now();
-            let _ = build_local_view(&grid, obs, cmd.goal, &mut view);
+            let _ = build_view_bits(&grid, obs, cmd.goal, &mut view);
             let view_ns = t.elapsed().as_nanos() as u64;
             let mut q = [0.0f32; 8];
             let t = Instant::now();
-            let _ = engine.q_values(view.as_slice(), &mut q);
+            let _ = engine.q_values_of_view(&view, &mut q);
             let q_ns = t.elapsed().as_nanos() as u64;
             let shield = config.traffic_shield;
             let t = Instant::now();
@@ -83,13 +82,13 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     println!("view           {}", pct(col(2)));
     println!("q (kernel)     {}", pct(col(3)));
     println!("choose_safe    {}", pct(col(4)));
-    // The kernel's work does not depend on the view (a binary view is 15 look-ups an output):
-    // the same view again and again shows what the machine alone adds to the tail.
+    // The same view again and again is the same work every time: its tail is what the machine
+    // alone adds.
     let mut q = [0.0f32; 8];
     let same: Vec<u64> = (0..rows.len())
         .map(|_| {
             let t = Instant::now();
-            let _ = engine.q_values(view.as_slice(), &mut q);
+            let _ = engine.q_values_of_view(&view, &mut q);
             t.elapsed().as_nanos() as u64
         })
         .collect();
