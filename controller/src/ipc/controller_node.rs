@@ -108,12 +108,20 @@ pub fn run_controller_node(
     let mut next_beat = started;
     let mut seq = 0u64;
     let mut health = NodeHealth::Running;
+    // Planning a new mission's route is the controller's own work, like the step, so it counts
+    // as compute in the next command's stamp, not as round trip: the simulator sends the
+    // mission just before its first observation, whose round trip the planning would delay.
+    let mut planning = Duration::ZERO;
     loop {
         let wait = next_beat.saturating_duration_since(Instant::now());
         link.wait(wait.min(opts.heartbeat))?;
         while let Some(m) = link.receive_mission()? {
             match m.validate() {
-                Ok(_) => pilot.start(&m),
+                Ok(_) => {
+                    let t = Instant::now();
+                    pilot.start(&m);
+                    planning += t.elapsed();
+                }
                 Err(e) => {
                     stats.rejected_other += 1;
                     event(&format!("rejected {e}"));
@@ -135,8 +143,9 @@ pub fn run_controller_node(
                 }
             };
             let stamp = CommandStamp {
-                compute_ns: arrived.elapsed().as_nanos() as u64,
+                compute_ns: (planning + arrived.elapsed()).as_nanos() as u64,
             };
+            planning = Duration::ZERO;
             link.send_command(&cmd, stamp)?;
             link.wake_peer()?;
             stats.commands += 1;

@@ -20,6 +20,11 @@ pub struct BenchIpcArgs {
     /// Round trips of the bare ping-pong.
     #[arg(long, default_value_t = 20_000)]
     pub round_trips: usize,
+    /// Microseconds from one bare round trip's start to the next's. 0 sends each ping as soon
+    /// as its pong is back; the loop's ticks are ~100 µs apart (the simulator's physics), so
+    /// a paced ping-pong meets the machine's interrupts as often as the loop does.
+    #[arg(long, default_value_t = 0, value_name = "US")]
+    pub pace_us: u64,
     /// Missions per bin of the real loop (greedy, no traffic, lockstep).
     #[arg(long, default_value_t = 2, value_name = "N")]
     pub missions_per_bin: usize,
@@ -45,9 +50,16 @@ pub struct BenchIpc {
     pub ratio_p99: f64,
     /// Busy polling or blocking.
     pub busy_poll: bool,
+    /// The bare ping-pong's pacing, µs (0: back to back).
+    pub pace_us: u64,
 }
 
-fn bare(round_trips: usize, waiting: Waiting, busy: bool) -> Result<LatencySummary> {
+fn bare(
+    round_trips: usize,
+    pace: Duration,
+    waiting: Waiting,
+    busy: bool,
+) -> Result<LatencySummary> {
     clean_dead_nodes();
     let run = RunId::fresh();
     let exe = std::env::current_exe()?;
@@ -72,9 +84,11 @@ fn bare(round_trips: usize, waiting: Waiting, busy: bool) -> Result<LatencySumma
             bail!("the pong process did not answer within 30 s");
         }
         obs.tick = i as u64;
+        // The clock starts before the send, as the loop's does: the wake-up call is part of
+        // the round trip.
+        let sent = Instant::now();
         link.send_observation(&obs)?;
         link.wake_peer()?;
-        let sent = Instant::now();
         let mut answered = false;
         while sent.elapsed() < Duration::from_millis(100) && !answered {
             link.wait(Duration::from_millis(100))?;
@@ -87,6 +101,14 @@ fn bare(round_trips: usize, waiting: Waiting, busy: bool) -> Result<LatencySumma
                 lat.record(sent.elapsed().as_nanos() as u64);
             }
             i += 1;
+            let next = sent + pace;
+            if busy {
+                while Instant::now() < next {
+                    std::hint::spin_loop();
+                }
+            } else {
+                std::thread::sleep(next.saturating_duration_since(Instant::now()));
+            }
         }
     }
     Ok(lat.summary())
@@ -100,7 +122,12 @@ pub fn bench_ipc(a: BenchIpcArgs) -> Result<BenchIpc> {
         Waiting::Blocking
     };
     eprintln!("bare ping-pong: {} round trips", a.round_trips);
-    let bare_rtt_ns = bare(a.round_trips, waiting, a.busy_poll)?;
+    let bare_rtt_ns = bare(
+        a.round_trips,
+        Duration::from_micros(a.pace_us),
+        waiting,
+        a.busy_poll,
+    )?;
     let run_args = RunArgs {
         map: a.map.clone(),
         policy: Some("greedy".into()),
@@ -135,5 +162,6 @@ pub fn bench_ipc(a: BenchIpcArgs) -> Result<BenchIpc> {
         loop_rtt_ns,
         ratio_p99: loop_rtt_ns.p99 as f64 / bare_rtt_ns.p99.max(1) as f64,
         busy_poll: a.busy_poll,
+        pace_us: a.pace_us,
     })
 }
