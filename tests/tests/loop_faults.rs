@@ -70,8 +70,17 @@ fn controller(run: &str, extra: &[&str], stderr: Stdio) -> Node {
     )
 }
 
-/// A simulator with its progress lines sent to the returned channel.
-fn sim(run: &str, record: &Path, extra: &[&str]) -> (Node, mpsc::Receiver<String>) {
+/// A simulator's progress lines, and its log (stderr) to quote when a wait fails.
+struct Progress {
+    lines: mpsc::Receiver<String>,
+    log: PathBuf,
+}
+
+/// A simulator with its progress lines sent to the returned channel and its stderr kept next
+/// to its record.
+fn sim(run: &str, record: &Path, extra: &[&str]) -> (Node, Progress) {
+    let log = record.with_extension("sim.log");
+    let stderr = std::fs::File::create(&log).expect("the simulator's log");
     let mut child = Command::new(workspace_bin("vnplv"))
         .current_dir(workspace_root())
         .args(["node", "sim", "--run-id", run, "--obstacles", "none"])
@@ -79,7 +88,7 @@ fn sim(run: &str, record: &Path, extra: &[&str]) -> (Node, mpsc::Receiver<String
         .args(["--record", record.to_str().unwrap()])
         .args(extra)
         .stdout(Stdio::piped())
-        .stderr(Stdio::null())
+        .stderr(stderr)
         .spawn()
         .expect("start the simulator");
     let out = child.stdout.take().unwrap();
@@ -89,14 +98,38 @@ fn sim(run: &str, record: &Path, extra: &[&str]) -> (Node, mpsc::Receiver<String
             let _ = tx.send(l);
         }
     });
-    (Node(child), rx)
+    (Node(child), Progress { lines: rx, log })
 }
 
-fn first_progress(rx: &mpsc::Receiver<String>) {
-    let l = rx
-        .recv_timeout(Duration::from_secs(60))
-        .expect("a first mission within 60 s");
-    assert!(l.starts_with("progress"), "{l}");
+impl Progress {
+    /// The last lines the simulator logged.
+    fn log_tail(&self) -> String {
+        let log = std::fs::read_to_string(&self.log).unwrap_or_default();
+        let lines: Vec<&str> = log.lines().collect();
+        lines[lines.len().saturating_sub(15)..].join("\n")
+    }
+}
+
+/// Waits for the first finished mission; on failure says whether the simulator was still
+/// running (timeout) or had exited (disconnected), and what it logged.
+fn first_progress(p: &Progress) {
+    match p.lines.recv_timeout(Duration::from_secs(60)) {
+        Ok(l) => assert!(l.starts_with("progress"), "{l}"),
+        Err(e) => panic!(
+            "no first mission within 60 s ({e:?}); the simulator's log ends:\n{}",
+            p.log_tail()
+        ),
+    }
+}
+
+/// Waits for the simulator to finish its run; on failure quotes its log.
+fn run_ends(s: &mut Node, p: &Progress, limit: Duration) -> std::process::ExitStatus {
+    s.wait_exit(limit).unwrap_or_else(|| {
+        panic!(
+            "the run did not end within {limit:?}; the simulator's log ends:\n{}",
+            p.log_tail()
+        )
+    })
 }
 
 fn record(path: &PathBuf) -> Value {
@@ -125,7 +158,7 @@ fn killed_controller_stops_the_vessel_and_a_restarted_one_finishes_the_mission()
     std::thread::sleep(Duration::from_millis(500));
     // A restart after a crash: the dead node's ports must not be in the way.
     let _second = controller(&run, &[], Stdio::null());
-    let status = s.wait_exit(Duration::from_secs(120)).expect("the run ends");
+    let status = run_ends(&mut s, &rx, Duration::from_secs(120));
     assert!(status.success());
     let r = record(&rec);
     assert!(r["ipc"]["controller_lost"].as_u64().unwrap() >= 1);
@@ -174,10 +207,8 @@ fn killed_simulator_is_reported_and_a_new_one_runs_on_the_same_services() {
     assert!(err.contains("sim_lost"), "{err}");
     // Same run id again, after the crash: no stale-service error on either side.
     let _c2 = controller(&run, &[], Stdio::null());
-    let (mut s2, _rx) = sim(&run, &rec, &[]);
-    let status = s2
-        .wait_exit(Duration::from_secs(120))
-        .expect("the rerun ends");
+    let (mut s2, rx2) = sim(&run, &rec, &[]);
+    let status = run_ends(&mut s2, &rx2, Duration::from_secs(120));
     assert!(status.success());
     assert_eq!(record(&rec)["ipc"]["lost_ticks"], 0);
     let _ = std::fs::remove_dir_all(&dir);
@@ -194,7 +225,7 @@ fn stopped_controller_in_real_time_counts_misses_and_engages_the_failsafe() {
     c.signal("-STOP");
     std::thread::sleep(Duration::from_millis(300));
     c.signal("-CONT");
-    let status = s.wait_exit(Duration::from_secs(120)).expect("the run ends");
+    let status = run_ends(&mut s, &rx, Duration::from_secs(120));
     assert!(status.success());
     let r = record(&rec);
     assert!(
