@@ -336,6 +336,12 @@ impl<'s> Env<'s> {
                 (outcome, end) = (Outcome::HitLand, Some(EpisodeEnd::HitLand));
                 break;
             }
+            // The destination ends the mission even with intermediary goals left: a pilot
+            // that planned again from where the vessel was (a restarted controller, resuming)
+            // may follow a route that passes one of this plan's goals by.
+            if self.goal < last_goal && dist(p, self.goals[last_goal]) <= target_r {
+                self.goal = last_goal;
+            }
             while dist(p, self.goals[self.goal]) <= target_r {
                 outcome = Outcome::Arrive;
                 self.episode_steps = 0;

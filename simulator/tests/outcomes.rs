@@ -161,6 +161,30 @@ fn a_mission_arrives_through_its_goals() {
     assert_eq!(env.end(), Some(EpisodeEnd::Arrived));
 }
 
+/// Regression: a controller restarted mid-mission replans from where the vessel is, and its
+/// route may pass one of the simulator's intermediary goals by; the vessel then sat at the
+/// destination until the step limit (loop_faults saw 5 of 6 missions arrive).
+#[test]
+fn reaching_the_destination_arrives_with_an_intermediary_goal_passed_by() {
+    let scene = data().scene().unwrap();
+    let (o, n) = basin(&scene);
+    // An intermediary goal well off the straight line, which the vessel never goes near.
+    let aside = [(o[0] + n[0]) / 2.0, (o[1] + n[1]) / 2.0 + 400.0];
+    let mut env = Env::new(&scene, SimConfig::default(), TrafficSource::None);
+    env.reset(&mission(o, vec![aside, n]), 1).unwrap();
+    let mut end = None;
+    for _ in 0..40 {
+        let a = best_move(env.observe().position, n);
+        let r = env.step(Some(a)).unwrap();
+        if r.end.is_some() {
+            end = r.end;
+            break;
+        }
+    }
+    assert_eq!(end, Some(EpisodeEnd::Arrived));
+    assert_eq!(env.goal_index(), 1);
+}
+
 fn best_move(p: [f32; 2], g: [f32; 2]) -> Action {
     let (dx, dy) = (g[0] - p[0], g[1] - p[1]);
     *Action::ALL
