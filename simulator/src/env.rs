@@ -7,8 +7,8 @@
 //!
 //! Episodes and plans are the paper's: a plan is the whole mission; its episodes lead to the
 //! intermediary goals of the planner's route (the same land-safe route query the controller
-//! makes). Reaching a goal is an `Arrive` and starts the next episode; reaching the last one
-//! ends the plan in success. Hitting land or a vessel, losing the goal (farther than the vanish
+//! makes). Reaching a goal is an `Arrive` and starts the next episode; reaching the last one,
+//! the destination, ends the plan in success, even with goals before it passed by. Hitting land or a vessel, losing the goal (farther than the vanish
 //! distance) or an episode running out of decisions ends it in failure.
 //!
 //! Everything random comes from the mission's seed, and every environment owns its world, so
