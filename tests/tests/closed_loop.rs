@@ -114,3 +114,62 @@ fn bad_input_is_one_clear_line() {
     assert!(String::from_utf8_lossy(&o.stderr).contains("nonexistent"));
     assert!(Path::new(&workspace_root()).join("data/halifax").is_dir());
 }
+
+#[test]
+fn bench_ipc_measures_the_loop_between_two_ping_pongs_of_the_same_payloads() {
+    let r = json(&vnplv(&[
+        "bench",
+        "ipc",
+        "--round-trips",
+        "300",
+        "--missions-per-bin",
+        "1",
+        "--hiccup-ms",
+        "20",
+        "--json",
+    ]));
+    for k in ["bare_rtt_ns", "paced_bare_rtt_ns"] {
+        assert_eq!(r[k]["samples"], 300, "{k}");
+        assert!(r[k]["p50"].as_u64().unwrap() > 0, "{k}");
+    }
+    let loop_rtt = &r["loop_rtt_ns"];
+    assert!(loop_rtt["samples"].as_u64().unwrap() > 0);
+    assert!(loop_rtt["p50"].as_u64().unwrap() <= loop_rtt["p99"].as_u64().unwrap());
+    // Unpaced by the user, the ping-pong copies the loop's tick interval.
+    assert!(r["loop_tick_ns"].as_u64().unwrap() > 0);
+    assert_eq!(r["pace_ns"], r["loop_tick_ns"]);
+    let p99 = |k: &str| r[k]["p99"].as_f64().unwrap();
+    let ratio = r["ratio_p99"].as_f64().unwrap();
+    assert!((ratio - p99("loop_rtt_ns") / p99("bare_rtt_ns")).abs() < 1e-9);
+    let paced = r["ratio_p99_paced"].as_f64().unwrap();
+    assert!((paced - p99("loop_rtt_ns") / p99("paced_bare_rtt_ns")).abs() < 1e-9);
+    let m = &r["machine"];
+    assert!(m["threads"].as_u64().unwrap() >= 1);
+    assert!(m["seconds"].as_f64().unwrap() >= 0.02);
+    assert!((0.0..=1.0).contains(&m["lost_share"].as_f64().unwrap()));
+}
+
+#[test]
+fn bench_ipc_paces_as_told_and_refuses_nothing_to_measure() {
+    let r = json(&vnplv(&[
+        "bench",
+        "ipc",
+        "--round-trips",
+        "50",
+        "--missions-per-bin",
+        "1",
+        "--pace-us",
+        "200",
+        "--hiccup-ms",
+        "0",
+        "--json",
+    ]));
+    assert_eq!(r["pace_ns"], 200_000);
+    assert!(r["machine"].is_null());
+    for bad in [["--round-trips", "0"], ["--missions-per-bin", "0"]] {
+        let o = vnplv(&["bench", "ipc", bad[0], bad[1]]);
+        assert!(!o.status.success());
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(err.contains(bad[0]), "{err}");
+    }
+}

@@ -21,6 +21,7 @@
 //! | [`eval_cmd`] | `vnplv eval`: RATD of a policy over missions per distance bin |
 //! | [`controller_policy`] | the onboard controller as an evaluation policy |
 //! | [`child`] | a node process of the closed loop, killed on drop, its memory readable |
+//! | [`hiccups`] | how often the machine keeps a spinning thread from running, for latency runs |
 //!
 //! Library errors are typed per operation; only the binary turns them into messages.
 #![forbid(unsafe_code)]
@@ -34,6 +35,7 @@ pub mod crs;
 pub mod eval_cmd;
 pub mod floyd_warshall;
 pub mod gshhs;
+pub mod hiccups;
 pub mod map_build;
 pub mod map_compare;
 pub mod map_file_io;

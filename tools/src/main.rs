@@ -436,16 +436,36 @@ fn bench_ipc(a: loop_cli::bench_ipc::BenchIpcArgs) -> Result<()> {
     if json {
         println!("{}", serde_json::to_string(&r)?);
     } else {
-        println!(
-            "bare ping-pong p50 {} ns, p99 {} ns, max {} ns; loop p50 {} ns, p99 {} ns, max {} ns; loop/bare p99 {:.2}",
-            r.bare_rtt_ns.p50,
-            r.bare_rtt_ns.p99,
-            r.bare_rtt_ns.max,
-            r.loop_rtt_ns.p50,
-            r.loop_rtt_ns.p99,
-            r.loop_rtt_ns.max,
-            r.ratio_p99
+        let line = |what: &str, l: &vnplv_controller::ipc::LatencySummary| {
+            println!(
+                "{what}: p50 {} ns, p99 {} ns, max {} ns ({} round trips)",
+                l.p50, l.p99, l.max, l.samples
+            )
+        };
+        line("bare ping-pong, back to back", &r.bare_rtt_ns);
+        line("the loop, less the controller's compute", &r.loop_rtt_ns);
+        line(
+            &format!("bare ping-pong, one every {:.1} µs", r.pace_ns as f64 / 1e3),
+            &r.paced_bare_rtt_ns,
         );
+        println!(
+            "loop/bare p99 {:.2}, loop/paced bare p99 {:.2}; the loop ticks every {:.1} µs",
+            r.ratio_p99,
+            r.ratio_p99_paced,
+            r.loop_tick_ns as f64 / 1e3
+        );
+        if let Some(m) = r.machine {
+            println!(
+                "machine: {} threads spinning {:.2} s each met {:.0} hiccups ≥ 2 µs, {:.0} ≥ 5 µs, {:.0} ≥ 20 µs a second each (longest {:.1} µs), kept from running {:.2} % of the time",
+                m.threads,
+                m.seconds,
+                m.over_2us_per_s,
+                m.over_5us_per_s,
+                m.over_20us_per_s,
+                m.longest_ns as f64 / 1e3,
+                m.lost_share * 100.0
+            );
+        }
     }
     Ok(())
 }

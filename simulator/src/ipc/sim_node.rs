@@ -98,6 +98,9 @@ pub struct LoopStats {
     pub rejected: u64,
     /// Ticks sailed.
     pub ticks: u64,
+    /// Wall time from the first mission sent to the last one ended, ns: over `ticks`, the
+    /// loop's tick interval, which a paced ping-pong copies.
+    pub sailing_ns: u64,
 }
 
 /// Something the loop noticed.
@@ -528,6 +531,7 @@ pub fn run_sim_node(
                 obstacle_track: env.obstacle_track().to_vec(),
             });
         }
+        lp.stats.sailing_ns = began.elapsed().as_nanos() as u64;
         Ok(())
     })();
     let stopping = Heartbeat::new(

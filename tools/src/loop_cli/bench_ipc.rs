@@ -1,6 +1,7 @@
-//! `vnplv bench ipc`: a bare iceoryx2 ping-pong of the loop's own payloads, then the real
-//! loop (simulator and controller processes, the controller's compute taken out), in the same
-//! run, on the same machine.
+//! `vnplv bench ipc`: a bare iceoryx2 ping-pong of the loop's own payloads, the real loop
+//! (simulator and controller processes, the controller's compute taken out), and the ping-pong
+//! again spaced like the loop's ticks, in the same run, on the same machine, beside the
+//! machine's own hiccups.
 
 use std::time::{Duration, Instant};
 
@@ -10,30 +11,36 @@ use serde::Serialize;
 use vnplv_controller::interfaces::Observation;
 use vnplv_controller::ipc::{Latencies, LatencySummary, RunId, SimLink, Waiting, clean_dead_nodes};
 use vnplv_tools::child::NodeChild;
+use vnplv_tools::hiccups::{self, Hiccups};
 
 use super::node::ModeArg;
-use super::run::{LoopSpec, RunArgs, node_args};
+use super::run::{LoopSpec, RunArgs, check, node_args};
 
 /// `vnplv bench ipc`.
 #[derive(Debug, Args)]
 pub struct BenchIpcArgs {
-    /// Round trips of the bare ping-pong.
+    /// Round trips of each bare ping-pong.
     #[arg(long, default_value_t = 20_000)]
     pub round_trips: usize,
-    /// Microseconds from one bare round trip's start to the next's. 0 sends each ping as soon
-    /// as its pong is back; the loop's ticks are ~100 µs apart (the simulator's physics), so
-    /// a paced ping-pong meets the machine's interrupts as often as the loop does.
-    #[arg(long, default_value_t = 0, value_name = "US")]
-    pub pace_us: u64,
+    /// Microseconds from one round trip's start to the next's in the paced ping-pong [default:
+    /// the loop's own mean tick interval]. Spaced like the loop's ticks, the paced ping-pong
+    /// meets the machine's hiccups as often per round trip as the loop does; back to back, a
+    /// long hiccup spoils one round trip, not the several ticks it would overlap.
+    #[arg(long, value_name = "US")]
+    pub pace_us: Option<u64>,
     /// Missions per bin of the real loop (greedy, no traffic, lockstep).
     #[arg(long, default_value_t = 2, value_name = "N")]
     pub missions_per_bin: usize,
     /// Map folder.
     #[arg(long, value_name = "DIR", default_value = "data/halifax")]
     pub map: std::path::PathBuf,
-    /// Spin instead of blocking on wake-ups, on both sides of both measures.
+    /// Spin instead of blocking on wake-ups, on both sides of every measure.
     #[arg(long)]
     pub busy_poll: bool,
+    /// Milliseconds to measure the machine's hiccups for, one spinning thread per CPU, before
+    /// the round trips (0: not measured).
+    #[arg(long, default_value_t = 500, value_name = "MS")]
+    pub hiccup_ms: u64,
     /// Print the result as JSON.
     #[arg(long)]
     pub json: bool,
@@ -42,16 +49,24 @@ pub struct BenchIpcArgs {
 /// The result.
 #[derive(Debug, Serialize)]
 pub struct BenchIpc {
-    /// Bare ping-pong round trips, ns.
+    /// Bare ping-pong round trips, back to back, ns.
     pub bare_rtt_ns: LatencySummary,
     /// The loop's round trips less the controller's compute, ns.
     pub loop_rtt_ns: LatencySummary,
     /// loop p99 / bare p99.
     pub ratio_p99: f64,
+    /// Bare ping-pong round trips spaced `pace_ns` apart, measured right after the loop, ns.
+    pub paced_bare_rtt_ns: LatencySummary,
+    /// loop p99 / paced bare p99.
+    pub ratio_p99_paced: f64,
+    /// The paced ping-pong's spacing, ns.
+    pub pace_ns: u64,
+    /// The loop's mean tick interval (its physics, the controller, the round trip), ns.
+    pub loop_tick_ns: u64,
     /// Busy polling or blocking.
     pub busy_poll: bool,
-    /// The bare ping-pong's pacing, µs (0: back to back).
-    pub pace_us: u64,
+    /// The machine's hiccups, measured just before (`None` with `--hiccup-ms 0`).
+    pub machine: Option<Hiccups>,
 }
 
 fn bare(
@@ -75,13 +90,13 @@ fn bare(
     let _pong = NodeChild::spawn("the pong process", &exe, &args, false, None)?;
     let link = SimLink::open(&run, waiting)?;
     let mut lat = Latencies::default();
-    let started = Instant::now();
+    let mut last_answer = Instant::now();
     let mut obs = Observation::default();
     let warm_up = 200;
     let mut i = 0usize;
     while i < round_trips + warm_up {
-        if started.elapsed() > Duration::from_secs(30) {
-            bail!("the pong process did not answer within 30 s");
+        if last_answer.elapsed() > Duration::from_secs(30) {
+            bail!("the pong process did not answer for 30 s");
         }
         obs.tick = i as u64;
         // The clock starts before the send, as the loop's does: the wake-up call is part of
@@ -97,6 +112,7 @@ fn bare(
             }
         }
         if answered {
+            last_answer = Instant::now();
             if i >= warm_up {
                 lat.record(sent.elapsed().as_nanos() as u64);
             }
@@ -114,20 +130,21 @@ fn bare(
     Ok(lat.summary())
 }
 
-/// Runs the benchmark.
+fn ratio(num: &LatencySummary, den: &LatencySummary) -> f64 {
+    num.p99 as f64 / den.p99.max(1) as f64
+}
+
+/// Runs the benchmark: the machine's hiccups, the back-to-back ping-pong, the loop, then the
+/// ping-pong paced like the loop.
 pub fn bench_ipc(a: BenchIpcArgs) -> Result<BenchIpc> {
     let waiting = if a.busy_poll {
         Waiting::BusyPoll
     } else {
         Waiting::Blocking
     };
-    eprintln!("bare ping-pong: {} round trips", a.round_trips);
-    let bare_rtt_ns = bare(
-        a.round_trips,
-        Duration::from_micros(a.pace_us),
-        waiting,
-        a.busy_poll,
-    )?;
+    if a.round_trips == 0 {
+        bail!("--round-trips must be at least 1");
+    }
     let run_args = RunArgs {
         map: a.map.clone(),
         policy: Some("greedy".into()),
@@ -143,6 +160,17 @@ pub fn bench_ipc(a: BenchIpcArgs) -> Result<BenchIpc> {
         json: false,
         png: None,
     };
+    check(&run_args, "greedy")?;
+    let machine = (a.hiccup_ms > 0).then(|| {
+        let cpus = std::thread::available_parallelism().map_or(1, |n| n.get());
+        eprintln!(
+            "machine hiccups: {} ms, {cpus} spinning threads",
+            a.hiccup_ms
+        );
+        hiccups::measure(cpus, Duration::from_millis(a.hiccup_ms))
+    });
+    eprintln!("bare ping-pong: {} round trips back to back", a.round_trips);
+    let bare_rtt_ns = bare(a.round_trips, Duration::ZERO, waiting, a.busy_poll)?;
     let (mut sim_args, mut controller_args) = node_args(&run_args, "greedy");
     if a.busy_poll {
         sim_args.push("--busy-poll".into());
@@ -156,12 +184,31 @@ pub fn bench_ipc(a: BenchIpcArgs) -> Result<BenchIpc> {
     );
     let record = spec.start()?.finish(&dir, &mut |_, _| {})?;
     let _ = std::fs::remove_dir_all(&dir);
-    let loop_rtt_ns = record.ipc.rtt_ns;
+    let ipc = record.ipc;
+    let loop_tick_ns = ipc.sailing_ns / ipc.ticks.max(1);
+    let pace_ns = a
+        .pace_us
+        .map_or(loop_tick_ns, |us| us.saturating_mul(1_000));
+    eprintln!(
+        "paced ping-pong: {} round trips, one every {:.1} µs",
+        a.round_trips,
+        pace_ns as f64 / 1e3
+    );
+    let paced_bare_rtt_ns = bare(
+        a.round_trips,
+        Duration::from_nanos(pace_ns),
+        waiting,
+        a.busy_poll,
+    )?;
     Ok(BenchIpc {
         bare_rtt_ns,
-        loop_rtt_ns,
-        ratio_p99: loop_rtt_ns.p99 as f64 / bare_rtt_ns.p99.max(1) as f64,
+        loop_rtt_ns: ipc.rtt_ns,
+        ratio_p99: ratio(&ipc.rtt_ns, &bare_rtt_ns),
+        paced_bare_rtt_ns,
+        ratio_p99_paced: ratio(&ipc.rtt_ns, &paced_bare_rtt_ns),
+        pace_ns,
+        loop_tick_ns,
         busy_poll: a.busy_poll,
-        pace_us: a.pace_us,
+        machine,
     })
 }

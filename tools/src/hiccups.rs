@@ -1,0 +1,191 @@
+//! The machine's own hiccups: how often, and for how long, a thread that never yields is kept
+//! from running (interrupts, the hypervisor taking the vCPU, another task scheduled in).
+//!
+//! A round trip of a few microseconds is only as steady as the cores it runs on: a hiccup of
+//! 10 µs that lands in one delays it by 10 µs, whatever the code does. `vnplv bench ipc`
+//! measures them beside the round trips, so a p99 can be read against the machine it came from
+//! (the job `sysjitter` and `cyclictest` do for real-time Linux, without a C tool to install).
+//!
+//! ```
+//! use vnplv_tools::hiccups::GapTally;
+//!
+//! // Clock reads 30 ns apart, but for one 12 µs gap.
+//! let mut reads: Vec<u64> = (0..1000).map(|i| i * 30).collect();
+//! for r in &mut reads[500..] {
+//!     *r += 12_000;
+//! }
+//! let t = GapTally::of_reads(reads);
+//! assert_eq!((t.over_2us, t.over_5us, t.over_20us), (1, 1, 0));
+//! assert_eq!(t.longest_ns, 12_030);
+//! ```
+
+use std::time::{Duration, Instant};
+
+use serde::Serialize;
+
+/// A gap shorter than this is the reading loop itself, not a hiccup.
+const HICCUP_NS: u64 = 2_000;
+
+/// The gaps between successive reads of a clock by one thread.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct GapTally {
+    /// Gaps of at least 2 µs.
+    pub over_2us: u64,
+    /// Gaps of at least 5 µs.
+    pub over_5us: u64,
+    /// Gaps of at least 20 µs.
+    pub over_20us: u64,
+    /// The longest gap, ns.
+    pub longest_ns: u64,
+    /// The gaps of at least 2 µs put together, ns.
+    pub lost_ns: u64,
+    /// From the first read to the last, ns.
+    pub span_ns: u64,
+}
+
+impl GapTally {
+    /// Counts the gap between two successive reads.
+    pub fn add(&mut self, gap_ns: u64) {
+        self.span_ns += gap_ns;
+        self.longest_ns = self.longest_ns.max(gap_ns);
+        if gap_ns >= HICCUP_NS {
+            self.over_2us += 1;
+            self.lost_ns += gap_ns;
+        }
+        self.over_5us += u64::from(gap_ns >= 5_000);
+        self.over_20us += u64::from(gap_ns >= 20_000);
+    }
+
+    /// The tally of clock reads (ns, non-decreasing; a read earlier than the one before counts
+    /// as no gap).
+    pub fn of_reads(reads: impl IntoIterator<Item = u64>) -> Self {
+        let mut t = Self::default();
+        let mut reads = reads.into_iter();
+        let Some(mut last) = reads.next() else {
+            return t;
+        };
+        for r in reads {
+            t.add(r.saturating_sub(last));
+            last = last.max(r);
+        }
+        t
+    }
+
+    /// Both tallies as one.
+    pub fn merged(self, o: Self) -> Self {
+        Self {
+            over_2us: self.over_2us + o.over_2us,
+            over_5us: self.over_5us + o.over_5us,
+            over_20us: self.over_20us + o.over_20us,
+            longest_ns: self.longest_ns.max(o.longest_ns),
+            lost_ns: self.lost_ns + o.lost_ns,
+            span_ns: self.span_ns + o.span_ns,
+        }
+    }
+}
+
+/// What the spinning threads met, per thread and second.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Hiccups {
+    /// Threads spinning at once (one per CPU, as the loop's two busy-polling processes are).
+    pub threads: usize,
+    /// How long each spun, s.
+    pub seconds: f64,
+    /// Hiccups of at least 2 µs, per thread and second.
+    pub over_2us_per_s: f64,
+    /// Of at least 5 µs.
+    pub over_5us_per_s: f64,
+    /// Of at least 20 µs.
+    pub over_20us_per_s: f64,
+    /// The longest, ns.
+    pub longest_ns: u64,
+    /// Share of the time the threads were kept from running.
+    pub lost_share: f64,
+}
+
+impl Hiccups {
+    /// The summary of `tally`, summed over `threads` threads.
+    pub fn of_tally(tally: GapTally, threads: usize) -> Self {
+        let thread_s = (tally.span_ns as f64 / 1e9).max(f64::MIN_POSITIVE);
+        // Rounded to what the measure can tell: a tenth of a hiccup a second, a millisecond.
+        let per_s = |n: u64| (n as f64 / thread_s * 10.0).round() / 10.0;
+        Self {
+            threads,
+            seconds: (thread_s / threads.max(1) as f64 * 1e3).round() / 1e3,
+            over_2us_per_s: per_s(tally.over_2us),
+            over_5us_per_s: per_s(tally.over_5us),
+            over_20us_per_s: per_s(tally.over_20us),
+            longest_ns: tally.longest_ns,
+            lost_share: tally.lost_ns as f64 / tally.span_ns.max(1) as f64,
+        }
+    }
+}
+
+/// Spins `threads` threads at once for `time`, each reading the clock as fast as it can.
+pub fn measure(threads: usize, time: Duration) -> Hiccups {
+    let threads = threads.max(1);
+    let spin = move || {
+        let start = Instant::now();
+        let mut last = start;
+        let mut t = GapTally::default();
+        while last.duration_since(start) < time {
+            let now = Instant::now();
+            t.add(now.duration_since(last).as_nanos() as u64);
+            last = now;
+        }
+        t
+    };
+    let tally = std::thread::scope(|s| {
+        let handles: Vec<_> = (0..threads).map(|_| s.spawn(spin)).collect();
+        handles
+            .into_iter()
+            .filter_map(|h| h.join().ok())
+            .fold(GapTally::default(), GapTally::merged)
+    });
+    Hiccups::of_tally(tally, threads)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn gaps_fall_in_every_band_they_reach() {
+        let t = GapTally::of_reads([0, 1_000, 3_000, 8_000, 30_000, 30_050]);
+        assert_eq!((t.over_2us, t.over_5us, t.over_20us), (3, 2, 1));
+        assert_eq!(t.longest_ns, 22_000);
+        assert_eq!(t.lost_ns, 2_000 + 5_000 + 22_000);
+        assert_eq!(t.span_ns, 30_050);
+    }
+
+    #[test]
+    fn no_reads_or_one_read_is_no_gap() {
+        assert_eq!(GapTally::of_reads([]), GapTally::default());
+        assert_eq!(GapTally::of_reads([7]), GapTally::default());
+    }
+
+    #[test]
+    fn a_clock_going_back_counts_no_gap_and_no_span() {
+        let t = GapTally::of_reads([10_000, 4_000, 10_500]);
+        assert_eq!(t.span_ns, 500);
+        assert_eq!(t.over_2us, 0);
+    }
+
+    #[test]
+    fn rates_are_per_thread_and_second() {
+        let one = GapTally::of_reads([0, 5_000, 1_000_000_000]);
+        let h = Hiccups::of_tally(one.merged(one), 2);
+        assert_eq!(h.seconds, 1.0);
+        assert_eq!(h.over_5us_per_s, 2.0);
+        assert_eq!(h.over_20us_per_s, 1.0);
+        assert!((h.lost_share - 1.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn a_short_measure_spins_for_its_time_on_every_thread() {
+        let h = measure(2, Duration::from_millis(20));
+        assert_eq!(h.threads, 2);
+        assert!(h.seconds >= 0.02, "{h:?}");
+        assert!((0.0..=1.0).contains(&h.lost_share), "{h:?}");
+    }
+}
