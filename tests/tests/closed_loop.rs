@@ -52,6 +52,37 @@ fn lockstep_run_sails_the_evaluations_trajectories() {
     assert!(ipc["rtt_ns"]["p99"].as_u64().unwrap() > 0);
 }
 
+/// The first CPU this process may run on, from `/proc/self/status` (CI may hand out any).
+fn a_cpu() -> String {
+    let status = std::fs::read_to_string("/proc/self/status").unwrap();
+    let list = status
+        .lines()
+        .find_map(|l| l.strip_prefix("Cpus_allowed_list:"))
+        .unwrap();
+    list.trim().split([',', '-']).next().unwrap().to_string()
+}
+
+#[test]
+fn lockstep_run_with_both_nodes_on_one_cpu_sails_the_evaluations_trajectories() {
+    let cpu = a_cpu();
+    let eval = json(&vnplv(&[&["eval", "--json"][..], &COMMON].concat()));
+    let run = json(&vnplv(
+        &[&["run", "--cpus", &cpu, "--json"][..], &COMMON].concat(),
+    ));
+    assert_same_report(&run, &eval);
+    assert_eq!(run["ipc"]["lost_ticks"], 0);
+    let o = vnplv(&["run", "--cpus", "100000", "--missions-per-bin", "1"]);
+    assert!(!o.status.success());
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("--cpus") && err.contains("CPU 100000"),
+        "{err}"
+    );
+    let o = vnplv(&["run", "--cpus", "0,x"]);
+    assert!(!o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("not a CPU"));
+}
+
 #[test]
 fn lockstep_run_equals_eval_with_the_onboard_controller() {
     let dir = std::env::temp_dir().join(format!("vnplv-loop-onnx-{}", std::process::id()));
@@ -150,7 +181,7 @@ fn bench_ipc_measures_the_loop_between_two_ping_pongs_of_the_same_payloads() {
 }
 
 #[test]
-fn bench_ipc_paces_as_told_and_refuses_nothing_to_measure() {
+fn bench_ipc_paces_and_pins_as_told_and_refuses_nothing_to_measure() {
     let r = json(&vnplv(&[
         "bench",
         "ipc",
@@ -166,6 +197,23 @@ fn bench_ipc_paces_as_told_and_refuses_nothing_to_measure() {
     ]));
     assert_eq!(r["pace_ns"], 200_000);
     assert!(r["machine"].is_null());
+    let cpu = a_cpu();
+    let r = json(&vnplv(&[
+        "bench",
+        "ipc",
+        "--round-trips",
+        "50",
+        "--missions-per-bin",
+        "1",
+        "--hiccup-ms",
+        "0",
+        "--cpus",
+        &cpu,
+        "--json",
+    ]));
+    let cpu: u64 = cpu.parse().unwrap();
+    assert_eq!(r["cpus"], serde_json::json!([cpu, cpu]));
+    assert_eq!(r["paced_bare_rtt_ns"]["samples"], 50);
     for bad in [["--round-trips", "0"], ["--missions-per-bin", "0"]] {
         let o = vnplv(&["bench", "ipc", bad[0], bad[1]]);
         assert!(!o.status.success());

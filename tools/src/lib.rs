@@ -21,6 +21,7 @@
 //! | [`eval_cmd`] | `vnplv eval`: RATD of a policy over missions per distance bin |
 //! | [`controller_policy`] | the onboard controller as an evaluation policy |
 //! | [`child`] | a node process of the closed loop, killed on drop, its memory readable |
+//! | [`cpu_pin`] | the CPUs the loop's nodes run on |
 //! | [`hiccups`] | how often the machine keeps a spinning thread from running, for latency runs |
 //!
 //! Library errors are typed per operation; only the binary turns them into messages.
@@ -31,6 +32,7 @@ pub mod bbox;
 pub mod child;
 pub mod coastline;
 pub mod controller_policy;
+pub mod cpu_pin;
 pub mod crs;
 pub mod eval_cmd;
 pub mod floyd_warshall;

@@ -11,6 +11,7 @@ use serde::Serialize;
 use vnplv_controller::interfaces::Observation;
 use vnplv_controller::ipc::{Latencies, LatencySummary, RunId, SimLink, Waiting, clean_dead_nodes};
 use vnplv_tools::child::NodeChild;
+use vnplv_tools::cpu_pin::{NodeCpus, pin_current_thread};
 use vnplv_tools::hiccups::{self, Hiccups};
 
 use super::node::ModeArg;
@@ -41,6 +42,10 @@ pub struct BenchIpcArgs {
     /// the round trips (0: not measured).
     #[arg(long, default_value_t = 500, value_name = "MS")]
     pub hiccup_ms: u64,
+    /// Run the two sides on these CPUs: `A` both on A, `A,B` the simulator (and the ping) on A,
+    /// the controller (and the pong) on B, as `vnplv run --cpus`.
+    #[arg(long, value_name = "A[,B]")]
+    pub cpus: Option<NodeCpus>,
     /// Print the result as JSON.
     #[arg(long)]
     pub json: bool,
@@ -65,6 +70,8 @@ pub struct BenchIpc {
     pub loop_tick_ns: u64,
     /// Busy polling or blocking.
     pub busy_poll: bool,
+    /// The simulator's and the controller's CPUs, if pinned.
+    pub cpus: Option<[usize; 2]>,
     /// The machine's hiccups, measured just before (`None` with `--hiccup-ms 0`).
     pub machine: Option<Hiccups>,
 }
@@ -74,6 +81,7 @@ fn bare(
     pace: Duration,
     waiting: Waiting,
     busy: bool,
+    pong_cpu: Option<usize>,
 ) -> Result<LatencySummary> {
     clean_dead_nodes();
     let run = RunId::fresh();
@@ -87,7 +95,10 @@ fn bare(
     if busy {
         args.push("--busy-poll".into());
     }
-    let _pong = NodeChild::spawn("the pong process", &exe, &args, false, None)?;
+    if let Some(cpu) = pong_cpu {
+        args.extend(["--cpu".into(), cpu.to_string()]);
+    }
+    let mut pong = NodeChild::spawn("the pong process", &exe, &args, false, None)?;
     let link = SimLink::open(&run, waiting)?;
     let mut lat = Latencies::default();
     let mut last_answer = Instant::now();
@@ -110,6 +121,9 @@ fn bare(
             while let Some((c, _)) = link.receive_command()? {
                 answered |= c.tick == obs.tick;
             }
+        }
+        if !answered && let Some(status) = pong.wait_for(Duration::ZERO)? {
+            bail!("the pong process exited ({status})");
         }
         if answered {
             last_answer = Instant::now();
@@ -159,6 +173,7 @@ pub fn bench_ipc(a: BenchIpcArgs) -> Result<BenchIpc> {
         run_id: None,
         json: false,
         png: None,
+        cpus: a.cpus,
     };
     check(&run_args, "greedy")?;
     let machine = (a.hiccup_ms > 0).then(|| {
@@ -169,8 +184,19 @@ pub fn bench_ipc(a: BenchIpcArgs) -> Result<BenchIpc> {
         );
         hiccups::measure(cpus, Duration::from_millis(a.hiccup_ms))
     });
+    // After the hiccups, whose threads must spread over every CPU.
+    if let Some(c) = a.cpus {
+        pin_current_thread(c.sim)?;
+    }
+    let pong_cpu = a.cpus.map(|c| c.controller);
     eprintln!("bare ping-pong: {} round trips back to back", a.round_trips);
-    let bare_rtt_ns = bare(a.round_trips, Duration::ZERO, waiting, a.busy_poll)?;
+    let bare_rtt_ns = bare(
+        a.round_trips,
+        Duration::ZERO,
+        waiting,
+        a.busy_poll,
+        pong_cpu,
+    )?;
     let (mut sim_args, mut controller_args) = node_args(&run_args, "greedy");
     if a.busy_poll {
         sim_args.push("--busy-poll".into());
@@ -199,6 +225,7 @@ pub fn bench_ipc(a: BenchIpcArgs) -> Result<BenchIpc> {
         Duration::from_nanos(pace_ns),
         waiting,
         a.busy_poll,
+        pong_cpu,
     )?;
     Ok(BenchIpc {
         bare_rtt_ns,
@@ -209,6 +236,7 @@ pub fn bench_ipc(a: BenchIpcArgs) -> Result<BenchIpc> {
         pace_ns,
         loop_tick_ns,
         busy_poll: a.busy_poll,
+        cpus: a.cpus.map(|c| [c.sim, c.controller]),
         machine,
     })
 }

@@ -18,6 +18,7 @@ use vnplv_simulator::ipc::{LoopMode, PolicyPilot, SimNodeOptions, SimRunRequest,
 use vnplv_simulator::policy::{Greedy, RandomPolicy};
 use vnplv_simulator::scene::MapData;
 use vnplv_tools::controller_policy::{ControllerPolicy, load_policy_file};
+use vnplv_tools::cpu_pin::pin_current_thread;
 use vnplv_tools::eval_cmd::{ObstacleMode, traffic_source};
 
 /// Exit status of a controller that lost its simulator with `--on-sim-lost exit`.
@@ -116,6 +117,9 @@ pub struct SimArgs {
     /// Print `progress DONE TOTAL` lines on stdout.
     #[arg(long)]
     pub progress_lines: bool,
+    /// Run on this CPU only (`vnplv run --cpus` passes it).
+    #[arg(long, value_name = "CPU")]
+    pub cpu: Option<usize>,
 }
 
 /// The controller process.
@@ -145,6 +149,9 @@ pub struct ControllerArgs {
     /// Spin instead of blocking on wake-ups.
     #[arg(long)]
     pub busy_poll: bool,
+    /// Run on this CPU only (`vnplv run --cpus` passes it).
+    #[arg(long, value_name = "CPU")]
+    pub cpu: Option<usize>,
 }
 
 /// The bare echo.
@@ -159,6 +166,9 @@ pub struct PongArgs {
     /// Exit after this long, seconds.
     #[arg(long, default_value_t = 60)]
     pub seconds: u64,
+    /// Run on this CPU only (`vnplv run --cpus` passes it).
+    #[arg(long, value_name = "CPU")]
+    pub cpu: Option<usize>,
 }
 
 fn waiting(busy: bool) -> Waiting {
@@ -171,6 +181,15 @@ fn waiting(busy: bool) -> Waiting {
 
 /// Runs one node; the process's exit status.
 pub fn node(cmd: NodeCommand) -> Result<u8> {
+    let cpu = match &cmd {
+        NodeCommand::Sim(a) => a.cpu,
+        NodeCommand::Controller(a) => a.cpu,
+        NodeCommand::Pong(a) => a.cpu,
+    };
+    // Before the node opens anything, so every thread it starts stays on the CPU too.
+    if let Some(cpu) = cpu {
+        pin_current_thread(cpu)?;
+    }
     match cmd {
         NodeCommand::Sim(a) => sim(a).map(|()| 0),
         NodeCommand::Controller(a) => controller(a),

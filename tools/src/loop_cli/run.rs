@@ -12,6 +12,7 @@ use vnplv_simulator::eval::MissionResult;
 use vnplv_simulator::ipc::RunRecord;
 use vnplv_simulator::scene::MapData;
 use vnplv_tools::child::NodeChild;
+use vnplv_tools::cpu_pin::{NodeCpus, check_cpu};
 use vnplv_tools::eval_cmd::{ObstacleMode, draw};
 
 use super::node::ModeArg;
@@ -63,6 +64,11 @@ pub struct RunArgs {
     /// Draw the map, routes and tracks (coloured by outcome) into this PNG.
     #[arg(long, value_name = "FILE")]
     pub png: Option<PathBuf>,
+    /// Run the nodes on these CPUs: `A` puts both on A (fastest with blocking waits, as they
+    /// take turns), `A,B` the simulator on A and the controller on B (for --busy-poll);
+    /// default: where the OS puts them.
+    #[arg(long, value_name = "A[,B]")]
+    pub cpus: Option<NodeCpus>,
 }
 
 /// What the two nodes are started with (shared with `soak` and `bench ipc`).
@@ -216,7 +222,7 @@ pub fn node_args(a: &RunArgs, policy: &str) -> (Vec<String>, Vec<String>) {
     if let Some(ais) = &a.ais {
         sim.extend(["--ais".into(), ais.display().to_string()]);
     }
-    let controller = vec![
+    let mut controller = vec![
         "--map".into(),
         map,
         "--policy".into(),
@@ -226,6 +232,10 @@ pub fn node_args(a: &RunArgs, policy: &str) -> (Vec<String>, Vec<String>) {
         "--shield".into(),
         shield.into(),
     ];
+    if let Some(c) = a.cpus {
+        sim.extend(["--cpu".into(), c.sim.to_string()]);
+        controller.extend(["--cpu".into(), c.controller.to_string()]);
+    }
     (sim, controller)
 }
 
@@ -243,6 +253,10 @@ pub fn check(a: &RunArgs, policy: &str) -> Result<()> {
     }
     if a.obstacles == ObstacleMode::Ais && a.ais.is_none() {
         bail!("--obstacles ais needs --ais FILE");
+    }
+    if let Some(c) = a.cpus {
+        check_cpu(c.sim).context("--cpus")?;
+        check_cpu(c.controller).context("--cpus")?;
     }
     Ok(())
 }

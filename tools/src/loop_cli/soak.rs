@@ -42,6 +42,10 @@ pub struct SoakArgs {
     /// Real-time period, milliseconds.
     #[arg(long, default_value_t = 20, value_name = "MS")]
     pub period_ms: u64,
+    /// Run the nodes on these CPUs: `A` both on A, `A,B` the simulator on A and the controller
+    /// on B (as `vnplv run --cpus`).
+    #[arg(long, value_name = "A[,B]")]
+    pub cpus: Option<vnplv_tools::cpu_pin::NodeCpus>,
     /// Print the result as JSON.
     #[arg(long)]
     pub json: bool,
@@ -101,6 +105,7 @@ pub fn soak(a: SoakArgs, progress: &mut dyn FnMut(usize, usize)) -> Result<Soak>
         run_id: None,
         json: false,
         png: None,
+        cpus: a.cpus,
     };
     super::run::check(&run_args, &a.policy)?;
     let (mut sim_args, controller_args) = node_args(&run_args, &a.policy);
