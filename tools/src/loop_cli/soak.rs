@@ -126,18 +126,32 @@ pub fn soak(a: SoakArgs, progress: &mut dyn FnMut(usize, usize)) -> Result<Soak>
         let (done_frac, stop) = (done_frac.clone(), stop.clone());
         std::thread::spawn(move || {
             let (mut s, mut c) = (Rss::default(), Rss::default());
+            // The last sample before the warm point: the baseline of a soak too short to
+            // reach a sample after it.
+            let mut cold = [0u64; 2];
             while !stop.load(Ordering::Relaxed) {
                 let warm = done_frac.load(Ordering::Relaxed) >= 100;
-                for (r, pid) in [(&mut s, sim_pid), (&mut c, ctl_pid)] {
+                for (i, (r, pid)) in [(&mut s, sim_pid), (&mut c, ctl_pid)]
+                    .into_iter()
+                    .enumerate()
+                {
                     if let Some(kib) = rss_kib(pid) {
-                        if !warm || r.warm_kib == 0 {
+                        if !warm {
+                            cold[i] = kib;
+                        } else if r.warm_kib == 0 {
                             r.warm_kib = kib;
                         }
                         r.end_kib = kib;
                         r.peak_kib = r.peak_kib.max(kib);
                     }
                 }
-                std::thread::sleep(Duration::from_millis(200));
+                // /proc/PID/status costs tens of µs; often enough for a soak of a second.
+                std::thread::sleep(Duration::from_millis(50));
+            }
+            for (r, cold) in [(&mut s, cold[0]), (&mut c, cold[1])] {
+                if r.warm_kib == 0 {
+                    r.warm_kib = cold;
+                }
             }
             (s, c)
         })

@@ -1,0 +1,48 @@
+//! The short soak CI runs: `vnplv soak` as a user runs it, every mission sailed, nothing lost,
+//! both processes' memory sampled.
+
+use std::process::{Command, Output};
+
+use serde_json::Value;
+use vnplv_tests::{workspace_bin, workspace_root};
+
+fn vnplv(args: &[&str]) -> Output {
+    Command::new(workspace_bin("vnplv"))
+        .current_dir(workspace_root())
+        .args(args)
+        .output()
+        .expect("run vnplv")
+}
+
+#[test]
+fn a_short_soak_sails_every_mission_and_loses_nothing() {
+    let o = vnplv(&["soak", "--missions", "150", "--obstacles", "none", "--json"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let r: Value = serde_json::from_slice(&o.stdout).expect("JSON on stdout");
+    assert_eq!(r["missions"], 150);
+    assert_eq!(r["arrived"], 150);
+    assert_eq!(r["crashes"], 0);
+    let ipc = &r["ipc"];
+    for k in ["lost_ticks", "deadline_misses", "controller_lost", "rejected"] {
+        assert_eq!(ipc[k], 0, "{k}");
+    }
+    assert_eq!(ipc["rtt_ns"]["samples"], ipc["ticks"]);
+    for node in ["sim_rss", "controller_rss"] {
+        let m = &r[node];
+        let kib = |k: &str| m[k].as_i64().unwrap();
+        // A process with a map loaded is megabytes; a baseline taken before it loaded is not.
+        assert!(kib("warm_kib") > 4096, "{node}: {m}");
+        assert!(kib("peak_kib") >= kib("end_kib").max(kib("warm_kib")), "{node}: {m}");
+        assert_eq!(kib("growth_kib"), kib("end_kib") - kib("warm_kib"), "{node}");
+    }
+}
+
+#[test]
+fn a_soak_needs_a_length() {
+    for args in [&["soak"][..], &["soak", "--missions", "0"], &["soak", "--minutes", "0"]] {
+        let o = vnplv(args);
+        assert!(!o.status.success(), "{args:?}");
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(err.contains("--missions") || err.contains("--minutes"), "{err}");
+    }
+}
