@@ -23,7 +23,12 @@ fn a_short_soak_sails_every_mission_and_loses_nothing() {
     assert_eq!(r["arrived"], 150);
     assert_eq!(r["crashes"], 0);
     let ipc = &r["ipc"];
-    for k in ["lost_ticks", "deadline_misses", "controller_lost", "rejected"] {
+    for k in [
+        "lost_ticks",
+        "deadline_misses",
+        "controller_lost",
+        "rejected",
+    ] {
         assert_eq!(ipc[k], 0, "{k}");
     }
     assert_eq!(ipc["rtt_ns"]["samples"], ipc["ticks"]);
@@ -32,17 +37,31 @@ fn a_short_soak_sails_every_mission_and_loses_nothing() {
         let kib = |k: &str| m[k].as_i64().unwrap();
         // A process with a map loaded is megabytes; a baseline taken before it loaded is not.
         assert!(kib("warm_kib") > 4096, "{node}: {m}");
-        assert!(kib("peak_kib") >= kib("end_kib").max(kib("warm_kib")), "{node}: {m}");
-        assert_eq!(kib("growth_kib"), kib("end_kib") - kib("warm_kib"), "{node}");
+        assert!(
+            kib("peak_kib") >= kib("end_kib").max(kib("warm_kib")),
+            "{node}: {m}"
+        );
+        assert_eq!(
+            kib("growth_kib"),
+            kib("end_kib") - kib("warm_kib"),
+            "{node}"
+        );
     }
 }
 
 #[test]
 fn a_soak_needs_a_length() {
-    for args in [&["soak"][..], &["soak", "--missions", "0"], &["soak", "--minutes", "0"]] {
+    for args in [
+        &["soak"][..],
+        &["soak", "--missions", "0"],
+        &["soak", "--minutes", "0"],
+    ] {
         let o = vnplv(args);
         assert!(!o.status.success(), "{args:?}");
         let err = String::from_utf8_lossy(&o.stderr);
-        assert!(err.contains("--missions") || err.contains("--minutes"), "{err}");
+        assert!(
+            err.contains("--missions") || err.contains("--minutes"),
+            "{err}"
+        );
     }
 }
