@@ -84,6 +84,19 @@ fn lockstep_run_with_both_nodes_on_one_cpu_sails_the_evaluations_trajectories() 
 }
 
 #[test]
+fn lockstep_run_busy_polling_sails_the_evaluations_trajectories() {
+    let eval = json(&vnplv(&[&["eval", "--json"][..], &COMMON].concat()));
+    let run = json(&vnplv(
+        &[&["run", "--busy-poll", "--json"][..], &COMMON].concat(),
+    ));
+    assert_same_report(&run, &eval);
+    assert_eq!(run["ipc"]["lost_ticks"], 0);
+    let o = vnplv(&["run", "--busy-poll", "--cpus", &a_cpu()]);
+    assert!(!o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("two CPUs"));
+}
+
+#[test]
 fn lockstep_run_equals_eval_with_the_onboard_controller() {
     let dir = std::env::temp_dir().join(format!("vnplv-loop-onnx-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();

@@ -454,6 +454,9 @@ fn bench_ipc(a: loop_cli::bench_ipc::BenchIpcArgs) -> Result<()> {
             r.ratio_p99_paced,
             r.loop_tick_ns as f64 / 1e3
         );
+        if let Some([sim, controller]) = r.cpus {
+            println!("CPUs: simulator and ping on {sim}, controller and pong on {controller}");
+        }
         if let Some(m) = r.machine {
             println!(
                 "machine: {} threads spinning {:.2} s each met {:.0} hiccups ≥ 2 µs, {:.0} ≥ 5 µs, {:.0} ≥ 20 µs a second each (longest {:.1} µs), kept from running {:.2} % of the time",

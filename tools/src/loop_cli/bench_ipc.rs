@@ -86,11 +86,16 @@ fn bare(
     clean_dead_nodes();
     let run = RunId::fresh();
     let exe = std::env::current_exe()?;
+    let warm_up = 200;
+    // The pong outlives the pacing by a minute (and is killed on drop if it is still there).
+    let paced_s = pace.as_secs_f64() * (round_trips + warm_up) as f64;
     let mut args = vec![
         "node".into(),
         "pong".into(),
         "--run-id".into(),
         run.to_string(),
+        "--seconds".into(),
+        (paced_s.ceil() as u64 + 60).to_string(),
     ];
     if busy {
         args.push("--busy-poll".into());
@@ -103,7 +108,6 @@ fn bare(
     let mut lat = Latencies::default();
     let mut last_answer = Instant::now();
     let mut obs = Observation::default();
-    let warm_up = 200;
     let mut i = 0usize;
     while i < round_trips + warm_up {
         if last_answer.elapsed() > Duration::from_secs(30) {
@@ -173,6 +177,7 @@ pub fn bench_ipc(a: BenchIpcArgs) -> Result<BenchIpc> {
         run_id: None,
         json: false,
         png: None,
+        busy_poll: a.busy_poll,
         cpus: a.cpus,
     };
     check(&run_args, "greedy")?;
@@ -197,11 +202,7 @@ pub fn bench_ipc(a: BenchIpcArgs) -> Result<BenchIpc> {
         a.busy_poll,
         pong_cpu,
     )?;
-    let (mut sim_args, mut controller_args) = node_args(&run_args, "greedy");
-    if a.busy_poll {
-        sim_args.push("--busy-poll".into());
-        controller_args.push("--busy-poll".into());
-    }
+    let (sim_args, controller_args) = node_args(&run_args, "greedy");
     let spec = LoopSpec::new(RunId::fresh(), sim_args, controller_args)?;
     let dir = spec.dir.clone();
     eprintln!(

@@ -64,6 +64,9 @@ pub struct RunArgs {
     /// Draw the map, routes and tracks (coloured by outcome) into this PNG.
     #[arg(long, value_name = "FILE")]
     pub png: Option<PathBuf>,
+    /// Spin instead of blocking on wake-ups, in both nodes (latency runs; burns two CPUs).
+    #[arg(long)]
+    pub busy_poll: bool,
     /// Run the nodes on these CPUs: `A` puts both on A (fastest with blocking waits, as they
     /// take turns), `A,B` the simulator on A and the controller on B (for --busy-poll);
     /// default: where the OS puts them.
@@ -186,7 +189,7 @@ impl Loop {
     }
 }
 
-/// The node arguments shared by `run` and `soak`.
+/// The node arguments shared by `run`, `soak` and `bench ipc`.
 pub fn node_args(a: &RunArgs, policy: &str) -> (Vec<String>, Vec<String>) {
     let obstacles = match a.obstacles {
         ObstacleMode::Moving => "moving",
@@ -232,6 +235,10 @@ pub fn node_args(a: &RunArgs, policy: &str) -> (Vec<String>, Vec<String>) {
         "--shield".into(),
         shield.into(),
     ];
+    if a.busy_poll {
+        sim.push("--busy-poll".into());
+        controller.push("--busy-poll".into());
+    }
     if let Some(c) = a.cpus {
         sim.extend(["--cpu".into(), c.sim.to_string()]);
         controller.extend(["--cpu".into(), c.controller.to_string()]);
@@ -246,6 +253,14 @@ pub fn check(a: &RunArgs, policy: &str) -> Result<()> {
     }
     if a.mode == ModeArg::Realtime && a.period_ms == 0 {
         bail!("--period-ms must be at least 1");
+    }
+    if let Some(c) = a.cpus
+        && a.busy_poll
+        && c.sim == c.controller
+    {
+        bail!(
+            "--busy-poll needs two CPUs in --cpus (two spinners on one take turns by time slice)"
+        );
     }
     MapData::load(&a.map)?;
     if !matches!(policy, "greedy" | "random") {

@@ -42,6 +42,9 @@ pub struct SoakArgs {
     /// Real-time period, milliseconds.
     #[arg(long, default_value_t = 20, value_name = "MS")]
     pub period_ms: u64,
+    /// Spin instead of blocking on wake-ups, in both nodes.
+    #[arg(long)]
+    pub busy_poll: bool,
     /// Run the nodes on these CPUs: `A` both on A, `A,B` the simulator on A and the controller
     /// on B (as `vnplv run --cpus`).
     #[arg(long, value_name = "A[,B]")]
@@ -105,6 +108,7 @@ pub fn soak(a: SoakArgs, progress: &mut dyn FnMut(usize, usize)) -> Result<Soak>
         run_id: None,
         json: false,
         png: None,
+        busy_poll: a.busy_poll,
         cpus: a.cpus,
     };
     super::run::check(&run_args, &a.policy)?;
