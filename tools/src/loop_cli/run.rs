@@ -68,7 +68,7 @@ pub struct RunArgs {
     #[arg(long)]
     pub busy_poll: bool,
     /// Run the nodes on these CPUs: `A` puts both on A (fastest with blocking waits, as they
-    /// take turns), `A,B` the simulator on A and the controller on B (for --busy-poll);
+    /// take turns), `A,B` the simulator on A and the controller on B (--busy-poll needs two);
     /// default: where the OS puts them.
     #[arg(long, value_name = "A[,B]")]
     pub cpus: Option<NodeCpus>,
