@@ -8,6 +8,7 @@
 #![warn(missing_docs)]
 
 use std::path::PathBuf;
+use std::process::{Command, Output};
 
 /// The workspace root, found from this crate's manifest directory.
 pub fn workspace_root() -> PathBuf {
@@ -38,4 +39,13 @@ pub fn workspace_bin(name: &str) -> PathBuf {
         bin.display()
     );
     bin
+}
+
+/// `vnplv args…` run from the workspace root, to its end.
+pub fn vnplv(args: &[&str]) -> Output {
+    Command::new(workspace_bin("vnplv"))
+        .current_dir(workspace_root())
+        .args(args)
+        .output()
+        .expect("run vnplv")
 }

@@ -1,19 +1,12 @@
 //! The closed loop over iceoryx2 as a user runs it: `vnplv run` in lockstep sails exactly what
-//! `vnplv eval` sails in-process, and two runs at once do not meet.
+//! `vnplv eval` sails in-process (blocking, busy polling, pinned), two runs at once do not
+//! meet, and `vnplv bench ipc` measures it.
 
 use std::path::Path;
 use std::process::{Command, Output};
 
 use serde_json::Value;
-use vnplv_tests::{workspace_bin, workspace_root};
-
-fn vnplv(args: &[&str]) -> Output {
-    Command::new(workspace_bin("vnplv"))
-        .current_dir(workspace_root())
-        .args(args)
-        .output()
-        .expect("run vnplv")
-}
+use vnplv_tests::{vnplv, workspace_bin, workspace_root};
 
 fn json(o: &Output) -> Value {
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
@@ -193,37 +186,30 @@ fn bench_ipc_measures_the_loop_between_two_ping_pongs_of_the_same_payloads() {
     assert!((0.0..=1.0).contains(&m["lost_share"].as_f64().unwrap()));
 }
 
-#[test]
-fn bench_ipc_paces_and_pins_as_told_and_refuses_nothing_to_measure() {
-    let r = json(&vnplv(&[
+/// `vnplv bench ipc` on a short loop and short ping-pongs, without the hiccup measure, plus
+/// `extra`.
+fn short_bench_ipc(extra: &[&str]) -> Value {
+    let base = [
         "bench",
         "ipc",
         "--round-trips",
         "50",
         "--missions-per-bin",
         "1",
-        "--pace-us",
-        "200",
         "--hiccup-ms",
         "0",
         "--json",
-    ]));
+    ];
+    json(&vnplv(&[&base[..], extra].concat()))
+}
+
+#[test]
+fn bench_ipc_paces_and_pins_as_told_and_refuses_nothing_to_measure() {
+    let r = short_bench_ipc(&["--pace-us", "200"]);
     assert_eq!(r["pace_ns"], 200_000);
     assert!(r["machine"].is_null());
     let cpu = a_cpu();
-    let r = json(&vnplv(&[
-        "bench",
-        "ipc",
-        "--round-trips",
-        "50",
-        "--missions-per-bin",
-        "1",
-        "--hiccup-ms",
-        "0",
-        "--cpus",
-        &cpu,
-        "--json",
-    ]));
+    let r = short_bench_ipc(&["--cpus", &cpu]);
     let cpu: u64 = cpu.parse().unwrap();
     assert_eq!(r["cpus"], serde_json::json!([cpu, cpu]));
     assert_eq!(r["paced_bare_rtt_ns"]["samples"], 50);

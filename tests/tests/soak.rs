@@ -1,18 +1,8 @@
 //! The short soak CI runs: `vnplv soak` as a user runs it, every mission sailed, nothing lost,
 //! both processes' memory sampled.
 
-use std::process::{Command, Output};
-
 use serde_json::Value;
-use vnplv_tests::{workspace_bin, workspace_root};
-
-fn vnplv(args: &[&str]) -> Output {
-    Command::new(workspace_bin("vnplv"))
-        .current_dir(workspace_root())
-        .args(args)
-        .output()
-        .expect("run vnplv")
-}
+use vnplv_tests::vnplv;
 
 #[test]
 fn a_short_soak_sails_every_mission_and_loses_nothing() {
