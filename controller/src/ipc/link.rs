@@ -226,8 +226,10 @@ fn wait_on(
     ready: impl Fn() -> bool,
 ) -> Result<(), LinkError> {
     match waiting {
-        // A zero timeout must not block: iceoryx2's timed wait would wait for ever.
-        Waiting::Blocking if timeout.is_zero() => {
+        // iceoryx2 hands the timeout to the socket as whole microseconds, where zero means no
+        // timeout at all: a wait shorter than a microsecond would block for ever, so it only
+        // looks. (A real-time tick with under 1 µs left before its deadline hung this way.)
+        Waiting::Blocking if timeout < Duration::from_micros(1) => {
             listener
                 .try_wait(|_| {})
                 .map_err(err("wait for the peer"))?;
@@ -433,5 +435,28 @@ impl ControllerLink {
     /// Whether SIGINT or SIGTERM asked this process to stop.
     pub fn stop_requested(&self) -> bool {
         self.node.wait(Duration::ZERO).is_err()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_blocking_wait_shorter_than_a_microsecond_returns() {
+        let run = RunId::fresh();
+        let (done, finished) = std::sync::mpsc::channel();
+        // On its own thread: the bug blocked it for ever, and the test must say so, not hang.
+        std::thread::spawn(move || {
+            let link = SimLink::open(&run, Waiting::Blocking).expect("open the ports");
+            for ns in [0, 1, 500, 999, 1_000] {
+                link.wait(Duration::from_nanos(ns)).expect("wait");
+            }
+            let _ = done.send(());
+        });
+        assert!(
+            finished.recv_timeout(Duration::from_secs(20)).is_ok(),
+            "a wait of under a microsecond blocked"
+        );
     }
 }
