@@ -59,6 +59,22 @@ pub enum ResetError {
     BadGoals(u32),
 }
 
+/// Why the goals could not be planned again.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ReplanError {
+    /// `reset` has not been called.
+    #[error("no mission: call reset first")]
+    NoMission,
+    /// No route joins the vessel's position and the destination.
+    #[error("mission {id}: no route from the vessel ({why})")]
+    NoRoute {
+        /// The mission.
+        id: u32,
+        /// The planner's reason.
+        why: String,
+    },
+}
+
 /// Why a step could not be taken.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]
 pub enum StepError {
@@ -206,6 +222,39 @@ impl<'s> Env<'s> {
         let obs = self.observe();
         self.prev_obstacle_dist = nearest(&obs);
         Ok(obs)
+    }
+
+    /// Plans the goals again from where the vessel is, as a pilot that takes over mid-mission
+    /// (a restarted controller, resuming) plans its route, so that the mission is judged on the
+    /// route being sailed and not on one the vessel may have left (judged on the old one, a
+    /// resumed vessel could be far enough from its next goal to count as vanished). Missions
+    /// with goals of their own keep them.
+    pub fn replan_from_here(&mut self) -> Result<(), ReplanError> {
+        let Some(mission) = &self.mission else {
+            return Err(ReplanError::NoMission);
+        };
+        if mission.goals.is_some() {
+            return Ok(());
+        }
+        let (id, destination) = (mission.id, mission.destination);
+        let p = self.position();
+        self.scene
+            .planner
+            .route(p, destination, &mut self.route)
+            .map_err(|e| ReplanError::NoRoute {
+                id,
+                why: e.to_string(),
+            })?;
+        let goals: Vec<[f32; 2]> = self.route.waypoints().iter().skip(1).copied().collect();
+        if goals.is_empty() {
+            return Ok(());
+        }
+        self.goals = goals;
+        self.goal = 0;
+        self.episode_steps = 0;
+        self.prev_goal_dist = dist(p, self.goals[0]);
+        self.episode_start_dist = self.prev_goal_dist;
+        Ok(())
     }
 
     fn build_world(&mut self, mission: &Mission) {

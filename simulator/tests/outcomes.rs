@@ -7,7 +7,7 @@ use std::sync::OnceLock;
 use vnplv_interfaces::{Action, EpisodeEnd, Outcome};
 use vnplv_simulator::ais::StaticVessel;
 use vnplv_simulator::config::SimConfig;
-use vnplv_simulator::env::{Env, ResetError, StepError};
+use vnplv_simulator::env::{Env, ROUTE_CAPACITY, ReplanError, ResetError, StepError};
 use vnplv_simulator::mission::Mission;
 use vnplv_simulator::scene::{MapData, Scene};
 use vnplv_simulator::traffic::TrafficSource;
@@ -293,4 +293,61 @@ fn missions_on_land_are_refused() {
     m.goals = None;
     m.destination = o;
     assert!(env.reset(&m, 1).is_ok());
+}
+
+/// A restarted controller plans its route again from where the vessel is, and the loop resumed
+/// the mission with it; the environment kept judging the old plan, so a vessel that had drifted
+/// from that plan's next goal could be counted as vanished while sailing the new route
+/// (loop_faults saw one of 6 missions vanish). `replan_from_here` judges the route being sailed:
+/// the planner's route from the vessel's position, sailed to arrival.
+#[test]
+fn a_resumed_vessel_off_its_plan_is_judged_on_the_route_from_where_it_is() {
+    let scene = data().scene().unwrap();
+    let (o, _) = basin(&scene);
+    let destination = {
+        let p = scene.frame.to_local(vnplv_interfaces::LonLat {
+            lon: -63.625,
+            lat: 44.685,
+        });
+        let i = scene.planner.snap([p.x as f32, p.y as f32], None).unwrap();
+        let n = scene.planner.table().node(i);
+        [n.x, n.y]
+    };
+    let planned = Mission {
+        goals: None,
+        ..mission(o, vec![destination])
+    };
+    let mut env = Env::new(&scene, SimConfig::default(), TrafficSource::None);
+    assert_eq!(env.replan_from_here(), Err(ReplanError::NoMission));
+    env.reset(&planned, 1).unwrap();
+    // Off the plan: away from its first goal, as an all-stop and a new pilot can leave it.
+    let first = env.goals()[0];
+    for _ in 0..3 {
+        let p = env.position();
+        let a = best_move(p, [2.0 * p[0] - first[0], 2.0 * p[1] - first[1]]);
+        assert!(env.step(Some(a)).unwrap().end.is_none());
+    }
+    env.replan_from_here().unwrap();
+    let mut route = Box::new(vnplv_interfaces::RouteBuffers::<ROUTE_CAPACITY>::new());
+    scene
+        .planner
+        .route(env.position(), destination, &mut route)
+        .unwrap();
+    assert_eq!(env.goals(), &route.waypoints()[1..]);
+    assert_eq!(env.goal_index(), 0);
+    let mut end = None;
+    for _ in 0..2_000 {
+        let a = best_move(env.position(), env.goals()[env.goal_index()]);
+        end = env.step(Some(a)).unwrap().end;
+        if end.is_some() {
+            break;
+        }
+    }
+    assert_eq!(end, Some(EpisodeEnd::Arrived));
+    // A mission with goals of its own keeps them.
+    let own = mission(o, vec![destination]);
+    env.reset(&own, 1).unwrap();
+    env.step(Some(Action::N)).unwrap();
+    env.replan_from_here().unwrap();
+    assert_eq!(env.goals(), &[destination]);
 }

@@ -157,9 +157,16 @@ fn killed_controller_stops_the_vessel_and_a_restarted_one_finishes_the_mission()
     drop(first);
     std::thread::sleep(Duration::from_millis(500));
     // A restart after a crash: the dead node's ports must not be in the way.
-    let _second = controller(&run, &[], Stdio::null());
+    let second_log = dir.join("second-controller.log");
+    let log = std::fs::File::create(&second_log).expect("the controller's log");
+    let _second = controller(&run, &[], Stdio::from(log));
     let status = run_ends(&mut s, &rx, Duration::from_secs(120));
-    assert!(status.success());
+    assert!(
+        status.success(),
+        "the simulator failed ({status}); its log ends:\n{}\nthe restarted controller logged:\n{}",
+        rx.log_tail(),
+        std::fs::read_to_string(&second_log).unwrap_or_default()
+    );
     let r = record(&rec);
     assert!(r["ipc"]["controller_lost"].as_u64().unwrap() >= 1);
     let lost = events(&r, "controller_lost");

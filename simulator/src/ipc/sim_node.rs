@@ -137,6 +137,16 @@ pub enum SimEvent {
         /// The mission.
         mission: u32,
     },
+    /// The goals could not be planned again from where the vessel resumed; the mission kept
+    /// the plan it had.
+    ReplanFailed {
+        /// The tick it resumed at.
+        tick: u64,
+        /// The mission.
+        mission: u32,
+        /// The planner's reason.
+        why: String,
+    },
     /// A command was refused.
     Rejected {
         /// The tick being waited for.
@@ -519,6 +529,15 @@ pub fn run_sim_node(
                         tick,
                         mission: m.id,
                     });
+                    // The controller plans its route again from here, so the mission is judged
+                    // on that route too.
+                    if let Err(e) = env.replan_from_here() {
+                        lp.emit(SimEvent::ReplanFailed {
+                            tick,
+                            mission: m.id,
+                            why: e.to_string(),
+                        });
+                    }
                 }
             };
             on_result(MissionResult {
