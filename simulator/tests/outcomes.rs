@@ -19,6 +19,14 @@ fn data() -> &'static MapData {
     })
 }
 
+/// The planner's water node nearest a lon/lat.
+fn water_node(scene: &Scene<'_>, lon: f64, lat: f64) -> [f32; 2] {
+    let p = scene.frame.to_local(vnplv_interfaces::LonLat { lon, lat });
+    let i = scene.planner.snap([p.x as f32, p.y as f32], None).unwrap();
+    let n = scene.planner.table().node(i);
+    [n.x, n.y]
+}
+
 /// A node of open water in the middle of Bedford Basin, and a neighbour of it.
 fn basin(scene: &Scene<'_>) -> ([f32; 2], [f32; 2]) {
     let t = scene.planner.table();
@@ -172,17 +180,21 @@ fn reaching_the_destination_arrives_with_an_intermediary_goal_passed_by() {
     let aside = [(o[0] + n[0]) / 2.0, (o[1] + n[1]) / 2.0 + 400.0];
     let mut env = Env::new(&scene, SimConfig::default(), TrafficSource::None);
     env.reset(&mission(o, vec![aside, n]), 1).unwrap();
-    let mut end = None;
-    for _ in 0..40 {
-        let a = best_move(env.observe().position, n);
-        let r = env.step(Some(a)).unwrap();
-        if r.end.is_some() {
-            end = r.end;
-            break;
+    assert_eq!(sail(&mut env, 40, |_| n), Some(EpisodeEnd::Arrived));
+    assert_eq!(env.goal_index(), 1);
+}
+
+/// Sails the best move toward `to(env)` each decision until the plan ends, at most `steps`
+/// decisions; how it ended, if it did.
+fn sail(env: &mut Env<'_>, steps: usize, to: impl Fn(&Env<'_>) -> [f32; 2]) -> Option<EpisodeEnd> {
+    for _ in 0..steps {
+        let a = best_move(env.position(), to(env));
+        let end = env.step(Some(a)).unwrap().end;
+        if end.is_some() {
+            return end;
         }
     }
-    assert_eq!(end, Some(EpisodeEnd::Arrived));
-    assert_eq!(env.goal_index(), 1);
+    None
 }
 
 fn best_move(p: [f32; 2], g: [f32; 2]) -> Action {
@@ -202,15 +214,7 @@ fn sailing_away_vanishes_the_target() {
     let scene = data().scene().unwrap();
     let cfg = SimConfig::default();
     // North-west up the basin's long axis, away from a goal 300 m to the south-east.
-    let o = {
-        let p = scene.frame.to_local(vnplv_interfaces::LonLat {
-            lon: -63.625,
-            lat: 44.685,
-        });
-        let i = scene.planner.snap([p.x as f32, p.y as f32], None).unwrap();
-        let n = scene.planner.table().node(i);
-        [n.x, n.y]
-    };
+    let o = water_node(&scene, -63.625, 44.685);
     let goal = [o[0] + 212.0, o[1] - 212.0];
     let vanish = (cfg.vanish_deg * f64::from(scene.metres_per_degree)) as f32;
     let room = land_along(&scene, o, Action::NW);
@@ -304,15 +308,7 @@ fn missions_on_land_are_refused() {
 fn a_resumed_vessel_off_its_plan_is_judged_on_the_route_from_where_it_is() {
     let scene = data().scene().unwrap();
     let (o, _) = basin(&scene);
-    let destination = {
-        let p = scene.frame.to_local(vnplv_interfaces::LonLat {
-            lon: -63.625,
-            lat: 44.685,
-        });
-        let i = scene.planner.snap([p.x as f32, p.y as f32], None).unwrap();
-        let n = scene.planner.table().node(i);
-        [n.x, n.y]
-    };
+    let destination = water_node(&scene, -63.625, 44.685);
     let planned = Mission {
         goals: None,
         ..mission(o, vec![destination])
@@ -335,15 +331,8 @@ fn a_resumed_vessel_off_its_plan_is_judged_on_the_route_from_where_it_is() {
         .unwrap();
     assert_eq!(env.goals(), &route.waypoints()[1..]);
     assert_eq!(env.goal_index(), 0);
-    let mut end = None;
-    for _ in 0..2_000 {
-        let a = best_move(env.position(), env.goals()[env.goal_index()]);
-        end = env.step(Some(a)).unwrap().end;
-        if end.is_some() {
-            break;
-        }
-    }
-    assert_eq!(end, Some(EpisodeEnd::Arrived));
+    let to_goal = |e: &Env<'_>| e.goals()[e.goal_index()];
+    assert_eq!(sail(&mut env, 2_000, to_goal), Some(EpisodeEnd::Arrived));
     // A mission with goals of its own keeps them.
     let own = mission(o, vec![destination]);
     env.reset(&own, 1).unwrap();
