@@ -280,7 +280,8 @@ impl<'a> TensorView<'a> {
 
     /// Element `k` in row-major order.
     pub fn get(&self, k: usize) -> Option<f32> {
-        let b = self.data.get(4 * k..4 * k + 4)?;
+        let at = k.checked_mul(4)?;
+        let b = self.data.get(at..at.checked_add(4)?)?;
         Some(f32::from_le_bytes([b[0], b[1], b[2], b[3]]))
     }
 
@@ -345,17 +346,17 @@ impl<'a> WeightsFile<'a> {
             let r = &records[i * RECORD_LEN..(i + 1) * RECORD_LEN];
             let (_, dims, rank) =
                 parse_record(r).ok_or(WeightsDecodeError::BadRecord { index: i as u32 })?;
-            elements += dims[..rank].iter().map(|&d| u64::from(d)).product::<u64>();
-            if elements > MAX_ELEMENTS {
-                return Err(WeightsDecodeError::BadRecord { index: i as u32 });
-            }
+            elements = element_count(&dims[..rank])
+                .and_then(|n| n.checked_add(elements))
+                .filter(|&n| n <= MAX_ELEMENTS)
+                .ok_or(WeightsDecodeError::BadRecord { index: i as u32 })?;
             let name = record_name(r);
             let repeated = (0..i).any(|k| record_name(&records[k * RECORD_LEN..]) == name);
             if repeated {
                 return Err(WeightsDecodeError::DuplicateName { index: i as u32 });
             }
         }
-        // Bounded by MAX_TENSORS and MAX_ELEMENTS: fits u32.
+        // Bounded by MAX_TENSORS and MAX_ELEMENTS (each product checked): fits u32.
         let expected = (table_len as u64 + 4 * elements) as u32;
         let stored = u32_at(h, 24);
         if stored != expected {
@@ -499,11 +500,12 @@ fn check_tensors(tensors: &[TensorRef<'_>]) -> Result<(), WeightsEncodeError> {
     for (i, t) in tensors.iter().enumerate() {
         let name_ok = (1..=NAME_LEN).contains(&t.name.len()) && t.name.bytes().all(name_byte);
         let rank_ok = (1..=MAX_RANK).contains(&t.dims.len()) && t.dims.iter().all(|&d| d >= 1);
-        let n = t.dims.iter().map(|&d| u64::from(d)).product::<u64>();
-        elements += n;
-        if !name_ok || !rank_ok || n != t.data.len() as u64 || elements > MAX_ELEMENTS {
+        let n = element_count(t.dims).filter(|&n| n == t.data.len() as u64);
+        let total = n.and_then(|n| n.checked_add(elements));
+        let Some(total) = total.filter(|&e| name_ok && rank_ok && e <= MAX_ELEMENTS) else {
             return Err(WeightsEncodeError::BadTensor { index: i });
-        }
+        };
+        elements = total;
         if tensors[..i].iter().any(|o| o.name == t.name) {
             return Err(WeightsEncodeError::DuplicateName { index: i });
         }
@@ -512,6 +514,13 @@ fn check_tensors(tensors: &[TensorRef<'_>]) -> Result<(), WeightsEncodeError> {
         }
     }
     Ok(())
+}
+
+/// The product of `dims`, or `None` past `u64`: four `u32` dimensions from a file can reach
+/// 2¹²⁸, and a wrapped product would let a tiny payload pass for a huge tensor.
+fn element_count(dims: &[u32]) -> Option<u64> {
+    dims.iter()
+        .try_fold(1u64, |n, &d| n.checked_mul(u64::from(d)))
 }
 
 fn known_family(f: u32) -> bool {
@@ -721,6 +730,56 @@ mod tests {
         ));
     }
 
+    /// Put `rank` and `dims` in the first record of a valid blob.
+    fn with_first_dims(rank: u8, dims: [u32; 4]) -> ([u8; 256], usize) {
+        let (mut buf, n) = blob();
+        buf[HEADER_LEN + 12] = rank;
+        for (k, d) in dims.iter().enumerate() {
+            let at = HEADER_LEN + 16 + 4 * k;
+            buf[at..at + 4].copy_from_slice(&d.to_le_bytes());
+        }
+        (buf, n)
+    }
+
+    #[test]
+    fn dimensions_whose_product_overflows_are_refused_not_wrapped() {
+        // Three u32::MAX overflow u64 (a panic in debug builds); four 65,536s wrap to exactly
+        // 0 in release, which passed for an empty tensor.
+        for (rank, dims) in [(3, [u32::MAX, u32::MAX, u32::MAX, 0]), (4, [1 << 16; 4])] {
+            let (buf, n) = with_first_dims(rank, dims);
+            assert_eq!(
+                WeightsFile::from_bytes(&buf[..n]).err(),
+                Some(WeightsDecodeError::BadRecord { index: 0 }),
+                "{dims:?}"
+            );
+        }
+        let mut out = [0u8; 256];
+        let huge = [TensorRef {
+            name: "a",
+            dims: &[u32::MAX; 3],
+            data: &[0.0],
+        }];
+        assert_eq!(
+            encode(FAMILY_VVN_MLP, &huge, &mut out).err(),
+            Some(WeightsEncodeError::BadTensor { index: 0 })
+        );
+        assert_eq!(
+            encoded_len(&huge).err(),
+            Some(WeightsEncodeError::BadTensor { index: 0 })
+        );
+    }
+
+    #[test]
+    fn an_element_past_the_end_is_none_whatever_its_index() {
+        let (buf, n) = blob();
+        let f = WeightsFile::from_bytes(&buf[..n]).unwrap();
+        let w = f.tensor("fc.w").unwrap();
+        assert_eq!(w.get(5), Some(6.0));
+        for k in [6, usize::MAX / 4, usize::MAX / 4 + 1, usize::MAX] {
+            assert_eq!(w.get(k), None, "{k}");
+        }
+    }
+
     #[test]
     fn every_single_bit_flip_is_caught() {
         let (buf, n) = blob();
@@ -740,6 +799,12 @@ mod tests {
         #[test]
         fn arbitrary_bytes_never_panic(bytes in proptest::collection::vec(any::<u8>(), 0..400)) {
             let _ = WeightsFile::from_bytes(&bytes);
+        }
+
+        #[test]
+        fn arbitrary_dimensions_never_panic(rank in 0u8..6, dims in any::<[u32; 4]>()) {
+            let (buf, n) = with_first_dims(rank, dims);
+            let _ = WeightsFile::from_bytes(&buf[..n]);
         }
 
         #[test]
