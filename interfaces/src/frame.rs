@@ -162,7 +162,8 @@ impl LocalFrame {
         let qb = 2.0 * ((q[0] * u[0] + q[1] * u[1]) / a2 + q[2] * u[2] / b2);
         let qc = (q[0] * q[0] + q[1] * q[1]) / a2 + q[2] * q[2] / b2 - 1.0;
         let disc = qb * qb - 4.0 * qa * qc;
-        if disc < 0.0 || qa <= 0.0 {
+        // Negated so that NaN (metres so large that their squares overflow) is refused too.
+        if !(disc >= 0.0 && qa > 0.0) {
             return Err(FrameError::OutsideTangentDisk);
         }
         // The root nearest the plane, in the form that does not cancel: qb > 0 on the facing side.
@@ -172,7 +173,11 @@ impl LocalFrame {
         }
         let t = 2.0 * qc / denom;
         let s = [q[0] + t * u[0], q[1] + t * u[1], q[2] + t * u[2]];
-        Ok(geodetic_on_surface(s))
+        let g = geodetic_on_surface(s);
+        if !(g.lon.is_finite() && g.lat.is_finite()) {
+            return Err(FrameError::OutsideTangentDisk);
+        }
+        Ok(g)
     }
 }
 
@@ -291,6 +296,19 @@ mod tests {
             f.to_geo(Local { x: 7.0e6, y: 0.0 }),
             Err(FrameError::OutsideTangentDisk)
         );
+    }
+
+    #[test]
+    fn metres_whose_squares_overflow_are_outside_not_nan() {
+        // 1e200² is infinite and ∞ − ∞ is NaN, which slipped past a `disc < 0` test.
+        let f = LocalFrame::new(HALIFAX).unwrap();
+        for (x, y) in [(0.0, 1e200), (1e200, 0.0), (-1e300, 1e300), (f64::MAX, f64::MAX)] {
+            assert_eq!(
+                f.to_geo(Local { x, y }),
+                Err(FrameError::OutsideTangentDisk),
+                "{x} {y}"
+            );
+        }
     }
 
     proptest! {
