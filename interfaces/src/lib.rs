@@ -75,7 +75,8 @@ pub use mission_message::{MissionKind, MissionMessage, MissionMessageError};
 pub use outcome::{EpisodeEnd, InvalidOutcome, Outcome};
 pub use route::{RouteBuffers, RouteError, RoutePlanner, RouteSetupError, RouteSummary};
 pub use waypoint_file::{
-    NextHop, Node, NodeIndex, WaypointDecodeError, WaypointHeader, WaypointTable,
+    NextHop, Node, NodeIndex, WaypointDecodeError, WaypointHeader, WaypointHeaderError,
+    WaypointTable,
 };
 pub use weights_file::{
     TensorRef, TensorView, WeightsDecodeError, WeightsEncodeError, WeightsFile,

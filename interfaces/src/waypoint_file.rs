@@ -118,7 +118,7 @@ pub enum WaypointDecodeError {
     /// Unknown flag bits are set.
     UnknownFlags(u32),
     /// A header field breaks its rule.
-    BadHeader(&'static str),
+    BadHeader(WaypointHeaderError),
     /// The stored checksum is not the checksum of the bytes.
     BadChecksum {
         /// The checksum field.
@@ -154,7 +154,7 @@ impl core::fmt::Display for WaypointDecodeError {
                 write!(f, "waypoints.bin header length {n}, expected {HEADER_LEN}")
             }
             Self::UnknownFlags(v) => write!(f, "waypoints.bin has unknown flags {v:#x}"),
-            Self::BadHeader(why) => write!(f, "waypoints.bin header: {why}"),
+            Self::BadHeader(e) => write!(f, "waypoints.bin header: {e}"),
             Self::BadChecksum { stored, computed } => write!(
                 f,
                 "waypoints.bin checksum mismatch: stored {stored:#010x}, computed {computed:#010x}"
@@ -167,6 +167,44 @@ impl core::fmt::Display for WaypointDecodeError {
 }
 
 impl core::error::Error for WaypointDecodeError {}
+
+/// A header whose fields break the spec's rules.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum WaypointHeaderError {
+    /// The node count is 0 or above [`MAX_NODES`].
+    BadNodeCount,
+    /// The lattice is empty or has fewer cells than there are nodes.
+    BadLattice,
+    /// The lattice origin is not finite.
+    BadOrigin,
+    /// A lattice step is not a finite positive number.
+    BadStep,
+    /// The simplification ε is not a finite non-negative number.
+    BadEpsilon,
+    /// The length unit is not a finite positive number.
+    BadLengthUnit,
+    /// The lattice spacing is not a finite positive number.
+    BadGridSpacing,
+    /// The sections are longer than this machine can address (a 32-bit target).
+    TooLarge,
+}
+
+impl core::fmt::Display for WaypointHeaderError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        f.write_str(match self {
+            Self::BadNodeCount => "node count must be 1..=65534",
+            Self::BadLattice => "lattice is empty or smaller than the node count",
+            Self::BadOrigin => "lattice origin is not finite",
+            Self::BadStep => "lattice step must be finite and positive",
+            Self::BadEpsilon => "epsilon must be finite and non-negative",
+            Self::BadLengthUnit => "length unit must be finite and positive",
+            Self::BadGridSpacing => "grid spacing must be finite and positive",
+            Self::TooLarge => "the sections are larger than this machine can address",
+        })
+    }
+}
+
+impl core::error::Error for WaypointHeaderError {}
 
 /// The lengths of the four sections of a table with this header.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -182,49 +220,62 @@ pub struct SectionLengths {
 }
 
 impl SectionLengths {
-    /// All four together.
+    /// All four together (`usize::MAX` if that does not fit).
     pub const fn total(&self) -> usize {
-        self.nodes + self.lattice + self.next + self.lengths
+        self.nodes
+            .saturating_add(self.lattice)
+            .saturating_add(self.next)
+            .saturating_add(self.lengths)
     }
 }
 
 impl WaypointHeader {
     /// Checks every field against the spec's rules.
-    pub fn validate(&self) -> Result<(), &'static str> {
+    pub fn validate(&self) -> Result<(), WaypointHeaderError> {
         if self.nodes == 0 || self.nodes > MAX_NODES {
-            return Err("node count must be 1..=65534");
+            return Err(WaypointHeaderError::BadNodeCount);
         }
         let [w, h] = self.lattice;
         if w == 0 || h == 0 || u32::from(w) * u32::from(h) < self.nodes {
-            return Err("lattice is empty or smaller than the node count");
+            return Err(WaypointHeaderError::BadLattice);
         }
-        let finite = self.lattice_origin.iter().all(|v| v.is_finite());
-        if !finite {
-            return Err("lattice origin is not finite");
+        if !self.lattice_origin.iter().all(|v| v.is_finite()) {
+            return Err(WaypointHeaderError::BadOrigin);
         }
         if !self.lattice_step.iter().all(|v| v.is_finite() && *v > 0.0) {
-            return Err("lattice step must be finite and positive");
+            return Err(WaypointHeaderError::BadStep);
         }
         if !(self.epsilon_m.is_finite() && self.epsilon_m >= 0.0) {
-            return Err("epsilon must be finite and non-negative");
+            return Err(WaypointHeaderError::BadEpsilon);
         }
         if !(self.length_unit_m.is_finite() && self.length_unit_m > 0.0) {
-            return Err("length unit must be finite and positive");
+            return Err(WaypointHeaderError::BadLengthUnit);
         }
         if !(self.grid_deg.is_finite() && self.grid_deg > 0.0) {
-            return Err("grid spacing must be finite and positive");
+            return Err(WaypointHeaderError::BadGridSpacing);
+        }
+        // A slice is at most isize::MAX bytes; a saturated section is more.
+        if HEADER_LEN.saturating_add(self.sections().total()) > isize::MAX as usize {
+            return Err(WaypointHeaderError::TooLarge);
         }
         Ok(())
     }
 
-    /// The section lengths this header implies.
+    /// The section lengths this header implies, each `usize::MAX` where it does not fit (on a
+    /// 32-bit target a valid node count and lattice can describe over 4 GiB, and a wrapped sum
+    /// would pass for a short file).
     pub const fn sections(&self) -> SectionLengths {
-        let n = self.nodes as usize;
+        let n = self.nodes as u64;
+        let lengths = if self.has_lengths {
+            n.saturating_mul(n).saturating_mul(2)
+        } else {
+            0
+        };
         SectionLengths {
-            nodes: n * NODE_LEN,
-            lattice: self.lattice[0] as usize * self.lattice[1] as usize * 2,
-            next: n * n.div_ceil(2),
-            lengths: if self.has_lengths { n * n * 2 } else { 0 },
+            nodes: to_usize(n.saturating_mul(NODE_LEN as u64)),
+            lattice: to_usize(self.lattice[0] as u64 * self.lattice[1] as u64 * 2),
+            next: to_usize(n.saturating_mul(n.div_ceil(2))),
+            lengths: to_usize(lengths),
         }
     }
 
@@ -265,11 +316,19 @@ impl WaypointHeader {
     }
 }
 
+const fn to_usize(v: u64) -> usize {
+    if v > usize::MAX as u64 {
+        usize::MAX
+    } else {
+        v as usize
+    }
+}
+
 /// Why a table could not be encoded.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum WaypointEncodeError {
     /// A header field breaks its rule.
-    BadHeader(&'static str),
+    BadHeader(WaypointHeaderError),
     /// The sections are not the lengths the header implies.
     SectionLengths,
 }
@@ -277,7 +336,7 @@ pub enum WaypointEncodeError {
 impl core::fmt::Display for WaypointEncodeError {
     fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
         match self {
-            Self::BadHeader(why) => write!(f, "cannot encode waypoint header: {why}"),
+            Self::BadHeader(e) => write!(f, "cannot encode waypoint header: {e}"),
             Self::SectionLengths => f.write_str("waypoint sections do not match the header"),
         }
     }
@@ -579,6 +638,33 @@ mod tests {
     }
 
     #[test]
+    fn section_lengths_past_four_gib_are_summed_not_wrapped() {
+        // Valid fields whose sections add up to 2³² + 2 bytes: on a 32-bit target the sum
+        // wrapped to 2, a 66-byte file passed the length check and slicing its sections
+        // panicked.
+        let mut bytes = file()[..66].to_vec();
+        bytes[16..20].copy_from_slice(&MAX_NODES.to_le_bytes());
+        bytes[20..22].copy_from_slice(&18_043u16.to_le_bytes());
+        bytes[22..24].copy_from_slice(&59_492u16.to_le_bytes());
+        let mut h = *WaypointTable::from_bytes(&file()).unwrap().header();
+        (h.nodes, h.lattice) = (MAX_NODES, [18_043, 59_492]);
+        assert_eq!(h.validate(), Ok(()));
+        assert_eq!(h.sections().total() as u64, (1 << 32) + 2);
+        assert_eq!(
+            WaypointTable::from_bytes(&bytes).err(),
+            Some(WaypointDecodeError::Truncated {
+                needed: HEADER_LEN + (1 << 32) + 2,
+                got: 66
+            })
+        );
+        h.nodes = u32::MAX;
+        h.lattice = [u16::MAX; 2];
+        h.has_lengths = true;
+        assert_eq!(h.sections().lengths, usize::MAX);
+        assert_eq!(h.validate(), Err(WaypointHeaderError::BadNodeCount));
+    }
+
+    #[test]
     fn rejects_each_malformation_with_its_error() {
         let f = file();
         let decode = |b: &[u8]| WaypointTable::from_bytes(b).map(|_| ());
@@ -613,10 +699,18 @@ mod tests {
         assert_eq!(decode(&m), Err(WaypointDecodeError::UnknownFlags(2)));
         let mut m = f.clone();
         m[16..20].copy_from_slice(&0u32.to_le_bytes());
-        assert!(matches!(decode(&m), Err(WaypointDecodeError::BadHeader(_))));
+        assert_eq!(
+            decode(&m),
+            Err(WaypointDecodeError::BadHeader(
+                WaypointHeaderError::BadNodeCount
+            ))
+        );
         let mut m = f.clone();
         m[36..40].copy_from_slice(&(-1.0f32).to_le_bytes());
-        assert!(matches!(decode(&m), Err(WaypointDecodeError::BadHeader(_))));
+        assert_eq!(
+            decode(&m),
+            Err(WaypointDecodeError::BadHeader(WaypointHeaderError::BadStep))
+        );
         let mut m = f.clone();
         m[70] ^= 1;
         assert!(matches!(
