@@ -54,7 +54,7 @@ pub enum ConfigError {
     ReplanDistance,
     /// The decision length is not finite and positive.
     DecisionLength,
-    /// A traffic-shield setting is not finite and positive (the margin may be zero).
+    /// A traffic-shield setting is out of range (see [`TrafficShield::is_valid`]).
     TrafficShield,
 }
 
@@ -65,7 +65,7 @@ impl core::fmt::Display for ConfigError {
             Self::ReplanDistance => "replanning distance must be finite and positive",
             Self::DecisionLength => "decision length must be finite and positive",
             Self::TrafficShield => {
-                "traffic shield radius, speed, horizon and turn rate must be finite and positive, its margin finite and not negative"
+                "traffic shield radius, speed, horizon and turn rate must be finite and positive, its margin, turn look-ahead and turn horizon finite and not negative"
             }
         })
     }
@@ -109,17 +109,8 @@ impl ControllerConfig {
         if !ok(self.decision_m) {
             return Err(ConfigError::DecisionLength);
         }
-        if let Some(s) = self.traffic_shield {
-            let shield_ok = ok(s.own_radius_m)
-                && ok(s.speed_mps)
-                && ok(s.turn_rate)
-                && ok(s.horizon_s)
-                && [s.margin_m, s.turn_lookahead_s, s.turn_horizon_s]
-                    .iter()
-                    .all(|v| v.is_finite() && *v >= 0.0);
-            if !shield_ok {
-                return Err(ConfigError::TrafficShield);
-            }
+        if self.traffic_shield.is_some_and(|s| !s.is_valid()) {
+            return Err(ConfigError::TrafficShield);
         }
         Ok(())
     }

@@ -27,7 +27,7 @@ enum Mission {
 /// The onboard controller.
 ///
 /// Each [`Controller::step`]:
-/// 1. refuses a tick not greater than the last one (`StaleObservation`), then an observation
+/// 1. refuses a tick not greater than the last valid one (`StaleObservation`), then an observation
 ///    that fails [`Observation::validate`] (`InvalidObservation`), a vessel off the map or on
 ///    land (`OffMap`), mission 0 (`NoMission`);
 /// 2. plans the observation's mission if it is new (from the vessel to `obs.destination`;
@@ -100,12 +100,14 @@ impl<'a, E: QEngine, const N: usize> Controller<'a, E, N> {
         if self.last_tick.is_some_and(|t| obs.tick <= t) {
             return stop(ControllerStatus::StaleObservation);
         }
-        self.last_tick = Some(obs.tick);
         self.q = [f32::NAN; ACTIONS];
         self.shadow = None;
         if obs.validate().is_err() {
             return stop(ControllerStatus::InvalidObservation);
         }
+        // Only a valid observation moves the tick on: a corrupt one stamped u64::MAX would
+        // make every later tick stale.
+        self.last_tick = Some(obs.tick);
         let pos = obs.position;
         if self.planner.grid().is_land(pos[0], pos[1]) {
             return stop(ControllerStatus::OffMap);

@@ -68,6 +68,24 @@ pub struct TrafficShield {
 }
 
 impl TrafficShield {
+    /// Whether every setting can be used: radius, speed, horizon and turn rate finite and
+    /// positive; margin, turn look-ahead and turn horizon finite and not negative.
+    pub fn is_valid(&self) -> bool {
+        let positive = |v: f32| v.is_finite() && v > 0.0;
+        let not_negative = |v: f32| v.is_finite() && v >= 0.0;
+        [
+            self.own_radius_m,
+            self.speed_mps,
+            self.horizon_s,
+            self.turn_rate,
+        ]
+        .into_iter()
+        .all(positive)
+            && [self.margin_m, self.turn_lookahead_s, self.turn_horizon_s]
+                .into_iter()
+                .all(not_negative)
+    }
+
     /// Which of `obs`'s contacts may turn: under way, with land on their course within
     /// [`TrafficShield::turn_lookahead_s`] in `grid`. Computed once a step, for
     /// [`TrafficShield::clearance`].
@@ -89,8 +107,17 @@ impl TrafficShield {
     /// any of its contacts within the horizon, hull edge to hull edge (negative: they touch);
     /// infinite with no contacts. A contact flagged in `turning` (see
     /// [`TrafficShield::may_turn`]) counts wherever it could be on any heading. A contact whose
-    /// fields are not finite counts as touching.
+    /// fields are not finite counts as touching, and so does every contact for a shield that
+    /// is not [valid](TrafficShield::is_valid).
     pub fn clearance(&self, obs: &Observation, a: Action, turning: &[bool; MAX_CONTACTS]) -> f32 {
+        if !self.is_valid() {
+            // A negative or NaN horizon would also be an empty range for the closest approach.
+            return if obs.contacts().is_empty() {
+                f32::INFINITY
+            } else {
+                f32::NEG_INFINITY
+            };
+        }
         let (ux, uy) = a.unit();
         let new = [ux * self.speed_mps, uy * self.speed_mps];
         let v0 = obs.velocity;
@@ -279,6 +306,50 @@ mod tests {
         assert!((exact - sampled).abs() < 1e-2, "{exact} vs {sampled}");
         // Moving apart: the closest is now.
         assert_eq!(closest_approach([3.0, 4.0], [1.0, 1.0], 60.0), 5.0);
+    }
+
+    #[test]
+    fn a_shield_with_unusable_settings_finds_nothing_clear_and_does_not_panic() {
+        // A negative or NaN horizon reached f32::clamp with min > max, which panics.
+        let obs = seen(&[contact([100.0, 0.0], [1.0, 0.0])]);
+        let mut turning = HOLD;
+        turning[0] = true;
+        let bad = [
+            TrafficShield {
+                horizon_s: -1.0,
+                ..SHIELD
+            },
+            TrafficShield {
+                horizon_s: f32::NAN,
+                ..SHIELD
+            },
+            TrafficShield {
+                turn_horizon_s: f32::NAN,
+                ..SHIELD
+            },
+            TrafficShield {
+                turn_rate: 0.0,
+                ..SHIELD
+            },
+            TrafficShield {
+                margin_m: -1.0,
+                ..SHIELD
+            },
+        ];
+        for shield in bad {
+            assert!(!shield.is_valid(), "{shield:?}");
+            for a in Action::ALL {
+                for t in [&HOLD, &turning] {
+                    assert_eq!(shield.clearance(&obs, a, t), f32::NEG_INFINITY);
+                    assert!(!shield.is_clear(&obs, a, t));
+                }
+            }
+            assert_eq!(
+                shield.clearance(&seen(&[]), Action::N, &HOLD),
+                f32::INFINITY
+            );
+        }
+        assert!(SHIELD.is_valid());
     }
 
     #[test]

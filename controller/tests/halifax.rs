@@ -128,6 +128,21 @@ fn a_new_mission_number_plans_from_the_observation() {
 }
 
 #[test]
+fn a_corrupt_observation_does_not_move_the_tick_on() {
+    // Its tick was kept before it was refused: one corrupt message stamped u64::MAX made every
+    // later observation stale, an all-stop until the mission was sent again.
+    let mut c = controller(Family::Vnplv);
+    let (a, b, _) = common::halifax_route(&common::halifax(), 3);
+    assert_eq!(status(&c.step(&obs(10, a, b))), ControllerStatus::Ok);
+    let corrupt = obs(u64::MAX, [f32::NAN, a[1]], b);
+    assert_eq!(
+        status(&c.step(&corrupt)),
+        ControllerStatus::InvalidObservation
+    );
+    assert_eq!(status(&c.step(&obs(11, a, b))), ControllerStatus::Ok);
+}
+
+#[test]
 fn every_failsafe_is_an_explicit_all_stop() {
     let mut c = controller(Family::Vnplv);
     let planner = common::halifax();
