@@ -222,32 +222,41 @@ impl ConvQNet {
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2,avx512f,fma")]
     fn forward_avx512(&mut self, x: Input<'_>, q: &mut [f32; ACTIONS]) {
-        self.forward_with::<Fused512>(x, q);
+        #[allow(unsafe_code)]
+        // SAFETY: this function runs only where its target features are there (its caller's
+        // promise).
+        let m = unsafe { Fused512::new() };
+        self.forward_with(m, x, q);
     }
 
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2,fma")]
     fn forward_avx2(&mut self, x: Input<'_>, q: &mut [f32; ACTIONS]) {
-        self.forward_with::<Fused256>(x, q);
+        #[allow(unsafe_code)]
+        // SAFETY: as above.
+        let m = unsafe { Fused256::new() };
+        self.forward_with(m, x, q);
     }
 
     fn forward_portable(&mut self, x: Input<'_>, q: &mut [f32; ACTIONS]) {
-        self.forward_with::<Plain>(x, q);
+        self.forward_with(Plain, x, q);
     }
 
     #[inline(always)]
-    fn forward_with<M: Mac + RowBits>(&mut self, x: Input<'_>, q: &mut [f32; ACTIONS]) {
+    fn forward_with<M: Mac + RowBits>(&mut self, m: M, x: Input<'_>, q: &mut [f32; ACTIONS]) {
         match x {
-            Input::Tensor(x) => self.conv1::<M>(x),
+            Input::Tensor(x) => self.conv1(m, x),
             Input::Bits(view) => self.conv1_binary(view.rows()),
         }
         conv_s2::<M, { CONV2.in_c }, C2, { CONV2.k }, S1, S2>(
+            m,
             &self.a1,
             &self.w2,
             &self.b2,
             &mut self.a2,
         );
         conv_s2::<M, { CONV3.in_c }, C3, { CONV3.k }, S2, S3>(
+            m,
             &self.a2,
             &self.w3,
             &self.b3,
@@ -262,12 +271,12 @@ impl ConvQNet {
         for (rows, pixels) in quads.iter().zip(pixel_quads) {
             for ((part, rows), pixel) in parts.iter_mut().zip(rows.as_chunks::<C3>().0).zip(pixels)
             {
-                add_live_rows::<M, C3>(part, rows, pixel);
+                add_live_rows::<M, C3>(m, part, rows, pixel);
             }
         }
         // 25 pixels: the last starts a new round, so it goes to the first sum.
         for ((part, rows), pixel) in parts.iter_mut().zip(last.chunks_exact(C3)).zip(last_pixels) {
-            add_live_rows::<M, C3>(part, rows, pixel);
+            add_live_rows::<M, C3>(m, part, rows, pixel);
         }
         let mut h = self.fc1_b;
         for part in &parts {
@@ -277,7 +286,7 @@ impl ConvQNet {
         }
         let mut out = self.fc2_b;
         for (w, &v) in self.fc2.iter().zip(&h) {
-            M::axpy(&mut out, relu(v), w);
+            m.axpy(&mut out, relu(v), w);
         }
         *q = out;
     }
@@ -285,9 +294,9 @@ impl ConvQNet {
     /// `a1 = relu(conv1(x))`: from bits for a binary view (every real one), by scattering
     /// the non-zero inputs otherwise (see the module docs).
     #[inline(always)]
-    fn conv1<M: RowBits>(&mut self, x: &[f32; VIEW_LEN]) {
+    fn conv1<M: RowBits>(&mut self, m: M, x: &[f32; VIEW_LEN]) {
         let mut masks = [[0u64; VIEW_SIZE]; 3];
-        let binary = M::view_bits(x, &mut masks);
+        let binary = m.view_bits(x, &mut masks);
         if binary {
             self.conv1_binary(&masks);
         } else {
@@ -458,6 +467,7 @@ fn axpy<const N: usize>(acc: &mut [f32; N], v: f32, w: &[f32; N]) {
 /// third of the third layer's outputs are zero, and their rows need not even be loaded.
 #[inline(always)]
 fn add_live_rows<M: Mac, const C: usize>(
+    m: M,
     part: &mut [f32; HIDDEN],
     rows: &[[f32; HIDDEN]],
     pixel: &[f32; C],
@@ -470,7 +480,7 @@ fn add_live_rows<M: Mac, const C: usize>(
         let c = live.trailing_zeros() as usize;
         live &= live - 1;
         if let (Some(w), Some(&v)) = (rows.get(c), pixel.get(c)) {
-            M::axpy(part, v, w);
+            m.axpy(part, v, w);
         }
     }
 }
@@ -504,6 +514,7 @@ fn conv_s2<
     const IN: usize,
     const OUT: usize,
 >(
+    m: M,
     input: &[[f32; CI]],
     w: &[[f32; CO]],
     b: &[f32; CO],
@@ -512,7 +523,7 @@ fn conv_s2<
     const { assert!(K * CI <= 64 && CI <= 32) };
     let live: [[u64; 2]; IN] = core::array::from_fn(|y| live_channels::<CI, IN>(input, y));
     for oy in 0..OUT {
-        conv_row::<M, CI, CO, K, IN, OUT>(input, w, b, &live, out, oy);
+        conv_row::<M, CI, CO, K, IN, OUT>(m, input, w, b, &live, out, oy);
     }
 }
 
@@ -548,6 +559,7 @@ fn conv_row<
     const IN: usize,
     const OUT: usize,
 >(
+    m: M,
     input: &[[f32; CI]],
     w: &[[f32; CO]],
     b: &[f32; CO],
@@ -583,7 +595,7 @@ fn conv_row<
                 return;
             };
             for (a, s) in acc.iter_mut().zip(&patch) {
-                M::axpy(a, s.get(t).copied().unwrap_or(0.0), wr);
+                m.axpy(a, s.get(t).copied().unwrap_or(0.0), wr);
             }
         }
     }
@@ -635,8 +647,8 @@ mod tests {
             let all = [[(1u64 << C1) - 1; 2]; S1];
             let (mut sparse, mut dense) = ([[0.0f32; C2]; S2 * S2], [[0.0f32; C2]; S2 * S2]);
             for oy in 0..S2 {
-                conv_row::<Plain, C1, C2, 3, S1, S2>(&input, &w, &b, &live, &mut sparse, oy);
-                conv_row::<Plain, C1, C2, 3, S1, S2>(&input, &w, &b, &all, &mut dense, oy);
+                conv_row::<Plain, C1, C2, 3, S1, S2>(Plain, &input, &w, &b, &live, &mut sparse, oy);
+                conv_row::<Plain, C1, C2, 3, S1, S2>(Plain, &input, &w, &b, &all, &mut dense, oy);
             }
             let bits = |a: &[[f32; C2]]| {
                 a.as_flattened()
@@ -671,9 +683,9 @@ mod tests {
                 .try_into()
                 .unwrap();
             let (mut sparse, mut dense) = ([0.25f32; HIDDEN], [0.25f32; HIDDEN]);
-            add_live_rows::<Plain, C3>(&mut sparse, &rows, &pixel);
+            add_live_rows::<Plain, C3>(Plain, &mut sparse, &rows, &pixel);
             for (w, &v) in rows.iter().zip(&pixel) {
-                Plain::axpy(&mut dense, v, w);
+                Plain.axpy(&mut dense, v, w);
             }
             assert_eq!(
                 sparse.map(f32::to_bits),

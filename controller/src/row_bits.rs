@@ -26,15 +26,17 @@ const _: () = assert!(VIEW_SIZE <= 64);
 pub(crate) type ViewMasks = [[u64; VIEW_SIZE]; CHANNELS];
 
 /// The view's masks at one instruction level.
-pub(crate) trait RowBits {
+/// (By a value of the level, as [`Mac`](crate::mac::Mac): holding one proves the CPU has
+/// its instructions.)
+pub(crate) trait RowBits: Copy {
     /// Sets bit `j` of each row's mask where the value is not 0, and says whether every
     /// value is exactly 0 or 1.
-    fn view_bits(x: &[f32; VIEW_LEN], masks: &mut ViewMasks) -> bool;
+    fn view_bits(self, x: &[f32; VIEW_LEN], masks: &mut ViewMasks) -> bool;
 }
 
 impl RowBits for Plain {
     #[inline(always)]
-    fn view_bits(x: &[f32; VIEW_LEN], masks: &mut ViewMasks) -> bool {
+    fn view_bits(self, x: &[f32; VIEW_LEN], masks: &mut ViewMasks) -> bool {
         let mut binary = true;
         for (m, row) in masks
             .as_flattened_mut()
@@ -65,13 +67,13 @@ fn row_bits(row: &[f32]) -> (u64, bool) {
 #[cfg(target_arch = "x86_64")]
 impl RowBits for Fused512 {
     #[inline(always)]
-    fn view_bits(x: &[f32; VIEW_LEN], masks: &mut ViewMasks) -> bool {
+    fn view_bits(self, x: &[f32; VIEW_LEN], masks: &mut ViewMasks) -> bool {
         use core::arch::x86_64::{
             _CMP_NEQ_UQ, _mm512_castps_si512, _mm512_cmp_ps_mask, _mm512_fmsub_ps,
             _mm512_maskz_loadu_ps, _mm512_or_si512, _mm512_setzero_ps, _mm512_setzero_si512,
             _mm512_test_epi32_mask,
         };
-        // SAFETY: the CPU supports AVX-512F and FMA (see `Fused512`); these only touch
+        // SAFETY: the CPU supports AVX-512F and FMA, or `self` could not have been made; these only touch
         // registers.
         let mut off = unsafe { _mm512_setzero_si512() };
         for (m, row) in masks
@@ -107,13 +109,14 @@ impl RowBits for Fused512 {
 #[cfg(target_arch = "x86_64")]
 impl RowBits for Fused256 {
     #[inline(always)]
-    fn view_bits(x: &[f32; VIEW_LEN], masks: &mut ViewMasks) -> bool {
+    fn view_bits(self, x: &[f32; VIEW_LEN], masks: &mut ViewMasks) -> bool {
         use core::arch::x86_64::{
             _CMP_NEQ_UQ, _mm256_castps_si256, _mm256_cmp_ps, _mm256_fmsub_ps, _mm256_loadu_ps,
             _mm256_movemask_ps, _mm256_or_si256, _mm256_setzero_ps, _mm256_setzero_si256,
             _mm256_testz_si256,
         };
-        // SAFETY: the CPU supports AVX2 and FMA (see `Fused256`); this only touches registers.
+        // SAFETY: the CPU supports AVX2 and FMA, or `self` could not have been made; this only
+        // touches registers.
         let mut off = unsafe { _mm256_setzero_si256() };
         let mut binary = true;
         for (m, row) in masks
@@ -186,18 +189,18 @@ mod tests {
         let mut answers = [0usize; 2];
         for x in views() {
             let mut plain = [[0u64; VIEW_SIZE]; CHANNELS];
-            let binary = Plain::view_bits(&x, &mut plain);
+            let binary = Plain.view_bits(&x, &mut plain);
             answers[usize::from(binary)] += 1;
             #[cfg(target_arch = "x86_64")]
             {
                 let mut wide = [[0u64; VIEW_SIZE]; CHANNELS];
                 if std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma") {
-                    assert_eq!(Fused256::view_bits(&x, &mut wide), binary);
+                    assert_eq!(unsafe { Fused256::new() }.view_bits(&x, &mut wide), binary);
                     assert_eq!(wide, plain);
                 }
                 if std::is_x86_feature_detected!("avx512f") && std::is_x86_feature_detected!("fma")
                 {
-                    assert_eq!(Fused512::view_bits(&x, &mut wide), binary);
+                    assert_eq!(unsafe { Fused512::new() }.view_bits(&x, &mut wide), binary);
                     assert_eq!(wide, plain);
                 }
             }
@@ -222,7 +225,7 @@ mod tests {
                 let mut x = [0.0f32; VIEW_LEN];
                 x[at] = v;
                 let mut plain = [[0u64; VIEW_SIZE]; CHANNELS];
-                assert_eq!(Plain::view_bits(&x, &mut plain), binary, "{v} at {at}");
+                assert_eq!(Plain.view_bits(&x, &mut plain), binary, "{v} at {at}");
                 let set = plain
                     .as_flattened()
                     .iter()
@@ -235,12 +238,20 @@ mod tests {
                     if std::is_x86_feature_detected!("avx512f")
                         && std::is_x86_feature_detected!("fma")
                     {
-                        assert_eq!(Fused512::view_bits(&x, &mut wide), binary, "{v} at {at}");
+                        assert_eq!(
+                            unsafe { Fused512::new() }.view_bits(&x, &mut wide),
+                            binary,
+                            "{v} at {at}"
+                        );
                         assert_eq!(wide, plain);
                     }
                     if std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma")
                     {
-                        assert_eq!(Fused256::view_bits(&x, &mut wide), binary, "{v} at {at}");
+                        assert_eq!(
+                            unsafe { Fused256::new() }.view_bits(&x, &mut wide),
+                            binary,
+                            "{v} at {at}"
+                        );
                         assert_eq!(wide, plain);
                     }
                 }

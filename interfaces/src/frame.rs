@@ -302,7 +302,12 @@ mod tests {
     fn metres_whose_squares_overflow_are_outside_not_nan() {
         // 1e200² is infinite and ∞ − ∞ is NaN, which slipped past a `disc < 0` test.
         let f = LocalFrame::new(HALIFAX).unwrap();
-        for (x, y) in [(0.0, 1e200), (1e200, 0.0), (-1e300, 1e300), (f64::MAX, f64::MAX)] {
+        for (x, y) in [
+            (0.0, 1e200),
+            (1e200, 0.0),
+            (-1e300, 1e300),
+            (f64::MAX, f64::MAX),
+        ] {
             assert_eq!(
                 f.to_geo(Local { x, y }),
                 Err(FrameError::OutsideTangentDisk),
