@@ -181,53 +181,70 @@ pub struct Report {
 
 /// The RATD table of `results`, bins as `fills` say.
 pub fn report(seed: u64, fills: &[BinFill], results: &[MissionResult]) -> Report {
-    let ends: Vec<(f64, EpisodeEnd)> = results.iter().map(|r| (r.mission.bin_deg, r.end)).collect();
-    report_of_ends(seed, fills, &ends, format!("{:016x}", digest(results)))
+    let mut tally = EndTally::default();
+    for r in results {
+        tally.add(r.mission.bin_deg, r.end);
+    }
+    tally.report(seed, fills, format!("{:016x}", digest(results)))
 }
 
-/// The RATD table of missions known only by their bin and how they ended (a run that keeps
-/// no trajectories, like a soak), with the `digest` given.
-pub fn report_of_ends(
-    seed: u64,
-    fills: &[BinFill],
-    ends: &[(f64, EpisodeEnd)],
-    digest: String,
-) -> Report {
-    let mut outcomes = Outcomes::default();
-    for (_, e) in ends {
-        match e {
-            EpisodeEnd::Arrived => outcomes.arrive += 1,
-            EpisodeEnd::HitLand => outcomes.land += 1,
-            EpisodeEnd::HitObstacle => outcomes.obstacle += 1,
-            EpisodeEnd::Vanished => outcomes.vanish += 1,
-            EpisodeEnd::StepLimit => outcomes.step_limit += 1,
+/// How missions ended, counted per distance bin: all a report needs of them, in memory that
+/// does not grow with their number (a soak's missions are counted, not kept).
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct EndTally {
+    outcomes: Outcomes,
+    /// Bin (degrees), missions, arrivals; one entry a bin seen.
+    by_bin: Vec<(f64, usize, usize)>,
+}
+
+impl EndTally {
+    /// Counts one mission of bin `bin_deg` that ended with `end`.
+    pub fn add(&mut self, bin_deg: f64, end: EpisodeEnd) {
+        let o = &mut self.outcomes;
+        match end {
+            EpisodeEnd::Arrived => o.arrive += 1,
+            EpisodeEnd::HitLand => o.land += 1,
+            EpisodeEnd::HitObstacle => o.obstacle += 1,
+            EpisodeEnd::Vanished => o.vanish += 1,
+            EpisodeEnd::StepLimit => o.step_limit += 1,
+        }
+        let arrived = usize::from(end.is_success());
+        match self.by_bin.iter_mut().find(|(b, ..)| *b == bin_deg) {
+            Some((_, n, a)) => (*n, *a) = (*n + 1, *a + arrived),
+            None => self.by_bin.push((bin_deg, 1, arrived)),
         }
     }
-    let ratd_by_bin = fills
-        .iter()
-        .map(|f| {
-            let in_bin = ends.iter().filter(|(b, _)| *b == f.bin_deg);
-            let n = in_bin.clone().count();
-            let arrived = in_bin.filter(|(_, e)| e.is_success()).count();
-            BinReport {
-                bin_deg: f.bin_deg,
-                missions: n,
-                arrived,
-                ratd: (n > 0).then(|| 100.0 * arrived as f64 / n as f64),
-                requested: f.requested,
-            }
-        })
-        .collect();
-    Report {
-        seed,
-        ratd_by_bin,
-        outcomes,
-        bins_short: fills
+
+    /// The RATD table of the missions counted, bins as `fills` say, with the `digest` given.
+    pub fn report(&self, seed: u64, fills: &[BinFill], digest: String) -> Report {
+        let ratd_by_bin = fills
             .iter()
-            .filter(|f| !f.full())
-            .map(|f| f.bin_deg)
-            .collect(),
-        digest,
+            .map(|f| {
+                let (n, arrived) = self
+                    .by_bin
+                    .iter()
+                    .find(|(b, ..)| *b == f.bin_deg)
+                    .map_or((0, 0), |&(_, n, a)| (n, a));
+                BinReport {
+                    bin_deg: f.bin_deg,
+                    missions: n,
+                    arrived,
+                    ratd: (n > 0).then(|| 100.0 * arrived as f64 / n as f64),
+                    requested: f.requested,
+                }
+            })
+            .collect();
+        Report {
+            seed,
+            ratd_by_bin,
+            outcomes: self.outcomes,
+            bins_short: fills
+                .iter()
+                .filter(|f| !f.full())
+                .map(|f| f.bin_deg)
+                .collect(),
+            digest,
+        }
     }
 }
 

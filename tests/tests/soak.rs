@@ -40,11 +40,26 @@ fn a_short_soak_sails_every_mission_and_loses_nothing() {
 }
 
 #[test]
+fn a_soak_by_minutes_sails_until_its_time_is_up() {
+    // It panicked at once: the simulator collected usize::MAX / 2 missions up front.
+    let o = vnplv(&["soak", "--minutes", "0.05", "--obstacles", "none", "--json"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let r: Value = serde_json::from_slice(&o.stdout).expect("JSON on stdout");
+    let missions = r["missions"].as_u64().unwrap();
+    assert!(missions >= 1 && r["arrived"] == missions, "{r}");
+    assert!(r["wall_s"].as_f64().unwrap() >= 3.0, "{r}");
+    assert_eq!(r["ipc"]["lost_ticks"], 0);
+}
+
+#[test]
 fn a_soak_needs_a_length() {
     for args in [
         &["soak"][..],
         &["soak", "--missions", "0"],
         &["soak", "--minutes", "0"],
+        &["soak", "--minutes=-1"],
+        &["soak", "--minutes", "nan"],
+        &["soak", "--minutes", "1e9"],
     ] {
         let o = vnplv(args);
         assert!(!o.status.success(), "{args:?}");

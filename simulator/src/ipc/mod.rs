@@ -16,4 +16,4 @@ pub mod sim_process;
 pub use policy_pilot::PolicyPilot;
 pub use run_record::{MissionRecord, RunRecord};
 pub use sim_node::{LoopMode, LoopStats, SimEvent, SimNodeError, SimNodeOptions, run_sim_node};
-pub use sim_process::{SimRunRequest, missions_of, run_sim_process};
+pub use sim_process::{MissionQueue, SimRunRequest, missions_of, run_sim_process};

@@ -426,7 +426,7 @@ impl Loop<'_> {
 /// events.
 pub fn run_sim_node(
     env: &mut Env<'_>,
-    missions: &[Mission],
+    missions: &mut dyn Iterator<Item = Mission>,
     seed: u64,
     opts: &SimNodeOptions,
     on_result: &mut dyn FnMut(MissionResult),
@@ -461,7 +461,7 @@ pub fn run_sim_node(
             if opts.max_duration.is_some_and(|d| began.elapsed() >= d) {
                 break;
             }
-            let mut obs = env.reset(m, mission_seed(seed, m.id))?;
+            let mut obs = env.reset(&m, mission_seed(seed, m.id))?;
             lp.link.send_mission(&MissionMessage::new(
                 m.id,
                 MissionKind::Start,
@@ -541,7 +541,7 @@ pub fn run_sim_node(
                 }
             };
             on_result(MissionResult {
-                mission: m.clone(),
+                mission: m,
                 end,
                 decisions: env.tick(),
                 reward,

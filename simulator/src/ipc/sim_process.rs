@@ -1,11 +1,9 @@
 //! One simulator process's whole run: missions drawn as `vnplv eval` draws them, sailed
 //! through the loop, reported as a [`RunRecord`].
 
-use vnplv_interfaces::EpisodeEnd;
-
 use crate::config::SimConfig;
 use crate::env::Env;
-use crate::eval::{MissionResult, report, report_of_ends};
+use crate::eval::{EndTally, MissionResult, report};
 use crate::ipc::run_record::{MissionRecord, RunRecord};
 use crate::ipc::sim_node::{SimEvent, SimNodeError, SimNodeOptions, run_sim_node};
 use crate::mission::{BINS_DEG, BinFill, Mission, sample_missions};
@@ -34,22 +32,61 @@ pub struct SimRunRequest {
 }
 
 /// The missions of `req` on `scene`, and how the bins filled.
-pub fn missions_of(scene: &Scene<'_>, req: &SimRunRequest) -> (Vec<Mission>, Vec<BinFill>) {
+pub fn missions_of(scene: &Scene<'_>, req: &SimRunRequest) -> (MissionQueue, Vec<BinFill>) {
     let (drawn, fills) = sample_missions(scene, &BINS_DEG, req.missions_per_bin, req.seed);
-    let Some(total) = req.total_missions else {
-        return (drawn, fills);
-    };
-    let missions = drawn
-        .iter()
-        .cycle()
-        .take(if drawn.is_empty() { 0 } else { total })
-        .enumerate()
-        .map(|(i, m)| Mission {
-            id: i as u32 + 1,
-            ..m.clone()
+    (MissionQueue::new(drawn, req.total_missions), fills)
+}
+
+/// The missions a process sails, made one at a time: a soak of any length (`--minutes`
+/// asks for as many as time allows) holds only the drawn ones.
+#[derive(Debug, Clone)]
+pub struct MissionQueue {
+    drawn: Vec<Mission>,
+    /// `None`: each drawn mission once, as drawn.
+    total: Option<usize>,
+    next: usize,
+}
+
+impl MissionQueue {
+    /// `drawn` once each, or `total` missions cycling through them under new numbers.
+    pub fn new(drawn: Vec<Mission>, total: Option<usize>) -> Self {
+        Self {
+            drawn,
+            total,
+            next: 0,
+        }
+    }
+
+    /// How many missions the queue holds in all.
+    pub fn total(&self) -> usize {
+        match self.total {
+            _ if self.drawn.is_empty() => 0,
+            Some(t) => t,
+            None => self.drawn.len(),
+        }
+    }
+}
+
+impl Iterator for MissionQueue {
+    type Item = Mission;
+
+    fn next(&mut self) -> Option<Mission> {
+        let i = self.next;
+        if i >= self.total() {
+            return None;
+        }
+        self.next += 1;
+        let m = self.drawn.get(i % self.drawn.len())?;
+        Some(match self.total {
+            None => m.clone(),
+            // Numbers 1..=u32::MAX and round again: 0 is "no mission", and two missions in
+            // a row always differ, which is what makes the controller plan anew.
+            Some(_) => Mission {
+                id: (i % u32::MAX as usize) as u32 + 1,
+                ..m.clone()
+            },
         })
-        .collect();
-    (missions, fills)
+    }
 }
 
 /// Sails `req` on `scene` through the loop of `opts`; `progress(done, total)` after each
@@ -61,21 +98,20 @@ pub fn run_sim_process(
     progress: &mut dyn FnMut(usize, usize),
     event: &mut dyn FnMut(&SimEvent),
 ) -> Result<RunRecord, SimNodeError> {
-    let (missions, fills) = missions_of(scene, req);
+    let (mut missions, fills) = missions_of(scene, req);
     let mut env = Env::new(scene, req.cfg, req.source.clone());
     env.record_obstacles(req.record_obstacles);
-    let total = missions.len();
-    let mut kept: Vec<MissionResult> =
-        Vec::with_capacity(if req.keep_missions { total } else { 0 });
-    let mut ends: Vec<(f64, EpisodeEnd)> = Vec::with_capacity(total);
+    let total = missions.total();
+    let mut kept: Vec<MissionResult> = Vec::new();
+    let mut tally = EndTally::default();
     let mut done = 0;
     let (stats, events) = run_sim_node(
         &mut env,
-        &missions,
+        &mut missions,
         req.seed,
         opts,
         &mut |r| {
-            ends.push((r.mission.bin_deg, r.end));
+            tally.add(r.mission.bin_deg, r.end);
             if req.keep_missions {
                 kept.push(r);
             }
@@ -87,7 +123,7 @@ pub fn run_sim_process(
     let report = if req.keep_missions {
         report(req.seed, &fills, &kept)
     } else {
-        report_of_ends(req.seed, &fills, &ends, String::new())
+        tally.report(req.seed, &fills, String::new())
     };
     Ok(RunRecord {
         report,
@@ -95,4 +131,53 @@ pub fn run_sim_process(
         events,
         missions: kept.into_iter().map(MissionRecord::from).collect(),
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn drawn(n: u32) -> Vec<Mission> {
+        (1..=n)
+            .map(|id| Mission {
+                id,
+                origin: [id as f32, 0.0],
+                destination: [0.0, id as f32],
+                bin_deg: 0.01,
+                path_length_m: 100.0,
+                goals: None,
+            })
+            .collect()
+    }
+
+    #[test]
+    fn drawn_missions_are_sailed_once_as_drawn() {
+        let q = MissionQueue::new(drawn(3), None);
+        assert_eq!(q.total(), 3);
+        assert_eq!(q.map(|m| m.id).collect::<Vec<_>>(), [1, 2, 3]);
+    }
+
+    #[test]
+    fn a_soak_cycles_under_new_numbers() {
+        let q = MissionQueue::new(drawn(2), Some(5));
+        assert_eq!(q.total(), 5);
+        let m: Vec<_> = q.collect();
+        assert_eq!(m.iter().map(|m| m.id).collect::<Vec<_>>(), [1, 2, 3, 4, 5]);
+        assert_eq!(m[4].origin, [1.0, 0.0]);
+        assert_eq!(m[3].origin, [2.0, 0.0]);
+    }
+
+    #[test]
+    fn soak_by_minutes_no_longer_builds_its_whole_mission_list() {
+        // `--minutes` asks for usize::MAX / 2 missions; collecting them overflowed capacity.
+        let mut q = MissionQueue::new(drawn(2), Some(usize::MAX / 2));
+        assert_eq!(q.total(), usize::MAX / 2);
+        assert_eq!(q.nth(10).map(|m| m.id), Some(11));
+        // Numbers go round within 1..=u32::MAX and never reach 0.
+        let mut q = MissionQueue::new(drawn(2), Some(usize::MAX / 2));
+        q.next = u32::MAX as usize - 1;
+        let ids: Vec<_> = q.take(3).map(|m| m.id).collect();
+        assert_eq!(ids, [u32::MAX, 1, 2]);
+        assert_eq!(MissionQueue::new(Vec::new(), Some(9)).next(), None);
+    }
 }

@@ -70,7 +70,7 @@ pub struct SimArgs {
     pub total_missions: Option<usize>,
     /// Stop at the first mission boundary after this many seconds (a timed soak).
     #[arg(long, value_name = "S")]
-    pub max_seconds: Option<u64>,
+    pub max_seconds: Option<f64>,
     /// Seed of missions and traffic.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
@@ -222,7 +222,11 @@ fn sim(a: SimArgs) -> Result<()> {
         lockstep_timeout: Duration::from_millis(a.lockstep_timeout_ms.max(1)),
         controller_timeout: Duration::from_millis(a.controller_timeout_ms.max(1)),
         controller_wait: Duration::from_secs(a.controller_wait_s),
-        max_duration: a.max_seconds.map(Duration::from_secs),
+        max_duration: a
+            .max_seconds
+            .map(Duration::try_from_secs_f64)
+            .transpose()
+            .map_err(|e| anyhow::anyhow!("--max-seconds: {e}"))?,
         ..SimNodeOptions::new(a.run_id, mode)
     };
     let progress_lines = a.progress_lines;

@@ -251,8 +251,8 @@ pub fn check(a: &RunArgs, policy: &str) -> Result<()> {
     if a.missions_per_bin == 0 {
         bail!("--missions-per-bin must be at least 1");
     }
-    if a.mode == ModeArg::Realtime && a.period_ms == 0 {
-        bail!("--period-ms must be at least 1");
+    if a.mode == ModeArg::Realtime && !(1..=60_000).contains(&a.period_ms) {
+        bail!("--period-ms must be 1..=60000 (a minute)");
     }
     if let Some(c) = a.cpus
         && a.busy_poll

@@ -15,15 +15,18 @@ use vnplv_tools::child::rss_kib;
 use super::node::ModeArg;
 use super::run::{LoopSpec, RunArgs, node_args};
 
+/// The longest soak asked for in minutes: a year.
+const MAX_MINUTES: f64 = 525_600.0;
+
 /// `vnplv soak`.
 #[derive(Debug, Args)]
 pub struct SoakArgs {
     /// Missions to sail (cycling through those drawn, under new numbers).
     #[arg(long, value_name = "N", conflicts_with = "minutes")]
     pub missions: Option<usize>,
-    /// Or: sail for this many minutes.
+    /// Or: sail for this many minutes (fractions allowed); the mission under way ends first.
     #[arg(long, value_name = "M")]
-    pub minutes: Option<u64>,
+    pub minutes: Option<f64>,
     /// Map folder.
     #[arg(long, value_name = "DIR", default_value = "data/halifax")]
     pub map: std::path::PathBuf,
@@ -91,8 +94,13 @@ pub fn soak(a: SoakArgs, progress: &mut dyn FnMut(usize, usize)) -> Result<Soak>
     if a.missions.is_none() && a.minutes.is_none() {
         bail!("give --missions N or --minutes M");
     }
-    if a.missions == Some(0) || a.minutes == Some(0) {
-        bail!("--missions and --minutes must be at least 1");
+    if a.missions == Some(0) {
+        bail!("--missions must be at least 1");
+    }
+    if let Some(m) = a.minutes
+        && !(m.is_finite() && m > 0.0 && m <= MAX_MINUTES)
+    {
+        bail!("--minutes must be above 0 and at most {MAX_MINUTES} (a year), not {m}");
     }
     let run_args = RunArgs {
         map: a.map.clone(),
@@ -117,7 +125,7 @@ pub fn soak(a: SoakArgs, progress: &mut dyn FnMut(usize, usize)) -> Result<Soak>
     let total = a.missions.unwrap_or(usize::MAX / 2);
     sim_args.extend(["--total-missions".into(), total.to_string()]);
     if let Some(m) = a.minutes {
-        sim_args.extend(["--max-seconds".into(), (m * 60).to_string()]);
+        sim_args.extend(["--max-seconds".into(), (m * 60.0).to_string()]);
     }
     let spec = LoopSpec::new(RunId::fresh(), sim_args, controller_args)?;
     let dir = spec.dir.clone();
@@ -163,7 +171,7 @@ pub fn soak(a: SoakArgs, progress: &mut dyn FnMut(usize, usize)) -> Result<Soak>
     let minutes = a.minutes;
     let result = lp.finish(&dir, &mut |d, t| {
         let frac = match minutes {
-            Some(m) => (started.elapsed().as_secs_f64() / (m as f64 * 60.0) * 1000.0) as u32,
+            Some(m) => (started.elapsed().as_secs_f64() / (m * 60.0) * 1000.0) as u32,
             None => (d as f64 / t.max(1) as f64 * 1000.0) as u32,
         };
         done_frac.store(frac, Ordering::Relaxed);
