@@ -337,3 +337,51 @@ fn malformed_observations_are_answered_with_a_status() {
     ))
     .unwrap();
 }
+
+/// The ids of the live processes of run `run`'s nodes (a zombie's command line is empty).
+fn node_pids(run: &str) -> Vec<u32> {
+    let Ok(dir) = std::fs::read_dir("/proc") else {
+        return Vec::new();
+    };
+    dir.filter_map(|e| {
+        let pid: u32 = e.ok()?.file_name().to_str()?.parse().ok()?;
+        let cmd = std::fs::read(format!("/proc/{pid}/cmdline")).ok()?;
+        let args: Vec<&[u8]> = cmd.split(|&b| b == 0).collect();
+        let ours = args.contains(&&b"node"[..]) && args.contains(&run.as_bytes());
+        ours.then_some(pid)
+    })
+    .collect()
+}
+
+#[test]
+fn the_nodes_of_a_killed_vnplv_run_do_not_sail_on() {
+    // Killing only `vnplv run`, as a supervisor does, left both nodes sailing to the end.
+    let run = run_id("orphans");
+    let mut parent = Node(
+        Command::new(workspace_bin("vnplv"))
+            .current_dir(workspace_root())
+            .args(["run", "--run-id", &run, "--policy", "greedy"])
+            .args(["--obstacles", "none", "--mode", "realtime"])
+            .args(["--missions-per-bin", "3"])
+            .stdout(Stdio::null())
+            .stderr(Stdio::null())
+            .spawn()
+            .expect("start vnplv run"),
+    );
+    let until = Instant::now() + Duration::from_secs(60);
+    while node_pids(&run).len() < 2 {
+        assert!(Instant::now() < until, "the run's nodes did not start");
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    parent.signal("-KILL");
+    assert!(parent.wait_exit(Duration::from_secs(10)).is_some());
+    let until = Instant::now() + Duration::from_secs(20);
+    while !node_pids(&run).is_empty() {
+        assert!(
+            Instant::now() < until,
+            "nodes {:?} outlived their run by 20 s",
+            node_pids(&run)
+        );
+        std::thread::sleep(Duration::from_millis(20));
+    }
+}

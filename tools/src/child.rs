@@ -1,5 +1,9 @@
 //! A child process of `vnplv` (one node of the loop): started from this very executable with a
 //! hidden subcommand, killed by its id if it is still running when dropped, its memory readable.
+//!
+//! Drop cannot run when the parent is killed, so a node also asks the kernel to send it
+//! SIGTERM when its parent dies ([`die_with_parent`]) and shuts down as on Ctrl-C: a
+//! supervisor that signals only `vnplv run` leaves no node sailing on.
 
 use std::path::Path;
 use std::process::{Child, Command, ExitStatus, Stdio};
@@ -8,6 +12,9 @@ use std::time::{Duration, Instant};
 /// Why a child could not be run.
 #[derive(Debug, thiserror::Error)]
 pub enum ChildError {
+    /// The parent that started it is gone already.
+    #[error("the parent process {0} is gone")]
+    Orphaned(u32),
     /// It could not be started.
     #[error("cannot start {what}: {err}")]
     Spawn {
@@ -36,7 +43,8 @@ pub struct NodeChild {
 
 impl NodeChild {
     /// Starts `exe args…` in `dir`, stdout piped when `pipe_stdout`, stderr to `log` (or
-    /// inherited).
+    /// inherited). On Linux the child dies with the thread that calls this (see
+    /// [`die_with_parent`]): call it from one that outlives the child.
     pub fn spawn(
         what: &str,
         exe: &Path,
@@ -54,6 +62,7 @@ impl NodeChild {
         };
         let child = Command::new(exe)
             .args(args)
+            .env(PARENT_ENV, std::process::id().to_string())
             .stdin(Stdio::null())
             .stdout(if pipe_stdout {
                 Stdio::piped()
@@ -115,6 +124,34 @@ impl Drop for NodeChild {
             let _ = self.child.wait();
         }
     }
+}
+
+/// Where [`NodeChild::spawn`] tells a child its parent's process id.
+const PARENT_ENV: &str = "VNPLV_PARENT_PID";
+
+/// In a child that [`NodeChild::spawn`] started: asks for SIGTERM when the parent dies, and
+/// fails if it died before the request was made. Elsewhere (no parent id given, or off
+/// Linux) it does nothing.
+pub fn die_with_parent() -> Result<(), ChildError> {
+    let Some(parent) = std::env::var(PARENT_ENV)
+        .ok()
+        .and_then(|v| v.parse::<u32>().ok())
+    else {
+        return Ok(());
+    };
+    #[cfg(target_os = "linux")]
+    {
+        use rustix::process::{Signal, getppid, set_parent_process_death_signal};
+        // Refused only for a bad signal number; nothing else to do then.
+        let _ = set_parent_process_death_signal(Some(Signal::TERM));
+        // A parent that died before the request leaves the child to a reaper.
+        if getppid().map(|p| p.as_raw_nonzero().get() as u32) != Some(parent) {
+            return Err(ChildError::Orphaned(parent));
+        }
+    }
+    #[cfg(not(target_os = "linux"))]
+    let _ = parent;
+    Ok(())
 }
 
 /// `VmRSS` of process `pid`, KiB, from `/proc`.

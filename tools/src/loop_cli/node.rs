@@ -186,6 +186,7 @@ pub fn node(cmd: NodeCommand) -> Result<u8> {
         NodeCommand::Controller(a) => a.cpu,
         NodeCommand::Pong(a) => a.cpu,
     };
+    vnplv_tools::child::die_with_parent()?;
     // Before the node opens anything, so every thread it starts stays on the CPU too.
     if let Some(cpu) = cpu {
         pin_current_thread(cpu)?;
