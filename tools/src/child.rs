@@ -120,9 +120,31 @@ impl NodeChild {
 impl Drop for NodeChild {
     fn drop(&mut self) {
         if let Ok(None) = self.child.try_wait() {
+            // Asked first, as Ctrl-C asks: a node killed outright leaves its shared memory
+            // for the next run to clean.
+            if self.terminate() && matches!(self.wait_for(STOP_GRACE), Ok(Some(_))) {
+                return;
+            }
             let _ = self.child.kill();
             let _ = self.child.wait();
         }
+    }
+}
+
+/// How long a dropped node has to shut down after SIGTERM before it is killed.
+const STOP_GRACE: Duration = Duration::from_secs(2);
+
+impl NodeChild {
+    /// Sends SIGTERM; whether it was sent.
+    fn terminate(&self) -> bool {
+        #[cfg(target_os = "linux")]
+        {
+            use rustix::process::{Pid, Signal, kill_process};
+            let pid = i32::try_from(self.child.id()).ok().and_then(Pid::from_raw);
+            pid.is_some_and(|p| kill_process(p, Signal::TERM).is_ok())
+        }
+        #[cfg(not(target_os = "linux"))]
+        false
     }
 }
 
@@ -161,4 +183,33 @@ pub fn rss_kib(pid: u32) -> Option<u64> {
         .lines()
         .find_map(|l| l.strip_prefix("VmRSS:"))
         .and_then(|v| v.trim().trim_end_matches("kB").trim().parse().ok())
+}
+
+#[cfg(all(test, target_os = "linux"))]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_dropped_node_is_asked_to_stop_before_it_is_killed() {
+        // bench ipc killed its pong outright, leaving the pong's services and a dead node in
+        // shared memory after every successful run.
+        let dir = std::env::temp_dir().join(format!("vnplv-child-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let stopped = dir.join("stopped");
+        let script = format!(
+            "trap 'touch {}; exit 0' TERM; touch {}/up; while :; do sleep 0.01; done",
+            stopped.display(),
+            dir.display()
+        );
+        let args = ["-c".to_string(), script];
+        let child = NodeChild::spawn("a shell", Path::new("/bin/sh"), &args, false, None).unwrap();
+        let until = Instant::now() + Duration::from_secs(20);
+        while !dir.join("up").exists() {
+            assert!(Instant::now() < until, "the shell did not start");
+            std::thread::sleep(Duration::from_millis(5));
+        }
+        drop(child);
+        assert!(stopped.exists(), "the child was not sent SIGTERM first");
+        let _ = std::fs::remove_dir_all(&dir);
+    }
 }
