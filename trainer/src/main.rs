@@ -84,8 +84,18 @@ struct Args {
     lr: Option<f64>,
 }
 
-fn main() -> Result<()> {
-    let a = Args::parse();
+fn main() -> std::process::ExitCode {
+    // One line, whatever RUST_BACKTRACE says: the reasons chained, no backtrace.
+    match run(Args::parse()) {
+        Ok(()) => std::process::ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("vnplv-train: error: {e:#}");
+            std::process::ExitCode::FAILURE
+        }
+    }
+}
+
+fn run(a: Args) -> Result<()> {
     if a.curves_only {
         let csv = a.out.join("train.csv");
         let rows = vnplv_trainer::curves::read(&csv)
@@ -95,8 +105,15 @@ fn main() -> Result<()> {
         eprintln!("wrote {} from {} rows", png.display(), rows.len());
         return Ok(());
     }
-    if a.steps == 0 {
-        anyhow::bail!("--steps must be at least 1");
+    for (name, v) in [
+        ("--steps", a.steps),
+        ("--log-every", a.log_every),
+        ("--checkpoint-every", a.checkpoint_every),
+        ("--check-inputs", a.check_inputs as u64),
+        ("--batch", a.batch.map_or(1, |b| b as u64)),
+        ("--train-every", a.train_every.map_or(1, |k| k as u64)),
+    ] {
+        anyhow::ensure!(v >= 1, "{name} must be at least 1");
     }
     if a.threads > 0 {
         rayon::ThreadPoolBuilder::new()
@@ -113,10 +130,10 @@ fn main() -> Result<()> {
         Preset::Improved => Hyper::improved(family),
     };
     if let Some(k) = a.train_every {
-        hyper.train_every = k.max(1);
+        hyper.train_every = k;
     }
     if let Some(b) = a.batch {
-        hyper.batch = b.max(1);
+        hyper.batch = b;
     }
     if let Some(lr) = a.lr {
         anyhow::ensure!(lr.is_finite() && lr > 0.0, "--lr must be positive");

@@ -105,6 +105,14 @@ pub enum TrainError {
     /// The map has no missions to train on.
     #[error("the map yields no training missions")]
     NoMissions,
+    /// A new run would overwrite the one already in the folder.
+    #[error(
+        "{0} already holds a run (checkpoint/state.json): pass --resume to continue it, or another --out"
+    )]
+    WouldOverwrite(PathBuf),
+    /// `--resume` with no checkpoint to resume from.
+    #[error("nothing to resume: {0} does not exist")]
+    NothingToResume(PathBuf),
     /// The export failed its check.
     #[error(transparent)]
     Export(#[from] ExportError),
@@ -127,6 +135,9 @@ struct CheckpointState {
     step: u64,
     updates: u64,
     seed: u64,
+    /// Absent in checkpoints written before it was recorded.
+    #[serde(default)]
+    preset: Option<String>,
 }
 
 /// Family name as on the command line.
@@ -214,15 +225,25 @@ fn run<M: QNetwork>(
     progress: &dyn Fn(u64, u64, &str),
 ) -> Result<TrainSummary, TrainError> {
     let out = &req.out;
+    let ckpt = out.join("checkpoint");
+    let state = ckpt.join("state.json");
+    let resumable = state.exists();
+    if req.resume != resumable {
+        return Err(if resumable {
+            TrainError::WouldOverwrite(out.clone())
+        } else {
+            TrainError::NothingToResume(state)
+        });
+    }
     std::fs::create_dir_all(out).map_err(io(out))?;
     let family = req.family;
     let hyper = &req.hyper;
     let mut learner = Learner::new(net, hyper.clone(), device.clone())?;
-    let ckpt = out.join("checkpoint");
-    let mut start = 0;
-    if req.resume && ckpt.join("state.json").exists() {
-        start = restore(&ckpt, family, &mut learner)?;
-    }
+    let start = if req.resume {
+        restore(&ckpt, req, &mut learner)?
+    } else {
+        0
+    };
     let missions = training_missions(scene, family, req.missions_per_bin, req.seed);
     if missions.is_empty() {
         return Err(TrainError::NoMissions);
@@ -321,10 +342,10 @@ fn run<M: QNetwork>(
             last_report = (Instant::now(), step);
         }
         if step.is_multiple_of(req.checkpoint_every.max(1)) && step < req.steps {
-            save_checkpoint(&ckpt, family, step, req.seed, &learner)?;
+            save_checkpoint(&ckpt, req, step, &learner)?;
         }
     }
-    save_checkpoint(&ckpt, family, step, req.seed, &learner)?;
+    save_checkpoint(&ckpt, req, step, &learner)?;
     let real: Vec<Vec<f32>> = {
         let mut t = Transition::default();
         replay
@@ -365,11 +386,11 @@ fn run<M: QNetwork>(
 
 fn save_checkpoint<M: QNetwork>(
     dir: &Path,
-    family: Family,
+    req: &TrainRequest,
     step: u64,
-    seed: u64,
     learner: &Learner<M>,
 ) -> Result<(), TrainError> {
+    let family = req.family;
     std::fs::create_dir_all(dir).map_err(io(dir))?;
     let onnx = write_onnx(family, &learner.online().tensors())
         .map_err(|e| ExportError::Write(e.to_string()))?;
@@ -381,7 +402,8 @@ fn save_checkpoint<M: QNetwork>(
         family: family_name(family).into(),
         step,
         updates: learner.updates(),
-        seed,
+        seed: req.seed,
+        preset: Some(req.preset.clone()),
     };
     let json = serde_json::to_string(&state).unwrap_or_default();
     export::write_atomically(&dir.join("state.json"), json.as_bytes())?;
@@ -390,9 +412,10 @@ fn save_checkpoint<M: QNetwork>(
 
 fn restore<M: QNetwork>(
     dir: &Path,
-    family: Family,
+    req: &TrainRequest,
     learner: &mut Learner<M>,
 ) -> Result<u64, TrainError> {
+    let family = req.family;
     let bad = |why: String| TrainError::Checkpoint {
         path: dir.to_path_buf(),
         why,
@@ -402,6 +425,19 @@ fn restore<M: QNetwork>(
     let state: CheckpointState = serde_json::from_str(&text).map_err(|e| bad(e.to_string()))?;
     if state.family != family_name(family) {
         return Err(bad(format!("it is a {} run", state.family)));
+    }
+    // Another seed or preset would continue a different run under this one's name.
+    if state.seed != req.seed {
+        return Err(bad(format!(
+            "it was trained with --seed {}, not {}",
+            state.seed, req.seed
+        )));
+    }
+    if let Some(p) = state.preset.filter(|p| *p != req.preset) {
+        return Err(bad(format!(
+            "it was trained with --preset {p}, not {}",
+            req.preset
+        )));
     }
     let path = dir.join("weights.onnx");
     let onnx = std::fs::read(&path).map_err(io(&path))?;

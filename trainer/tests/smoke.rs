@@ -8,7 +8,7 @@ use vnplv_controller::{QEngine, load_policy};
 use vnplv_simulator::scene::MapData;
 use vnplv_trainer::curves;
 use vnplv_trainer::preset::Hyper;
-use vnplv_trainer::train::{TrainRequest, train};
+use vnplv_trainer::train::{TrainError, TrainRequest, train};
 
 fn map_dir() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../data/halifax")
@@ -85,6 +85,27 @@ fn a_short_vnplv_training_exports_a_policy_both_engines_run() {
     for (u, v) in a.iter().zip(&b) {
         assert!((u - v).abs() <= 1e-4 * u.abs().max(1.0), "{a:?} vs {b:?}");
     }
+
+    // A new run into the folder would throw this one away; resuming must be asked for, and
+    // only by the same run (it silently overwrote, or continued under another seed).
+    let again = train(
+        &scene,
+        &request(Family::Vnplv, out.clone(), 400),
+        &|_, _, _| {},
+    );
+    assert!(
+        matches!(again, Err(TrainError::WouldOverwrite(_))),
+        "{again:?}"
+    );
+    let mut other_seed = request(Family::Vnplv, out.clone(), 600);
+    (other_seed.resume, other_seed.seed) = (true, 8);
+    let e = train(&scene, &other_seed, &|_, _, _| {}).unwrap_err();
+    assert!(e.to_string().contains("--seed 7, not 8"), "{e}");
+    let mut nothing = request(Family::Vnplv, scratch("nothing"), 600);
+    nothing.resume = true;
+    let e = train(&scene, &nothing, &|_, _, _| {}).unwrap_err();
+    assert!(matches!(e, TrainError::NothingToResume(_)), "{e}");
+    let _ = std::fs::remove_dir_all(&nothing.out);
 
     // Resuming continues from the checkpoint's step up to the new total.
     let mut more = request(Family::Vnplv, out.clone(), 600);

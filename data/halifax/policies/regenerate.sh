@@ -5,6 +5,8 @@
 set -eu
 cargo build --release -p vnplv-trainer -p vnplv-tools
 out=${TMPDIR:-/tmp}/vnplv-policies
+# From scratch: vnplv-train refuses to overwrite an earlier run in the same folder.
+rm -rf "$out"
 ./target/release/vnplv-train --algo vnplv --preset improved --steps 300000 --batch 32 --seed 1 --out "$out/vnplv"
 ./target/release/vnplv-train --algo vvn --preset improved --steps 100000 --seed 1 --threads 1 --out "$out/vvn"
 cp "$out/vnplv/policy.onnx" data/halifax/policies/vnplv.onnx
