@@ -43,6 +43,32 @@ fn lockstep_run_sails_the_evaluations_trajectories() {
     assert_eq!(ipc["rejected"], 0);
     assert!(ipc["ticks"].as_u64().unwrap() > 0);
     assert!(ipc["rtt_ns"]["p99"].as_u64().unwrap() > 0);
+    assert_eq!(run["policy"], "greedy");
+}
+
+#[test]
+fn a_run_without_the_shipped_policy_at_hand_refuses_instead_of_sailing_greedy() {
+    // It sailed the greedy follower with a note, and its report named no policy: greedy
+    // results could pass for the trained policy's.
+    let elsewhere = std::env::temp_dir();
+    let map = workspace_root().join("data/halifax");
+    let o = std::process::Command::new(vnplv_tests::workspace_bin("vnplv"))
+        .current_dir(&elsewhere)
+        .args([
+            "run",
+            "--missions-per-bin",
+            "1",
+            "--map",
+            map.to_str().unwrap(),
+        ])
+        .output()
+        .expect("run vnplv");
+    assert!(!o.status.success());
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("--policy") && err.lines().count() == 1,
+        "{err}"
+    );
 }
 
 /// The first CPU this process may run on, from `/proc/self/status` (CI may hand out any).

@@ -9,17 +9,21 @@ pub mod soak;
 
 use std::path::PathBuf;
 
-/// The policy `vnplv run` sails with no `--policy`: the shipped trained policy, else greedy.
+use anyhow::{Result, bail};
+
+/// The policy `vnplv run` sails with no `--policy`: the shipped trained policy.
 pub const SHIPPED_POLICY: &str = "data/halifax/policies/vnplv.onnx";
 
-/// `--policy` as given, or the shipped policy, or greedy with a note.
-pub fn default_policy(given: Option<String>) -> String {
+/// `--policy` as given, or the shipped policy. Never another policy in its place: a greedy
+/// run reported as the trained policy's would be a wrong result.
+pub fn default_policy(given: Option<String>) -> Result<String> {
     if let Some(p) = given {
-        return p;
+        return Ok(p);
     }
-    if PathBuf::from(SHIPPED_POLICY).is_file() {
-        return SHIPPED_POLICY.into();
+    if !PathBuf::from(SHIPPED_POLICY).is_file() {
+        bail!(
+            "no --policy given and the shipped {SHIPPED_POLICY} is not here: run from the repository root, or give --policy FILE|greedy|random"
+        );
     }
-    eprintln!("note: {SHIPPED_POLICY} is not shipped yet; sailing the greedy route follower");
-    "greedy".into()
+    Ok(SHIPPED_POLICY.into())
 }

@@ -278,7 +278,7 @@ pub fn check(a: &RunArgs, policy: &str) -> Result<()> {
 
 /// Runs `vnplv run`.
 pub fn run(a: RunArgs) -> Result<()> {
-    let policy = super::default_policy(a.policy.clone());
+    let policy = super::default_policy(a.policy.clone())?;
     check(&a, &policy)?;
     let run = a.run_id.clone().unwrap_or_else(RunId::fresh);
     let (mut sim_args, controller_args) = node_args(&a, &policy);
@@ -313,8 +313,10 @@ pub fn run(a: RunArgs) -> Result<()> {
     if a.json {
         let mut v = serde_json::to_value(&record.report)?;
         v["ipc"] = serde_json::to_value(record.ipc)?;
+        v["policy"] = policy.clone().into();
         println!("{v}");
     } else {
+        println!("policy: {policy}");
         crate::print_report(&record.report);
         let i = record.ipc;
         println!(
