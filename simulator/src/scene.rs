@@ -42,6 +42,18 @@ pub enum SceneError {
     /// The table was planned on another map.
     #[error("{0}")]
     Mismatch(RouteSetupError),
+    /// `land.geojson` was built with another `map.bin`.
+    #[error(
+        "{path} belongs to the map with checksum {land:#010x}, not to this map.bin ({map:#010x}): rebuild the folder with vnplv map build"
+    )]
+    LandMismatch {
+        /// The file.
+        path: PathBuf,
+        /// The `map_checksum` its polygons carry.
+        land: u32,
+        /// The checksum field of `map.bin`.
+        map: u32,
+    },
     /// `land.geojson` is not GeoJSON land polygons.
     #[error("{path}: {reason}")]
     Land {
@@ -77,18 +89,28 @@ impl MapData {
             path: land_path.clone(),
             reason: "not UTF-8".into(),
         })?;
-        let land = land_rings(&text).map_err(|reason| SceneError::Land {
-            path: land_path,
+        let layer = land_rings(&text).map_err(|reason| SceneError::Land {
+            path: land_path.clone(),
             reason,
         })?;
         let data = MapData {
             dir: dir.to_path_buf(),
             map,
             table,
-            land,
+            land: layer.rings,
         };
         // Decode once now so that every later view is known to succeed.
-        data.scene()?;
+        let scene = data.scene()?;
+        // The colliders and the raster must be one map: another folder's land.geojson would
+        // put the simulator's shores where the controller's map has none.
+        let map_checksum = scene.grid.checksum();
+        if let Some(land) = layer.map_checksum.filter(|&c| c != map_checksum) {
+            return Err(SceneError::LandMismatch {
+                path: land_path,
+                land,
+                map: map_checksum,
+            });
+        }
         Ok(data)
     }
 
@@ -136,16 +158,33 @@ impl MapData {
     }
 }
 
-/// The rings of every polygon of a GeoJSON land layer, closing vertex dropped.
-fn land_rings(text: &str) -> Result<Vec<Vec<[f64; 2]>>, String> {
+/// The rings of every polygon of a GeoJSON land layer, closing vertex dropped, and the
+/// `map_checksum` its features name (`vnplv map build` writes it; a layer from elsewhere may
+/// have none). Features that disagree on it are refused.
+fn land_rings(text: &str) -> Result<LandLayer, String> {
     let gj: geojson::GeoJson = text.parse().map_err(|e: geojson::Error| e.to_string())?;
-    let geometries: Vec<geojson::Geometry> = match gj {
-        geojson::GeoJson::FeatureCollection(fc) => {
-            fc.features.into_iter().filter_map(|f| f.geometry).collect()
-        }
-        geojson::GeoJson::Feature(f) => f.geometry.into_iter().collect(),
-        geojson::GeoJson::Geometry(g) => vec![g],
+    let features: Vec<geojson::Feature> = match gj {
+        geojson::GeoJson::FeatureCollection(fc) => fc.features,
+        geojson::GeoJson::Feature(f) => vec![f],
+        geojson::GeoJson::Geometry(g) => vec![geojson::Feature::from(g)],
     };
+    let mut checksum = None;
+    for f in &features {
+        let Some(v) = f.property("map_checksum") else {
+            continue;
+        };
+        let c = v
+            .as_str()
+            .and_then(|s| s.strip_prefix("0x"))
+            .and_then(|h| u32::from_str_radix(h, 16).ok())
+            .ok_or_else(|| format!("map_checksum {v} is not a 0x-prefixed hex u32"))?;
+        if checksum.is_some_and(|k| k != c) {
+            return Err("its features name different map checksums".into());
+        }
+        checksum = Some(c);
+    }
+    let geometries: Vec<geojson::Geometry> =
+        features.into_iter().filter_map(|f| f.geometry).collect();
     let mut rings = Vec::new();
     for g in geometries {
         let polys: Vec<geo::Polygon<f64>> = match &g.value {
@@ -171,7 +210,16 @@ fn land_rings(text: &str) -> Result<Vec<Vec<[f64; 2]>>, String> {
             }
         }
     }
-    Ok(rings)
+    Ok(LandLayer {
+        rings,
+        map_checksum: checksum,
+    })
+}
+
+/// What [`land_rings`] reads of a land layer.
+struct LandLayer {
+    rings: Vec<Vec<[f64; 2]>>,
+    map_checksum: Option<u32>,
 }
 
 /// A loaded map, borrowed from its [`MapData`].

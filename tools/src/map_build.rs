@@ -6,6 +6,11 @@
 //! of it is buffered land. The buffered polygons are written too: the simulator builds its
 //! colliders from them, so "hit land" in physics and "land" in the raster come from the same
 //! shapes, and a straight segment the raster calls water never touches them.
+//!
+//! `land.geojson` is a FeatureCollection of Polygons in WGS84 lon/lat (7 decimals), each
+//! feature with the properties `kind` (`"land+buffer"`), `buffer_m` and `map_checksum`: the
+//! checksum field of the `map.bin` written beside it, as `"0x%08x"`. Loading a map folder
+//! refuses a layer whose `map_checksum` is another map's.
 
 use std::path::{Path, PathBuf};
 
@@ -208,7 +213,10 @@ pub fn build(
         width: spec.width,
         height: spec.height,
     };
-    let mut bytes = header.encode(&buffered_bits.bits)?.to_vec();
+    let head = header.encode(&buffered_bits.bits)?;
+    // The checksum field closes the header; land.geojson names it so the pair is checked.
+    let checksum = u32::from_le_bytes(head[head.len() - 4..].try_into().unwrap_or_default());
+    let mut bytes = head.to_vec();
     bytes.extend_from_slice(&buffered_bits.bits);
     write(&opts.out.join("map.bin"), &bytes)?;
 
@@ -216,6 +224,7 @@ pub fn build(
     let mut props = geojson::JsonObject::new();
     props.insert("kind".into(), "land+buffer".into());
     props.insert("buffer_m".into(), opts.buffer_m.into());
+    props.insert("map_checksum".into(), format!("{checksum:#010x}").into());
     write_geojson(&opts.out.join("land.geojson"), &buffered_geo, props)?;
 
     save_png(

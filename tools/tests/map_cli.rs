@@ -50,6 +50,35 @@ fn the_shipped_map_is_what_map_build_makes() {
 }
 
 #[test]
+fn another_maps_land_layer_is_refused_not_sailed() {
+    // The simulator's colliders come from land.geojson and were never checked against
+    // map.bin: another map's layer sailed with its shores in the wrong places.
+    let dir = scratch("land-mismatch");
+    for f in ["map.bin", "waypoints.bin", "land.geojson"] {
+        std::fs::copy(halifax().join(f), dir.join(f)).unwrap();
+    }
+    let land = std::fs::read_to_string(dir.join("land.geojson")).unwrap();
+    assert!(
+        land.contains("\"map_checksum\":\"0x"),
+        "map build names the map"
+    );
+    let mut other = String::new();
+    let mut rest = land.as_str();
+    while let Some(i) = rest.find("\"map_checksum\":\"0x") {
+        let at = i + "\"map_checksum\":\"0x".len();
+        other.push_str(&rest[..at]);
+        other.push_str("00000001");
+        rest = &rest[at + 8..];
+    }
+    other.push_str(rest);
+    std::fs::write(dir.join("land.geojson"), other).unwrap();
+    let args = ["--policy", "greedy", "--missions-per-bin", "1"];
+    let o = vnplv(&[&["eval", "--map", dir.to_str().unwrap()][..], &args].concat());
+    assert_clean_failure(&o, "belongs to the map with checksum 0x00000001");
+    std::fs::remove_dir_all(dir).unwrap();
+}
+
+#[test]
 fn halifax_agrees_with_the_papers_land_layer() {
     let Some(shp) = paper_shapefile() else {
         eprintln!("skipped: ../shared/data/paper-halifax is not beside the workspace");
