@@ -45,7 +45,8 @@ pub struct Mission {
     pub observations: Vec<Observation>,
 }
 
-/// Missions whose observations add up to at least `count`.
+/// Missions whose observations add up to at least `count`; fewer (none at all) where the
+/// map has too little routable water or `cfg.step_m` is not a positive length.
 pub fn synthetic_missions(
     planner: &RoutePlanner<'_>,
     count: usize,
@@ -62,15 +63,22 @@ pub fn synthetic_missions(
     let mut buf = RouteBuffers::<ROUTE_CAPACITY>::new();
     let mut missions = Vec::new();
     let (mut total, mut tick, mut attempts) = (0usize, 1u64, 0u32);
-    let water = |rand: &mut dyn FnMut() -> f32| loop {
-        let p = [o[0] + rand() * w, o[1] + rand() * h];
-        if !grid.is_land(p[0], p[1]) {
-            return p;
-        }
+    // A step that does not move would never leave its first leg.
+    if !(cfg.step_m.is_finite() && cfg.step_m > 0.0) {
+        return missions;
+    }
+    // Bounded: a map of land alone has no water to find.
+    let water = |rand: &mut dyn FnMut() -> f32| {
+        (0..WATER_TRIES).find_map(|_| {
+            let p = [o[0] + rand() * w, o[1] + rand() * h];
+            (!grid.is_land(p[0], p[1])).then_some(p)
+        })
     };
     while total < count && attempts < 100_000 {
         attempts += 1;
-        let (a, b) = (water(&mut rand), water(&mut rand));
+        let (Some(a), Some(b)) = (water(&mut rand), water(&mut rand)) else {
+            break;
+        };
         let Ok(summary) = planner.route(a, b, &mut buf) else {
             continue;
         };
@@ -124,6 +132,9 @@ pub fn synthetic_missions(
     }
     missions
 }
+
+/// Random points tried for one in water before the map is taken to have none.
+const WATER_TRIES: usize = 100_000;
 
 /// Moves the contacts one decision (20 s) and replaces those that left the neighbourhood.
 fn step_contacts(

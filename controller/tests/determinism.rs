@@ -53,3 +53,22 @@ fn two_runs_give_identical_bytes() {
         assert!(moves > obs.len() / 2, "{family:?}: only {moves} moves");
     }
 }
+
+#[test]
+fn a_walk_with_nowhere_to_go_ends_instead_of_looping() {
+    // On a map of land alone the search for water never ended, nor did a walk whose steps
+    // do not move.
+    let land = common::map(40, 40, |_, _| true);
+    let table = common::one_node_table(&land, [10.0, 10.0]);
+    let grid = vnplv_controller::interfaces::LandGrid::from_bytes(&land).unwrap();
+    let table = vnplv_controller::interfaces::WaypointTable::from_bytes(&table).unwrap();
+    let planner = vnplv_controller::interfaces::RoutePlanner::new(table, grid).unwrap();
+    assert!(synthetic_missions(&planner, 100, &WalkConfig::default()).is_empty());
+    for step_m in [0.0, -1.0, f32::NAN] {
+        let cfg = WalkConfig {
+            step_m,
+            ..WalkConfig::default()
+        };
+        assert!(synthetic_missions(&common::halifax(), 100, &cfg).is_empty());
+    }
+}

@@ -52,6 +52,22 @@ fn a_soak_by_minutes_sails_until_its_time_is_up() {
 }
 
 #[test]
+fn a_soak_replays_an_ais_track_when_given_one() {
+    // soak offered `--obstacles ais` but had no --ais to name the track.
+    let Some(paper) = vnplv_tests::paper_data() else {
+        eprintln!("skipped: ../shared/data/paper-halifax is not beside the workspace");
+        return;
+    };
+    let ais = paper.join("ais_ferry_simple.csv");
+    let args = ["soak", "--missions", "6", "--obstacles", "ais", "--json"];
+    let o = vnplv(&[&args[..], &["--ais", ais.to_str().unwrap()]].concat());
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let r: Value = serde_json::from_slice(&o.stdout).expect("JSON on stdout");
+    assert_eq!(r["missions"], 6);
+    assert_eq!(r["ipc"]["lost_ticks"], 0);
+}
+
+#[test]
 fn a_soak_needs_a_length() {
     for args in [
         &["soak"][..],

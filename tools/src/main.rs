@@ -314,6 +314,7 @@ fn chart(a: Chart) -> Result<()> {
 
 fn bench_controller(a: BenchController) -> Result<()> {
     use vnplv_interfaces::{LandGrid, RoutePlanner, WaypointTable};
+    anyhow::ensure!(a.steps >= 1, "--steps must be at least 1");
     let map = std::fs::read(a.map.join("map.bin"))
         .with_context(|| format!("{}", a.map.join("map.bin").display()))?;
     let table = std::fs::read(a.map.join("waypoints.bin"))
@@ -336,6 +337,11 @@ fn bench_controller(a: BenchController) -> Result<()> {
     eprintln!("timing {} controller steps with each engine", a.steps);
     let r = vnplv_controller::bench::bench_controller(planner, &policy, a.steps, a.seed)
         .with_context(|| a.policy.clone())?;
+    anyhow::ensure!(
+        r.steps > 0,
+        "{}: no voyage could be planned on this map, so nothing was timed",
+        a.map.display()
+    );
     if a.json {
         println!("{}", r.to_json());
     } else {
@@ -354,6 +360,7 @@ fn bench_controller(a: BenchController) -> Result<()> {
 }
 
 fn bench_sim(a: BenchSim) -> Result<()> {
+    anyhow::ensure!(a.decisions >= 1, "--decisions must be at least 1");
     let data = vnplv_simulator::scene::MapData::load(&a.map)?;
     let scene = data.scene()?;
     eprintln!(

@@ -58,6 +58,13 @@ fn bad_policy_files_are_refused_with_their_name() {
 }
 
 #[test]
+fn benches_refuse_to_time_nothing() {
+    // They printed all-zero figures and "0.0x" with a zero exit.
+    fails_with(&["bench", "controller", "--steps", "0"], "--steps");
+    fails_with(&["bench", "sim", "--decisions", "0"], "--decisions");
+}
+
+#[test]
 fn bench_controller_reports_both_engines_and_no_allocations() {
     let r = ok_json(&vnplv(&[
         "bench",

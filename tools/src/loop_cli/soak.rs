@@ -36,6 +36,16 @@ pub struct SoakArgs {
     /// Other vessels.
     #[arg(long, value_enum, default_value_t = vnplv_tools::eval_cmd::ObstacleMode::None)]
     pub obstacles: vnplv_tools::eval_cmd::ObstacleMode,
+    /// The paper's data folder, for --obstacles paper.
+    #[arg(
+        long,
+        value_name = "DIR",
+        default_value = "../shared/data/paper-halifax"
+    )]
+    pub paper_data: std::path::PathBuf,
+    /// AIS CSV for --obstacles ais.
+    #[arg(long, value_name = "FILE")]
+    pub ais: Option<std::path::PathBuf>,
     /// Seed.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
@@ -108,8 +118,8 @@ pub fn soak(a: SoakArgs, progress: &mut dyn FnMut(usize, usize)) -> Result<Soak>
         missions_per_bin: 20,
         seed: a.seed,
         obstacles: a.obstacles,
-        paper_data: "../shared/data/paper-halifax".into(),
-        ais: None,
+        paper_data: a.paper_data.clone(),
+        ais: a.ais.clone(),
         mode: a.mode,
         period_ms: a.period_ms,
         shield: vnplv_tools::eval_cmd::Switch::On,
