@@ -54,7 +54,7 @@ enum Input<'a> {
     Bits(&'a ViewBits),
 }
 
-/// The VNPLV Q-network with its weights and scratch in fixed-size arrays (about 140 KiB).
+/// The VNPLV Q-network with its weights and scratch in fixed-size arrays (about 160 KiB).
 #[derive(Clone)]
 pub struct ConvQNet {
     isa: Isa,

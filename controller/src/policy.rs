@@ -136,7 +136,7 @@ impl Policy {
         &self.blob
     }
 
-    /// The fixed-size kernel, boxed (it is ~140 KiB).
+    /// The fixed-size kernel, boxed (it is ~160 KiB).
     pub fn static_engine(&self) -> Result<Box<StaticQNet>, PolicyError> {
         StaticQNet::from_blob(&self.blob)
             .map(Box::new)

@@ -67,10 +67,13 @@ pub(crate) fn tensor<'a>(
 
 /// Either family's fixed-size kernel.
 ///
-/// The variants differ in size (the CNN is ~140 KiB, the MLP ~20 KiB); both live in fixed
+/// The variants differ in size (the CNN is ~160 KiB, the MLP ~20 KiB); both live in fixed
 /// storage chosen once, so the difference costs memory, never an allocation.
 #[derive(Debug, Clone)]
-#[allow(clippy::large_enum_variant)]
+#[allow(
+    clippy::large_enum_variant,
+    reason = "boxing the CNN would allocate; the enum is made once and lives in fixed storage"
+)]
 pub enum StaticQNet {
     /// The VNPLV CNN.
     Vnplv(ConvQNet),

@@ -300,7 +300,7 @@ pub enum Order {
 }
 
 impl Command {
-    /// An all-stop answering `obs`, with a reason.
+    /// An all-stop for the observation of `tick` and `mission`, with a reason.
     pub fn all_stop(tick: u64, mission: u32, status: ControllerStatus) -> Command {
         Command {
             tick,

@@ -62,8 +62,7 @@ pub fn simplify_in_water<const N: usize>(
     let Some((&first, _)) = path.split_first() else {
         return Ok(());
     };
-    // Capacity is checked above; these pushes cannot fail, and if they could, stopping early is
-    // the safe outcome.
+    // Capacity is checked above, so these pushes cannot fail.
     let _ = out.push(first);
     if path.len() == 1 {
         return Ok(());

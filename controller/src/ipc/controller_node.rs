@@ -2,10 +2,8 @@
 //! observation, keep the heartbeats going, and notice the simulator's loss.
 
 // The crate is `no_std`; this module is `std` (feature `ipc`).
-#[allow(unused_imports)]
+use std::format;
 use std::prelude::rust_2024::*;
-#[allow(unused_imports)]
-use std::{format, vec};
 
 use std::time::{Duration, Instant};
 

@@ -5,10 +5,8 @@
 //! above, each power of two is cut into 64 buckets (1.6% resolution), up to 2⁴⁰ ns (18 min).
 
 // The crate is `no_std`; this module is `std` (feature `ipc`).
-#[allow(unused_imports)]
 use std::prelude::rust_2024::*;
-#[allow(unused_imports)]
-use std::{format, vec};
+use std::vec;
 
 use serde::Serialize;
 

@@ -6,10 +6,8 @@
 //! reopened, its dead ports removed by [`clean_dead_nodes`] first.
 
 // The crate is `no_std`; this module is `std` (feature `ipc`).
-#[allow(unused_imports)]
+use std::format;
 use std::prelude::rust_2024::*;
-#[allow(unused_imports)]
-use std::{format, vec};
 
 use std::time::{Duration, Instant};
 

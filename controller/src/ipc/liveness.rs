@@ -1,10 +1,7 @@
 //! [`Liveness`]: a peer's heartbeats, and when its silence counts as loss.
 
 // The crate is `no_std`; this module is `std` (feature `ipc`).
-#[allow(unused_imports)]
 use std::prelude::rust_2024::*;
-#[allow(unused_imports)]
-use std::{format, vec};
 
 use std::time::{Duration, Instant};
 

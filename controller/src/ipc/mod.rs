@@ -7,7 +7,7 @@
 //! | service | pattern | payload | from → to |
 //! | --- | --- | --- | --- |
 //! | `observation` | publish-subscribe | [`Observation`](crate::interfaces::Observation) | simulator → controller |
-//! | `mission` | publish-subscribe, history 1 | [`MissionMessage`](crate::interfaces::MissionMessage) | simulator → controller |
+//! | `mission` | publish-subscribe (sent again on resume) | [`MissionMessage`](crate::interfaces::MissionMessage) | simulator → controller |
 //! | `command` | publish-subscribe, header [`CommandStamp`] | [`Command`](crate::interfaces::Command) | controller → simulator |
 //! | `heartbeat/simulator`, `heartbeat/controller` | publish-subscribe | [`Heartbeat`](crate::interfaces::Heartbeat) | each → the other |
 //! | `wake/controller`, `wake/simulator` | event | — | the sender wakes its peer after publishing |

@@ -1,12 +1,6 @@
 //! [`Pilot`]: what a controller process steers with — the onboard [`Controller`], or any
 //! other policy a test or an evaluation wants to sail through the same loop.
 
-// The crate is `no_std`; this module is `std` (feature `ipc`).
-#[allow(unused_imports)]
-use std::prelude::rust_2024::*;
-#[allow(unused_imports)]
-use std::{format, vec};
-
 use crate::controller::Controller;
 use crate::interfaces::{Command, MissionMessage, Observation};
 use crate::q_engine::QEngine;

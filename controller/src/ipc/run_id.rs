@@ -1,10 +1,8 @@
 //! [`RunId`]: the name that keeps one run's services apart from every other run's.
 
 // The crate is `no_std`; this module is `std` (feature `ipc`).
-#[allow(unused_imports)]
+use std::format;
 use std::prelude::rust_2024::*;
-#[allow(unused_imports)]
-use std::{format, vec};
 
 /// Longest run id, bytes: iceoryx2 service names are bounded, and the longest suffix here
 /// (`/heartbeat/controller`) must still fit.
