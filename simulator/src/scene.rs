@@ -23,6 +23,12 @@ pub enum SceneError {
         /// What failed.
         err: std::io::Error,
     },
+    /// The map was given as a file, not as its folder.
+    #[error("{0} is a file: give the folder that holds map.bin, waypoints.bin and land.geojson")]
+    NotAFolder(PathBuf),
+    /// The folder has a map but no waypoint table yet.
+    #[error("{0}: missing (run vnplv plan first)")]
+    NoTable(PathBuf),
     /// `map.bin` is invalid.
     #[error("{path}: {err}")]
     Map {
@@ -78,11 +84,18 @@ pub struct MapData {
 impl MapData {
     /// Reads `map.bin`, `waypoints.bin` and `land.geojson` from `dir`.
     pub fn load(dir: &Path) -> Result<MapData, SceneError> {
+        if dir.is_file() {
+            return Err(SceneError::NotAFolder(dir.to_path_buf()));
+        }
         let read = |name: &str| {
             let path = dir.join(name);
             std::fs::read(&path).map_err(|err| SceneError::Io { path, err })
         };
         let map = read("map.bin")?;
+        let table_path = dir.join("waypoints.bin");
+        if !table_path.exists() {
+            return Err(SceneError::NoTable(table_path));
+        }
         let table = read("waypoints.bin")?;
         let land_path = dir.join("land.geojson");
         let text = String::from_utf8(read("land.geojson")?).map_err(|_| SceneError::Land {

@@ -69,6 +69,9 @@ impl PolicyFileError {
     /// The error of `path`, worded without repeating the path the controller's error may hold.
     pub fn new(path: &Path, e: PolicyError) -> Self {
         let reason = match e {
+            PolicyError::Io { source, .. } if source.kind() == std::io::ErrorKind::NotFound => {
+                format!("{source} (--policy takes greedy, random or an ONNX policy file)")
+            }
             PolicyError::Io { source, .. } => source.to_string(),
             other => other.to_string(),
         };

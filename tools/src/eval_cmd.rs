@@ -97,6 +97,9 @@ pub enum EvalCmdError {
     /// `--obstacles ais` without `--ais FILE`.
     #[error("--obstacles ais needs --ais FILE")]
     NoAisFile,
+    /// `--ais FILE` with other obstacles, where it would be silently ignored.
+    #[error("--ais is only read with --obstacles ais")]
+    AisUnused,
     /// The policy file was refused.
     #[error(transparent)]
     PolicyFile(#[from] PolicyFileError),
@@ -253,6 +256,9 @@ pub fn traffic_source(
     scene: &vnplv_simulator::scene::Scene<'_>,
     cfg: &SimConfig,
 ) -> Result<TrafficSource, EvalCmdError> {
+    if ais.is_some() && obstacles != ObstacleMode::Ais {
+        return Err(EvalCmdError::AisUnused);
+    }
     let bbox = scene.grid.header().bbox;
     Ok(match obstacles {
         ObstacleMode::None => TrafficSource::None,

@@ -83,6 +83,28 @@ fn bench_sim_reports_decisions_per_second() {
 fn bad_input_gives_one_line_and_a_nonzero_exit() {
     fails(&["eval", "--map", "/nonexistent"], "map.bin");
     fails(&["eval", "--obstacles", "ais"], "--ais FILE");
+    // An --ais with other obstacles was silently ignored.
+    fails(
+        &["eval", "--obstacles", "none", "--ais", "/some.csv"],
+        "only read with --obstacles ais",
+    );
+    fails(
+        &["eval", "--policy", "gredy"],
+        "--policy takes greedy, random",
+    );
+    fails(
+        &["eval", "--map", "data/halifax/map.bin"],
+        "give the folder that holds map.bin",
+    );
+    let unplanned = common::scratch("unplanned");
+    for f in ["map.bin", "land.geojson"] {
+        std::fs::copy(common::halifax().join(f), unplanned.join(f)).unwrap();
+    }
+    fails(
+        &["eval", "--map", unplanned.to_str().unwrap()],
+        "run vnplv plan first",
+    );
+    std::fs::remove_dir_all(unplanned).unwrap();
     fails(
         &["eval", "--obstacles", "ais", "--ais", "/nonexistent.csv"],
         "nonexistent.csv",

@@ -266,6 +266,9 @@ pub fn check(a: &RunArgs, policy: &str) -> Result<()> {
     if !matches!(policy, "greedy" | "random") {
         vnplv_tools::controller_policy::load_policy_file(Path::new(policy))?;
     }
+    if a.ais.is_some() && a.obstacles != ObstacleMode::Ais {
+        bail!("--ais is only read with --obstacles ais");
+    }
     if a.obstacles == ObstacleMode::Ais && a.ais.is_none() {
         bail!("--obstacles ais needs --ais FILE");
     }
