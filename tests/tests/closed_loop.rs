@@ -71,6 +71,27 @@ fn a_run_without_the_shipped_policy_at_hand_refuses_instead_of_sailing_greedy() 
     );
 }
 
+#[test]
+fn a_run_sweeps_the_scratch_folders_of_runs_that_are_gone() {
+    // A killed or failed run left /tmp/vnplv-run-<id>/ (logs, a record) for ever.
+    let mut gone = std::process::Command::new("true").spawn().unwrap();
+    let pid = gone.id();
+    gone.wait().unwrap();
+    let stale = std::env::temp_dir().join(format!("vnplv-run-{pid}-dead"));
+    std::fs::create_dir_all(&stale).unwrap();
+    std::fs::write(stale.join("sim.log"), "old").unwrap();
+    let chosen = std::env::temp_dir().join(format!("vnplv-run-mine-{}", std::process::id()));
+    std::fs::create_dir_all(&chosen).unwrap();
+    let o = vnplv(&[&["run", "--json"][..], &COMMON].concat());
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(!stale.exists(), "the gone run's folder is still there");
+    assert!(
+        chosen.exists(),
+        "a folder of a run id a user chose was removed"
+    );
+    std::fs::remove_dir_all(chosen).unwrap();
+}
+
 /// The first CPU this process may run on, from `/proc/self/status` (CI may hand out any).
 fn a_cpu() -> String {
     let status = std::fs::read_to_string("/proc/self/status").unwrap();

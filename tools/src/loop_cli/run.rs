@@ -100,6 +100,7 @@ pub struct Loop {
 impl LoopSpec {
     /// The nodes of `run`, with a scratch folder for it under the system's temporary folder.
     pub fn new(run: RunId, sim_args: Vec<String>, controller_args: Vec<String>) -> Result<Self> {
+        remove_stale_run_dirs();
         let dir = std::env::temp_dir().join(format!("vnplv-run-{run}"));
         std::fs::create_dir_all(&dir).with_context(|| dir.display().to_string())?;
         Ok(Self {
@@ -149,6 +150,26 @@ impl LoopSpec {
     }
 }
 
+/// Removes the scratch folders of runs whose `vnplv` is gone (killed, or failed: a failed
+/// run keeps its logs for the user to read, until the next run). Only fresh run ids, which
+/// begin with their process's id, are judged; ids a user chose are left alone.
+fn remove_stale_run_dirs() {
+    let Ok(entries) = std::fs::read_dir(std::env::temp_dir()) else {
+        return;
+    };
+    for e in entries.flatten() {
+        let name = e.file_name();
+        let Some(id) = name.to_str().and_then(|n| n.strip_prefix("vnplv-run-")) else {
+            continue;
+        };
+        let pid = id.split_once('-').and_then(|(p, _)| p.parse::<u32>().ok());
+        let gone = pid.is_some_and(|p| !Path::new(&format!("/proc/{p}")).exists());
+        if gone && cfg!(target_os = "linux") {
+            let _ = std::fs::remove_dir_all(e.path());
+        }
+    }
+}
+
 /// The last lines of a node's log, for an error message.
 pub fn log_tail(path: &Path) -> String {
     let text = std::fs::read_to_string(path).unwrap_or_default();
@@ -175,8 +196,9 @@ impl Loop {
         let status = self.sim.wait()?;
         if !status.success() {
             bail!(
-                "the simulator process failed ({status}): {}",
-                log_tail(&dir.join("sim.log"))
+                "the simulator process failed ({status}): {} (logs in {})",
+                log_tail(&dir.join("sim.log")),
+                dir.display()
             );
         }
         // The simulator's last heartbeat says it is done; the controller exits on it.
