@@ -385,3 +385,65 @@ fn the_nodes_of_a_killed_vnplv_run_do_not_sail_on() {
         std::thread::sleep(Duration::from_millis(20));
     }
 }
+
+#[test]
+fn a_run_whose_controller_dies_reports_and_fails() {
+    // The simulator sailed on without it and `vnplv run` exited 0, and a soak counted such a
+    // crash as none (its crash count was a constant).
+    let run = run_id("ctl-dies");
+    let mut parent = Node(
+        Command::new(workspace_bin("vnplv"))
+            .current_dir(workspace_root())
+            .args(["run", "--run-id", &run, "--policy", "greedy", "--json"])
+            .args([
+                "--obstacles",
+                "none",
+                "--mode",
+                "realtime",
+                "--period-ms",
+                "10",
+            ])
+            .args(["--missions-per-bin", "1"])
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .expect("start vnplv run"),
+    );
+    let controller = || {
+        node_pids(&run).into_iter().find(|p| {
+            std::fs::read(format!("/proc/{p}/cmdline"))
+                .is_ok_and(|c| c.split(|&b| b == 0).any(|a| a == b"controller"))
+        })
+    };
+    let until = Instant::now() + Duration::from_secs(60);
+    let pid = loop {
+        if let (Some(pid), 2) = (controller(), node_pids(&run).len()) {
+            break pid;
+        }
+        assert!(Instant::now() < until, "the run's nodes did not start");
+        std::thread::sleep(Duration::from_millis(20));
+    };
+    // Mid-run: the first mission is under way once the simulator has sailed a few ticks.
+    std::thread::sleep(Duration::from_millis(500));
+    let ok = Command::new("kill")
+        .args(["-KILL", &pid.to_string()])
+        .status()
+        .expect("run kill")
+        .success();
+    assert!(ok, "kill the controller");
+    let status = parent
+        .wait_exit(Duration::from_secs(120))
+        .expect("the run ended");
+    let mut err = String::new();
+    let mut out = String::new();
+    use std::io::Read;
+    let _ = parent.0.stderr.take().unwrap().read_to_string(&mut err);
+    let _ = parent.0.stdout.take().unwrap().read_to_string(&mut out);
+    assert!(!status.success(), "{err}");
+    assert!(err.contains("controller process died"), "{err}");
+    let report: Value = serde_json::from_str(&out).expect("the report is still printed");
+    assert!(
+        report["ipc"]["controller_lost"].as_u64().unwrap() >= 1,
+        "{report}"
+    );
+}

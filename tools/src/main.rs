@@ -508,6 +508,7 @@ fn soak(a: loop_cli::soak::SoakArgs) -> Result<()> {
             r.controller_rss.growth_kib
         );
     }
+    anyhow::ensure!(r.crashes == 0, "the soak had {} crash(es)", r.crashes);
     Ok(())
 }
 

@@ -209,7 +209,11 @@ pub fn bench_ipc(a: BenchIpcArgs) -> Result<BenchIpc> {
         "the loop: greedy, {} missions per bin, lockstep",
         a.missions_per_bin
     );
-    let record = spec.start()?.finish(&dir, &mut |_, _| {})?;
+    let finished = spec.start()?.finish(&dir, &mut |_, _| {})?;
+    if let Some(why) = finished.controller_crash {
+        bail!("the loop's controller process died ({why})");
+    }
+    let record = finished.record;
     let _ = std::fs::remove_dir_all(&dir);
     let ipc = record.ipc;
     let loop_tick_ns = ipc.sailing_ns / ipc.ticks.max(1);

@@ -177,14 +177,23 @@ pub fn log_tail(path: &Path) -> String {
     lines[lines.len().saturating_sub(3)..].join(" | ")
 }
 
+/// What a finished loop leaves: the simulator's record, and how the controller ended.
+pub struct Finished {
+    /// The simulator's record.
+    pub record: RunRecord,
+    /// Why the controller process did not end as a run ends (by a signal or with a failure),
+    /// if it did not: the simulator sailed on without it after it died.
+    pub controller_crash: Option<String>,
+}
+
 impl Loop {
     /// Follows the simulator's progress lines until it exits, then the controller's exit;
-    /// returns the record.
+    /// returns the record and whether the controller crashed.
     pub fn finish(
         mut self,
         dir: &Path,
         progress: &mut dyn FnMut(usize, usize),
-    ) -> Result<RunRecord> {
+    ) -> Result<Finished> {
         if let Some(out) = self.sim.take_stdout() {
             for line in std::io::BufReader::new(out).lines().map_while(Result::ok) {
                 let mut w = line.split_whitespace();
@@ -202,12 +211,20 @@ impl Loop {
             );
         }
         // The simulator's last heartbeat says it is done; the controller exits on it.
-        if self.controller.wait_for(Duration::from_secs(5))?.is_none() {
-            eprintln!("note: the controller process did not exit after the run; killed");
-        }
+        let controller_crash = match self.controller.wait_for(Duration::from_secs(5))? {
+            None => {
+                eprintln!("note: the controller process did not exit after the run; killed");
+                None
+            }
+            Some(s) if s.success() => None,
+            Some(s) => Some(format!("{s}: {}", log_tail(&dir.join("controller.log")))),
+        };
         let text = std::fs::read_to_string(&self.record)
             .with_context(|| self.record.display().to_string())?;
-        serde_json::from_str(&text).context("the simulator's record")
+        Ok(Finished {
+            record: serde_json::from_str(&text).context("the simulator's record")?,
+            controller_crash,
+        })
     }
 }
 
@@ -319,7 +336,10 @@ pub fn run(a: RunArgs) -> Result<()> {
         .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
     );
     bar.set_message(format!("run ({policy}, {:?})", a.mode).to_lowercase());
-    let record = spec.start()?.finish(&dir, &mut |done, total| {
+    let Finished {
+        record,
+        controller_crash,
+    } = spec.start()?.finish(&dir, &mut |done, total| {
         bar.set_length(total as u64);
         bar.set_position(done as u64);
     })?;
@@ -358,6 +378,13 @@ pub fn run(a: RunArgs) -> Result<()> {
     }
     if let Some(p) = &a.png {
         eprintln!("drew {}", p.display());
+    }
+    // The report is printed either way: it counts the missions as they ended without it.
+    if let Some(why) = controller_crash {
+        bail!(
+            "the controller process died during the run ({why}); logs in {}",
+            dir.display()
+        );
     }
     let _ = std::fs::remove_dir_all(&dir);
     Ok(())

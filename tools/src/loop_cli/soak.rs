@@ -189,16 +189,27 @@ pub fn soak(a: SoakArgs, progress: &mut dyn FnMut(usize, usize)) -> Result<Soak>
     });
     stop.store(true, Ordering::Relaxed);
     let (mut sim_rss, mut controller_rss) = sampler.join().unwrap_or_default();
-    let record = result?;
+    let finished = result?;
+    let record = finished.record;
     for r in [&mut sim_rss, &mut controller_rss] {
         r.growth_kib = r.end_kib as i64 - r.warm_kib as i64;
     }
-    let _ = std::fs::remove_dir_all(&dir);
+    // A simulator that crashes leaves no record (the soak fails above); a controller that
+    // does is sailed on without, and counted here.
+    let crash = finished.controller_crash;
+    if let Some(why) = &crash {
+        eprintln!(
+            "the controller process died during the soak ({why}); logs in {}",
+            dir.display()
+        );
+    } else {
+        let _ = std::fs::remove_dir_all(&dir);
+    }
     let o = record.report.outcomes;
     Ok(Soak {
         missions: o.arrive + o.land + o.obstacle + o.vanish + o.step_limit,
         wall_s: started.elapsed().as_secs_f64(),
-        crashes: 0,
+        crashes: u32::from(crash.is_some()),
         ipc: record.ipc,
         sim_rss,
         controller_rss,
