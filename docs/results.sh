@@ -8,6 +8,8 @@ out=${TMPDIR:-/tmp}/vnplv-results
 mkdir -p "$out"
 vnplv=./target/release/vnplv
 if [ ! -f "$out/paper/policy.onnx" ]; then
+    # An earlier training that stopped before its export left a checkpoint to refuse over.
+    rm -rf "$out/paper"
     ./target/release/vnplv-train --algo vnplv --preset paper --steps 150000 --seed 1 --threads 1 --out "$out/paper"
 fi
 row() {

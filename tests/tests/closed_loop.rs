@@ -80,7 +80,9 @@ fn a_run_sweeps_the_scratch_folders_of_runs_that_are_gone() {
     let stale = std::env::temp_dir().join(format!("vnplv-run-{pid}-dead"));
     std::fs::create_dir_all(&stale).unwrap();
     std::fs::write(stale.join("sim.log"), "old").unwrap();
-    let chosen = std::env::temp_dir().join(format!("vnplv-run-mine-{}", std::process::id()));
+    std::fs::write(stale.join("owner"), format!("{pid} 1")).unwrap();
+    // A folder without an owner stamp (made by hand, or by another tool) is not judged.
+    let chosen = std::env::temp_dir().join(format!("vnplv-run-{pid}-mine"));
     std::fs::create_dir_all(&chosen).unwrap();
     let o = vnplv(&[&["run", "--json"][..], &COMMON].concat());
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));

@@ -384,6 +384,7 @@ fn the_nodes_of_a_killed_vnplv_run_do_not_sail_on() {
         );
         std::thread::sleep(Duration::from_millis(20));
     }
+    let _ = std::fs::remove_dir_all(std::env::temp_dir().join(format!("vnplv-run-{run}")));
 }
 
 #[test]
@@ -423,8 +424,17 @@ fn a_run_whose_controller_dies_reports_and_fails() {
         assert!(Instant::now() < until, "the run's nodes did not start");
         std::thread::sleep(Duration::from_millis(20));
     };
-    // Mid-run: the first mission is under way once the simulator has sailed a few ticks.
-    std::thread::sleep(Duration::from_millis(500));
+    // Mid-run: once the simulator has found the controller (a loaded CI machine can take
+    // seconds to load the map), and a few ticks later.
+    let log = std::env::temp_dir().join(format!("vnplv-run-{run}/sim.log"));
+    while !std::fs::read_to_string(&log).is_ok_and(|l| l.contains("controller_found")) {
+        assert!(
+            Instant::now() < until,
+            "the simulator did not find its controller"
+        );
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    std::thread::sleep(Duration::from_millis(300));
     let ok = Command::new("kill")
         .args(["-KILL", &pid.to_string()])
         .status()
@@ -446,4 +456,5 @@ fn a_run_whose_controller_dies_reports_and_fails() {
         report["ipc"]["controller_lost"].as_u64().unwrap() >= 1,
         "{report}"
     );
+    let _ = std::fs::remove_dir_all(std::env::temp_dir().join(format!("vnplv-run-{run}")));
 }

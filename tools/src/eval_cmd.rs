@@ -94,6 +94,9 @@ pub enum EvalCmdError {
     /// A traffic file was refused.
     #[error(transparent)]
     Traffic(#[from] TrafficFileError),
+    /// More worker threads than any machine here could use (thousands only thrash).
+    #[error("--threads {0} is more than {MAX_THREADS}")]
+    TooManyThreads(usize),
     /// `--obstacles ais` without `--ais FILE`.
     #[error("--obstacles ais needs --ais FILE")]
     NoAisFile,
@@ -117,6 +120,9 @@ pub enum EvalCmdError {
     NoMissions,
 }
 
+/// The most worker threads `--threads` may ask for.
+pub const MAX_THREADS: usize = 1024;
+
 /// Runs the evaluation; `progress(done, total)` is told as missions finish.
 pub fn evaluate(
     req: &EvalRequest,
@@ -124,6 +130,9 @@ pub fn evaluate(
 ) -> Result<(Report, Vec<MissionResult>), EvalCmdError> {
     if req.missions_per_bin == 0 {
         return Err(EvalCmdError::NoMissions);
+    }
+    if req.threads > MAX_THREADS {
+        return Err(EvalCmdError::TooManyThreads(req.threads));
     }
     let data = MapData::load(&req.map)?;
     let scene = data.scene()?;

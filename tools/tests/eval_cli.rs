@@ -92,6 +92,7 @@ fn bad_input_gives_one_line_and_a_nonzero_exit() {
         &["eval", "--policy", "gredy"],
         "--policy takes greedy, random",
     );
+    fails(&["eval", "--threads", "100000"], "more than 1024");
     fails(
         &["eval", "--map", "data/halifax/map.bin"],
         "give the folder that holds map.bin",

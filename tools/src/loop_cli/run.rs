@@ -24,7 +24,7 @@ pub struct RunArgs {
     #[arg(long, value_name = "DIR", default_value = "data/halifax")]
     pub map: PathBuf,
     /// greedy, random, or a policy file (default: the shipped data/halifax/policies/vnplv.onnx,
-    /// else greedy).
+    /// from the repository root).
     #[arg(long)]
     pub policy: Option<String>,
     /// Missions per distance bin.
@@ -103,6 +103,10 @@ impl LoopSpec {
         remove_stale_run_dirs();
         let dir = std::env::temp_dir().join(format!("vnplv-run-{run}"));
         std::fs::create_dir_all(&dir).with_context(|| dir.display().to_string())?;
+        if let Some(stamp) = owner_stamp(std::process::id()) {
+            let owner = dir.join(OWNER_FILE);
+            std::fs::write(&owner, stamp).with_context(|| owner.display().to_string())?;
+        }
         Ok(Self {
             run,
             sim_args,
@@ -150,21 +154,38 @@ impl LoopSpec {
     }
 }
 
+/// The file in a run's scratch folder that names the `vnplv` owning it.
+const OWNER_FILE: &str = "owner";
+
+/// `PID START` of this process: its id and its start time in clock ticks since boot (which
+/// tells a process from a later one that was given the same id).
+fn owner_stamp(pid: u32) -> Option<String> {
+    let stat = std::fs::read_to_string(format!("/proc/{pid}/stat")).ok()?;
+    // Field 22, counted after the command name, which ends at the last ')'.
+    let start = stat.rsplit_once(')')?.1.split_whitespace().nth(19)?;
+    Some(format!("{pid} {start}"))
+}
+
 /// Removes the scratch folders of runs whose `vnplv` is gone (killed, or failed: a failed
-/// run keeps its logs for the user to read, until the next run). Only fresh run ids, which
-/// begin with their process's id, are judged; ids a user chose are left alone.
+/// run keeps its logs for the user to read, until the next run). Only folders with an owner
+/// stamp are judged, and one is gone when no process has its id and start time.
 fn remove_stale_run_dirs() {
     let Ok(entries) = std::fs::read_dir(std::env::temp_dir()) else {
         return;
     };
     for e in entries.flatten() {
-        let name = e.file_name();
-        let Some(id) = name.to_str().and_then(|n| n.strip_prefix("vnplv-run-")) else {
+        let is_run = e
+            .file_name()
+            .to_str()
+            .is_some_and(|n| n.starts_with("vnplv-run-"));
+        let Ok(stamp) = std::fs::read_to_string(e.path().join(OWNER_FILE)) else {
             continue;
         };
-        let pid = id.split_once('-').and_then(|(p, _)| p.parse::<u32>().ok());
-        let gone = pid.is_some_and(|p| !Path::new(&format!("/proc/{p}")).exists());
-        if gone && cfg!(target_os = "linux") {
+        let pid = stamp.split_whitespace().next().and_then(|p| p.parse().ok());
+        let alive = pid
+            .and_then(owner_stamp)
+            .is_some_and(|now| now == stamp.trim());
+        if is_run && !alive {
             let _ = std::fs::remove_dir_all(e.path());
         }
     }
@@ -182,7 +203,8 @@ pub struct Finished {
     /// The simulator's record.
     pub record: RunRecord,
     /// Why the controller process did not end as a run ends (by a signal or with a failure),
-    /// if it did not: the simulator sailed on without it after it died.
+    /// if it did not: in real time the simulator sails on without a dead controller (in
+    /// lockstep it gives up, and `finish` fails instead).
     pub controller_crash: Option<String>,
 }
 
@@ -204,6 +226,18 @@ impl Loop {
         }
         let status = self.sim.wait()?;
         if !status.success() {
+            // In lockstep a simulator whose controller died waits for another, then gives up:
+            // the dead controller is the cause to name.
+            if let Some(c) = self.controller.wait_for(Duration::ZERO)?
+                && !c.success()
+            {
+                bail!(
+                    "the controller process died ({c}: {}), and the simulator gave up waiting for another ({status}: {}); logs in {}",
+                    log_tail(&dir.join("controller.log")),
+                    log_tail(&dir.join("sim.log")),
+                    dir.display()
+                );
+            }
             bail!(
                 "the simulator process failed ({status}): {} (logs in {})",
                 log_tail(&dir.join("sim.log")),
@@ -213,7 +247,7 @@ impl Loop {
         // The simulator's last heartbeat says it is done; the controller exits on it.
         let controller_crash = match self.controller.wait_for(Duration::from_secs(5))? {
             None => {
-                eprintln!("note: the controller process did not exit after the run; killed");
+                eprintln!("note: the controller process did not exit after the run; stopped");
                 None
             }
             Some(s) if s.success() => None,
