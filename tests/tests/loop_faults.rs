@@ -353,21 +353,28 @@ fn node_pids(run: &str) -> Vec<u32> {
     .collect()
 }
 
+/// `vnplv run` of greedy in real time without traffic under `run`, its output piped when
+/// `piped` (else discarded).
+fn realtime_run(run: &str, extra: &[&str], piped: bool) -> Node {
+    let out = || if piped { Stdio::piped() } else { Stdio::null() };
+    Node(
+        Command::new(workspace_bin("vnplv"))
+            .current_dir(workspace_root())
+            .args(["run", "--run-id", run, "--policy", "greedy"])
+            .args(["--obstacles", "none", "--mode", "realtime"])
+            .args(extra)
+            .stdout(out())
+            .stderr(out())
+            .spawn()
+            .expect("start vnplv run"),
+    )
+}
+
 #[test]
 fn the_nodes_of_a_killed_vnplv_run_do_not_sail_on() {
     // Killing only `vnplv run`, as a supervisor does, left both nodes sailing to the end.
     let run = run_id("orphans");
-    let mut parent = Node(
-        Command::new(workspace_bin("vnplv"))
-            .current_dir(workspace_root())
-            .args(["run", "--run-id", &run, "--policy", "greedy"])
-            .args(["--obstacles", "none", "--mode", "realtime"])
-            .args(["--missions-per-bin", "3"])
-            .stdout(Stdio::null())
-            .stderr(Stdio::null())
-            .spawn()
-            .expect("start vnplv run"),
-    );
+    let mut parent = realtime_run(&run, &["--missions-per-bin", "3"], false);
     let until = Instant::now() + Duration::from_secs(60);
     while node_pids(&run).len() < 2 {
         assert!(Instant::now() < until, "the run's nodes did not start");
@@ -392,24 +399,8 @@ fn a_run_whose_controller_dies_reports_and_fails() {
     // The simulator sailed on without it and `vnplv run` exited 0, and a soak counted such a
     // crash as none (its crash count was a constant).
     let run = run_id("ctl-dies");
-    let mut parent = Node(
-        Command::new(workspace_bin("vnplv"))
-            .current_dir(workspace_root())
-            .args(["run", "--run-id", &run, "--policy", "greedy", "--json"])
-            .args([
-                "--obstacles",
-                "none",
-                "--mode",
-                "realtime",
-                "--period-ms",
-                "10",
-            ])
-            .args(["--missions-per-bin", "1"])
-            .stdout(Stdio::piped())
-            .stderr(Stdio::piped())
-            .spawn()
-            .expect("start vnplv run"),
-    );
+    let extra = ["--missions-per-bin", "1", "--period-ms", "10", "--json"];
+    let mut parent = realtime_run(&run, &extra, true);
     let controller = || {
         node_pids(&run).into_iter().find(|p| {
             std::fs::read(format!("/proc/{p}/cmdline"))
