@@ -394,37 +394,29 @@ fn the_nodes_of_a_killed_vnplv_run_do_not_sail_on() {
     let _ = std::fs::remove_dir_all(std::env::temp_dir().join(format!("vnplv-run-{run}")));
 }
 
-#[test]
-fn a_run_whose_controller_dies_reports_and_fails() {
-    // The simulator sailed on without it and `vnplv run` exited 0, and a soak counted such a
-    // crash as none (its crash count was a constant).
-    let run = run_id("ctl-dies");
-    let extra = ["--missions-per-bin", "1", "--period-ms", "10", "--json"];
-    let mut parent = realtime_run(&run, &extra, true);
+/// Kills run `run`'s controller mid-run (once the simulator has found it: a loaded CI
+/// machine can take seconds to load the map, then a few ticks later), waits for `parent` to
+/// end, and returns its status, stdout and stderr.
+fn kill_the_controller_mid_run(
+    run: &str,
+    parent: &mut Node,
+) -> (std::process::ExitStatus, String, String) {
     let controller = || {
-        node_pids(&run).into_iter().find(|p| {
+        node_pids(run).into_iter().find(|p| {
             std::fs::read(format!("/proc/{p}/cmdline"))
                 .is_ok_and(|c| c.split(|&b| b == 0).any(|a| a == b"controller"))
         })
     };
     let until = Instant::now() + Duration::from_secs(60);
+    let log = std::env::temp_dir().join(format!("vnplv-run-{run}/sim.log"));
     let pid = loop {
-        if let (Some(pid), 2) = (controller(), node_pids(&run).len()) {
+        let found = std::fs::read_to_string(&log).is_ok_and(|l| l.contains("controller_found"));
+        if let (Some(pid), true) = (controller(), found) {
             break pid;
         }
-        assert!(Instant::now() < until, "the run's nodes did not start");
+        assert!(Instant::now() < until, "the run's controller did not join");
         std::thread::sleep(Duration::from_millis(20));
     };
-    // Mid-run: once the simulator has found the controller (a loaded CI machine can take
-    // seconds to load the map), and a few ticks later.
-    let log = std::env::temp_dir().join(format!("vnplv-run-{run}/sim.log"));
-    while !std::fs::read_to_string(&log).is_ok_and(|l| l.contains("controller_found")) {
-        assert!(
-            Instant::now() < until,
-            "the simulator did not find its controller"
-        );
-        std::thread::sleep(Duration::from_millis(20));
-    }
     std::thread::sleep(Duration::from_millis(300));
     let ok = Command::new("kill")
         .args(["-KILL", &pid.to_string()])
@@ -435,11 +427,22 @@ fn a_run_whose_controller_dies_reports_and_fails() {
     let status = parent
         .wait_exit(Duration::from_secs(120))
         .expect("the run ended");
-    let mut err = String::new();
-    let mut out = String::new();
+    let (mut out, mut err) = (String::new(), String::new());
     use std::io::Read;
-    let _ = parent.0.stderr.take().unwrap().read_to_string(&mut err);
     let _ = parent.0.stdout.take().unwrap().read_to_string(&mut out);
+    let _ = parent.0.stderr.take().unwrap().read_to_string(&mut err);
+    let _ = std::fs::remove_dir_all(std::env::temp_dir().join(format!("vnplv-run-{run}")));
+    (status, out, err)
+}
+
+#[test]
+fn a_run_whose_controller_dies_reports_and_fails() {
+    // The simulator sailed on without it and `vnplv run` exited 0, and a soak counted such a
+    // crash as none (its crash count was a constant).
+    let run = run_id("ctl-dies");
+    let extra = ["--missions-per-bin", "1", "--period-ms", "10", "--json"];
+    let mut parent = realtime_run(&run, &extra, true);
+    let (status, out, err) = kill_the_controller_mid_run(&run, &mut parent);
     assert!(!status.success(), "{err}");
     assert!(err.contains("controller process died"), "{err}");
     let report: Value = serde_json::from_str(&out).expect("the report is still printed");
@@ -447,5 +450,28 @@ fn a_run_whose_controller_dies_reports_and_fails() {
         report["ipc"]["controller_lost"].as_u64().unwrap() >= 1,
         "{report}"
     );
-    let _ = std::fs::remove_dir_all(std::env::temp_dir().join(format!("vnplv-run-{run}")));
+}
+
+#[test]
+fn a_lockstep_run_whose_controller_dies_names_it_not_the_simulator() {
+    // In lockstep the simulator waits for another controller and gives up; the run blamed
+    // the simulator.
+    let run = run_id("ctl-dies-lockstep");
+    let mut parent = Node(
+        Command::new(workspace_bin("vnplv"))
+            .current_dir(workspace_root())
+            .args(["run", "--run-id", &run, "--policy", "greedy"])
+            .args(["--obstacles", "none", "--missions-per-bin", "100"])
+            .args(["--controller-wait-s", "2"])
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .expect("start vnplv run"),
+    );
+    let (status, _, err) = kill_the_controller_mid_run(&run, &mut parent);
+    assert!(!status.success(), "{err}");
+    assert!(
+        err.contains("controller process died") && err.contains("gave up waiting"),
+        "{err}"
+    );
 }

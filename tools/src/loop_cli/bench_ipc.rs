@@ -179,6 +179,7 @@ pub fn bench_ipc(a: BenchIpcArgs) -> Result<BenchIpc> {
         png: None,
         busy_poll: a.busy_poll,
         cpus: a.cpus,
+        controller_wait_s: 30,
     };
     check(&run_args, "greedy")?;
     let machine = (a.hiccup_ms > 0).then(|| {

@@ -72,6 +72,10 @@ pub struct RunArgs {
     /// default: where the OS puts them.
     #[arg(long, value_name = "A[,B]")]
     pub cpus: Option<NodeCpus>,
+    /// How long the simulator waits for a controller (at the start, and in lockstep after
+    /// losing one) before it gives up, seconds.
+    #[arg(long, default_value_t = 30, value_name = "S")]
+    pub controller_wait_s: u64,
 }
 
 /// What the two nodes are started with (shared with `soak` and `bench ipc`).
@@ -312,6 +316,10 @@ pub fn node_args(a: &RunArgs, policy: &str) -> (Vec<String>, Vec<String>) {
         sim.push("--busy-poll".into());
         controller.push("--busy-poll".into());
     }
+    sim.extend([
+        "--controller-wait-s".into(),
+        a.controller_wait_s.to_string(),
+    ]);
     if let Some(c) = a.cpus {
         sim.extend(["--cpu".into(), c.sim.to_string()]);
         controller.extend(["--cpu".into(), c.controller.to_string()]);
@@ -323,6 +331,9 @@ pub fn node_args(a: &RunArgs, policy: &str) -> (Vec<String>, Vec<String>) {
 pub fn check(a: &RunArgs, policy: &str) -> Result<()> {
     if a.missions_per_bin == 0 {
         bail!("--missions-per-bin must be at least 1");
+    }
+    if a.controller_wait_s == 0 {
+        bail!("--controller-wait-s must be at least 1");
     }
     if a.mode == ModeArg::Realtime && !(1..=60_000).contains(&a.period_ms) {
         bail!("--period-ms must be 1..=60000 (a minute)");

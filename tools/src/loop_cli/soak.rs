@@ -128,6 +128,7 @@ pub fn soak(a: SoakArgs, progress: &mut dyn FnMut(usize, usize)) -> Result<Soak>
         png: None,
         busy_poll: a.busy_poll,
         cpus: a.cpus,
+        controller_wait_s: 30,
     };
     super::run::check(&run_args, &a.policy)?;
     let (mut sim_args, controller_args) = node_args(&run_args, &a.policy);
