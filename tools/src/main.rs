@@ -152,7 +152,12 @@ struct Plan {
     #[arg(long, value_name = "DIR")]
     map: PathBuf,
     /// Planner lattice spacing, degrees (the paper's 0.002: 100 x 75 over Halifax).
-    #[arg(long, default_value_t = 0.002, value_name = "DEG")]
+    #[arg(
+        long,
+        default_value_t = 0.002,
+        value_name = "DEG",
+        allow_negative_numbers = true
+    )]
     grid_deg: f64,
     /// Also store every pair's path length (n x n x 2 bytes more).
     #[arg(long)]
@@ -227,10 +232,20 @@ struct Build {
     #[arg(long, value_name = "W,S,E,N", allow_hyphen_values = true)]
     bbox: BBox,
     /// Safety buffer around land, metres (the paper's is 50).
-    #[arg(long, default_value_t = 50.0, value_name = "M")]
+    #[arg(
+        long,
+        default_value_t = 50.0,
+        value_name = "M",
+        allow_negative_numbers = true
+    )]
     buffer_m: f64,
     /// Raster cell side, metres.
-    #[arg(long, default_value_t = 20.0, value_name = "M")]
+    #[arg(
+        long,
+        default_value_t = 20.0,
+        value_name = "M",
+        allow_negative_numbers = true
+    )]
     cell_m: f64,
     /// Output folder.
     #[arg(long, value_name = "DIR")]

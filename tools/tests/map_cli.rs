@@ -170,6 +170,20 @@ fn bad_input_gives_one_line_and_a_nonzero_exit() {
             out,
         ])
     };
+    // A negative number read as an unknown flag ("unexpected argument '-5' found").
+    let negative = vnplv(&[
+        "map",
+        "build",
+        "--coastline",
+        coast,
+        "--bbox",
+        "-63.69,44.58,-63.49,44.73",
+        "--buffer-m",
+        "-50",
+        "--out",
+        out,
+    ]);
+    assert_clean_failure(&negative, "--buffer-m must be within");
     let missing = dir.join("nope.geojson");
     assert_clean_failure(
         &build(missing.to_str().unwrap(), "-63.69,44.58,-63.49,44.73"),

@@ -80,7 +80,7 @@ struct Args {
     #[arg(long)]
     batch: Option<usize>,
     /// Override the preset's learning rate.
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     lr: Option<f64>,
 }
 

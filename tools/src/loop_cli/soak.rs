@@ -25,7 +25,7 @@ pub struct SoakArgs {
     #[arg(long, value_name = "N", conflicts_with = "minutes")]
     pub missions: Option<usize>,
     /// Or: sail for this many minutes (fractions allowed); the mission under way ends first.
-    #[arg(long, value_name = "M")]
+    #[arg(long, value_name = "M", allow_negative_numbers = true)]
     pub minutes: Option<f64>,
     /// Map folder.
     #[arg(long, value_name = "DIR", default_value = "data/halifax")]
