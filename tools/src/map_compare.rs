@@ -26,6 +26,10 @@ pub enum CompareError {
     /// The map's box is not a valid box.
     #[error("{0}: the map's box is invalid")]
     BadBox(PathBuf),
+    /// None of the other layer's land lies in the map's box, where the map has some: an IoU
+    /// of 0 would read as a comparison that was made.
+    #[error("{0}: none of its land lies in the map's box (another place, or another projection?)")]
+    NoOverlap(PathBuf),
 }
 
 /// Agreement of two rasters over the map's box.
@@ -91,6 +95,9 @@ pub fn compare(map: &Path, other: &Path) -> Result<Comparison, CompareError> {
                 (false, true) => theirs_only += 1,
             }
         }
+    }
+    if both_land + theirs_only == 0 && mine_only > 0 {
+        return Err(CompareError::NoOverlap(other.to_path_buf()));
     }
     let cells = both_land + both_water + mine_only + theirs_only;
     let ratio = |a: u64, b: u64| if b == 0 { 1.0 } else { a as f64 / b as f64 };

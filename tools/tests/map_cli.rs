@@ -184,6 +184,23 @@ fn bad_input_gives_one_line_and_a_nonzero_exit() {
         out,
     ]);
     assert_clean_failure(&negative, "--buffer-m must be within");
+    // A layer of another place compared as land IoU 0 with a zero exit.
+    let elsewhere = dir.join("elsewhere.geojson");
+    std::fs::write(
+        &elsewhere,
+        r#"{"type":"Polygon","coordinates":[[[10,10],[10.1,10],[10.1,10.1],[10,10]]]}"#,
+    )
+    .unwrap();
+    let map = halifax();
+    let o = vnplv(&[
+        "map",
+        "compare",
+        "--map",
+        map.to_str().unwrap(),
+        "--shapefile",
+        elsewhere.to_str().unwrap(),
+    ]);
+    assert_clean_failure(&o, "none of its land lies in the map's box");
     let missing = dir.join("nope.geojson");
     assert_clean_failure(
         &build(missing.to_str().unwrap(), "-63.69,44.58,-63.49,44.73"),
