@@ -61,9 +61,16 @@ pub enum GraphError {
     /// More water nodes than a table can index.
     #[error("too many water nodes (over {MAX_PLAN_NODES}); use a coarser --grid-deg")]
     TooManyNodes(usize),
-    /// No lattice cell is water.
-    #[error("no lattice cell centre is water at {0} degrees; use a finer --grid-deg")]
-    NoWater(f64),
+    /// Fewer than two lattice cells are water: no route could ever be planned.
+    #[error(
+        "{nodes} lattice cell centre(s) are water at {spacing} degrees, and a route needs two; use a finer --grid-deg"
+    )]
+    NoWater {
+        /// The spacing, degrees.
+        spacing: f64,
+        /// Water nodes found.
+        nodes: usize,
+    },
 }
 
 /// One node: a water cell of the lattice.
@@ -168,8 +175,11 @@ impl NavGraph {
                 });
             }
         }
-        if nodes.is_empty() {
-            return Err(GraphError::NoWater(g));
+        if nodes.len() < 2 {
+            return Err(GraphError::NoWater {
+                spacing: g,
+                nodes: nodes.len(),
+            });
         }
         let weight = |c: usize, r: usize| -> f32 {
             let near = |radius: isize| {

@@ -74,6 +74,16 @@ fn bad_input_gives_one_line_and_a_nonzero_exit() {
         one_error_line(&vnplv(&["plan", "--map", h, "--grid-deg", "0.000001"]))
             .contains("too large")
     );
+    // A lattice so coarse that one cell is water wrote a table no route can use.
+    let coarse = scratch("coarse");
+    std::fs::copy(halifax().join("map.bin"), coarse.join("map.bin")).unwrap();
+    let c = coarse.to_str().unwrap();
+    assert!(
+        one_error_line(&vnplv(&["plan", "--map", c, "--grid-deg", "5"]))
+            .contains("a route needs two")
+    );
+    assert!(!coarse.join("waypoints.bin").exists());
+    std::fs::remove_dir_all(&coarse).unwrap();
     let route = |dir: &str, from: &str, to: &str| {
         vnplv(&["route", "--map", dir, "--from", from, "--to", to])
     };
