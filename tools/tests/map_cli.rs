@@ -9,6 +9,18 @@ fn paper_shapefile() -> Option<std::path::PathBuf> {
     common::paper_data().map(|d| d.join("HalifaxBuffer50m2.shp"))
 }
 
+/// `vnplv map compare --map MAP --shapefile LAYER [extra…]`.
+fn compare(map: &std::path::Path, layer: &std::path::Path, extra: &[&str]) -> std::process::Output {
+    let args = [
+        "map",
+        "compare",
+        "--map",
+        map.to_str().unwrap(),
+        "--shapefile",
+    ];
+    vnplv(&[&args[..], &[layer.to_str().unwrap()], extra].concat())
+}
+
 fn assert_clean_failure(out: &std::process::Output, needle: &str) {
     let line = one_error_line(out);
     assert!(
@@ -84,15 +96,7 @@ fn halifax_agrees_with_the_papers_land_layer() {
         eprintln!("skipped: ../shared/data/paper-halifax is not beside the workspace");
         return;
     };
-    let o = vnplv(&[
-        "map",
-        "compare",
-        "--map",
-        halifax().to_str().unwrap(),
-        "--shapefile",
-        shp.to_str().unwrap(),
-        "--json",
-    ]);
+    let o = compare(&halifax(), &shp, &["--json"]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let c: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     let (water, land, agree) = (
@@ -136,15 +140,7 @@ fn the_papers_shapefile_builds_a_map_too() {
     assert!((0.10..0.25).contains(&water), "water fraction {water}");
     // Compared with itself (by cell centres), the map's touch rule covers every land cell and
     // adds only the cells the coast grazes.
-    let o = vnplv(&[
-        "map",
-        "compare",
-        "--map",
-        out.to_str().unwrap(),
-        "--shapefile",
-        shp.to_str().unwrap(),
-        "--json",
-    ]);
+    let o = compare(&out, &shp, &["--json"]);
     let c: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     assert_eq!(c["land_only_in_other"], 0, "{c}");
     assert!(c["agree"].as_f64().unwrap() > 0.99, "{c}");
@@ -191,15 +187,7 @@ fn bad_input_gives_one_line_and_a_nonzero_exit() {
         r#"{"type":"Polygon","coordinates":[[[10,10],[10.1,10],[10.1,10.1],[10,10]]]}"#,
     )
     .unwrap();
-    let map = halifax();
-    let o = vnplv(&[
-        "map",
-        "compare",
-        "--map",
-        map.to_str().unwrap(),
-        "--shapefile",
-        elsewhere.to_str().unwrap(),
-    ]);
+    let o = compare(&halifax(), &elsewhere, &[]);
     assert_clean_failure(&o, "none of its land lies in the map's box");
     let missing = dir.join("nope.geojson");
     assert_clean_failure(
@@ -235,25 +223,11 @@ fn bad_input_gives_one_line_and_a_nonzero_exit() {
     );
     let o = build(coast, "1,2,3");
     assert!(!o.status.success() && !String::from_utf8_lossy(&o.stderr).contains("panicked"));
-    let o = vnplv(&[
-        "map",
-        "compare",
-        "--map",
-        dir.to_str().unwrap(),
-        "--shapefile",
-        coast,
-    ]);
+    let o = compare(&dir, std::path::Path::new(coast), &[]);
     assert_clean_failure(&o, "map.bin");
     let junk_map = dir.join("junk.bin");
     std::fs::write(&junk_map, b"VNPLVMAP but not really").unwrap();
-    let o = vnplv(&[
-        "map",
-        "compare",
-        "--map",
-        junk_map.to_str().unwrap(),
-        "--shapefile",
-        coast,
-    ]);
+    let o = compare(&junk_map, std::path::Path::new(coast), &[]);
     assert_clean_failure(&o, "truncated");
     let o = vnplv(&[
         "map",
