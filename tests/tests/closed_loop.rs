@@ -168,6 +168,25 @@ fn lockstep_run_equals_eval_with_the_onboard_controller() {
 }
 
 #[test]
+fn lockstep_run_judges_a_vvn_policy_on_direct_missions_as_eval_does() {
+    // The loop judged VVN on the planner's route (100-step goals) where eval gives it the
+    // destination as its only goal: the shipped VVN 'vanished' 5 times in the loop, 0 in eval.
+    let args = [
+        "--missions-per-bin",
+        "1",
+        "--seed",
+        "2",
+        "--obstacles",
+        "none",
+        "--policy",
+        "data/halifax/policies/vvn.onnx",
+    ];
+    let eval = json(&vnplv(&[&["eval", "--json"][..], &args].concat()));
+    let run = json(&vnplv(&[&["run", "--json"][..], &args].concat()));
+    assert_same_report(&run, &eval);
+}
+
+#[test]
 fn two_runs_at_once_do_not_meet() {
     let start = |id: &str| {
         Command::new(workspace_bin("vnplv"))

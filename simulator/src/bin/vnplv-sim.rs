@@ -90,6 +90,7 @@ fn run(cli: Cli) -> Result<()> {
         total_missions: None,
         keep_missions: cli.record.is_some(),
         record_obstacles: false,
+        direct: false,
     };
     let mode = match cli.mode {
         Mode::Lockstep => LoopMode::Lockstep,

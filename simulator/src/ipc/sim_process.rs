@@ -6,7 +6,7 @@ use crate::env::Env;
 use crate::eval::{EndTally, MissionResult, report};
 use crate::ipc::run_record::{MissionRecord, RunRecord};
 use crate::ipc::sim_node::{SimEvent, SimNodeError, SimNodeOptions, run_sim_node};
-use crate::mission::{BINS_DEG, BinFill, Mission, sample_missions};
+use crate::mission::{BINS_DEG, BinFill, DIRECT_STEP_LIMIT, Mission, direct, sample_missions};
 use crate::scene::Scene;
 use crate::traffic::TrafficSource;
 
@@ -29,11 +29,15 @@ pub struct SimRunRequest {
     pub keep_missions: bool,
     /// Keep other vessels' tracks too (for pictures).
     pub record_obstacles: bool,
+    /// Sail each mission with its destination as its only goal and [`DIRECT_STEP_LIMIT`]
+    /// decisions, as `vnplv eval` sails a VVN policy (which has no planner).
+    pub direct: bool,
 }
 
 /// The missions of `req` on `scene`, and how the bins filled.
 pub fn missions_of(scene: &Scene<'_>, req: &SimRunRequest) -> (MissionQueue, Vec<BinFill>) {
     let (drawn, fills) = sample_missions(scene, &BINS_DEG, req.missions_per_bin, req.seed);
+    let drawn = if req.direct { direct(&drawn) } else { drawn };
     (MissionQueue::new(drawn, req.total_missions), fills)
 }
 
@@ -99,7 +103,15 @@ pub fn run_sim_process(
     event: &mut dyn FnMut(&SimEvent),
 ) -> Result<RunRecord, SimNodeError> {
     let (mut missions, fills) = missions_of(scene, req);
-    let mut env = Env::new(scene, req.cfg, req.source.clone());
+    let cfg = if req.direct {
+        SimConfig {
+            max_steps_per_episode: DIRECT_STEP_LIMIT,
+            ..req.cfg
+        }
+    } else {
+        req.cfg
+    };
+    let mut env = Env::new(scene, cfg, req.source.clone());
     env.record_obstacles(req.record_obstacles);
     let total = missions.total();
     let mut kept: Vec<MissionResult> = Vec::new();

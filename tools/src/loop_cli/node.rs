@@ -111,6 +111,10 @@ pub struct SimArgs {
     /// Keep no trajectory, only counts (a soak: memory stays flat).
     #[arg(long)]
     pub counts_only: bool,
+    /// Each mission's destination as its only goal, with the direct step limit (how a VVN
+    /// policy, which has no planner, is judged).
+    #[arg(long)]
+    pub direct: bool,
     /// Write the record (report, statistics, events, trajectories) here as JSON.
     #[arg(long, value_name = "FILE")]
     pub record: PathBuf,
@@ -211,6 +215,7 @@ fn sim(a: SimArgs) -> Result<()> {
         total_missions: a.total_missions,
         keep_missions: !a.counts_only,
         record_obstacles: a.record_obstacles,
+        direct: a.direct,
     };
     let mode = match a.mode {
         ModeArg::Lockstep => LoopMode::Lockstep,

@@ -316,6 +316,9 @@ pub fn node_args(a: &RunArgs, policy: &str) -> (Vec<String>, Vec<String>) {
         sim.push("--busy-poll".into());
         controller.push("--busy-poll".into());
     }
+    if sails_direct(policy) {
+        sim.push("--direct".into());
+    }
     sim.extend([
         "--controller-wait-s".into(),
         a.controller_wait_s.to_string(),
@@ -325,6 +328,13 @@ pub fn node_args(a: &RunArgs, policy: &str) -> (Vec<String>, Vec<String>) {
         controller.extend(["--cpu".into(), c.controller.to_string()]);
     }
     (sim, controller)
+}
+
+/// Whether `policy` is a VVN file: its missions are judged direct, as `vnplv eval` judges them.
+fn sails_direct(policy: &str) -> bool {
+    !matches!(policy, "greedy" | "random")
+        && vnplv_tools::controller_policy::load_policy_file(Path::new(policy))
+            .is_ok_and(|p| p.family() == vnplv_controller::Family::Vvn)
 }
 
 /// Checks what can be checked before any process starts, with one clear message.
