@@ -89,8 +89,18 @@ pub fn parse_iso_time(s: &str) -> Option<f64> {
         t.next()?.parse::<i64>().ok()?,
         t.next()?.parse::<f64>().ok()?,
     );
-    let valid = (1..=12).contains(&m)
-        && (1..=31).contains(&day)
+    // A bounded year keeps the day arithmetic far from overflow; a day past its month's end
+    // would silently become the next month's.
+    let leap = (y % 4 == 0 && y % 100 != 0) || y % 400 == 0;
+    let month_days = match m {
+        2 if leap => 29,
+        2 => 28,
+        4 | 6 | 9 | 11 => 30,
+        _ => 31,
+    };
+    let valid = (1..=9999).contains(&y)
+        && (1..=12).contains(&m)
+        && (1..=month_days).contains(&day)
         && (0..24).contains(&hh)
         && (0..60).contains(&mm)
         && (0.0..61.0).contains(&ss);
@@ -231,8 +241,9 @@ pub fn read_static(
             num(lat, "lat is not a number")?,
             num(r, "radius is not a number")?,
         );
-        if r <= 0.0 {
-            return Err(bad(i + 1, "radius must be positive"));
+        // Over a degree (111 km) is no vessel, and far over one is infinite in f32 metres.
+        if !(r > 0.0 && r <= 1.0) {
+            return Err(bad(i + 1, "radius must be above 0 and at most 1 degree"));
         }
         if lon < bbox[0] || lon > bbox[2] || lat < bbox[1] || lat > bbox[3] {
             continue;
@@ -263,6 +274,37 @@ mod tests {
         assert!((t - 1_551_967_496.467).abs() < 1e-3, "{t}");
         assert_eq!(parse_iso_time("2019-13-07T14:04:56Z"), None);
         assert_eq!(parse_iso_time("yesterday"), None);
+    }
+
+    #[test]
+    fn impossible_dates_are_refused_not_rolled_over_or_overflowed() {
+        // 31 February became 3 March, and a 17-digit year overflowed the day arithmetic.
+        assert_eq!(parse_iso_time("2019-02-31T00:00:00Z"), None);
+        assert_eq!(parse_iso_time("2019-02-29T00:00:00Z"), None);
+        assert!(parse_iso_time("2020-02-29T00:00:00Z").is_some());
+        assert_eq!(parse_iso_time("2019-04-31T00:00:00Z"), None);
+        assert_eq!(parse_iso_time("99999999999999999-03-07T14:09:32Z"), None);
+        assert_eq!(parse_iso_time("-9223372036854775808-03-07T14:09:32Z"), None);
+    }
+
+    #[test]
+    fn a_static_vessel_wider_than_a_degree_is_refused() {
+        // radius_deg 1e40 is infinite in f32 metres and the vessel silently vanished.
+        let dir = std::env::temp_dir().join(format!("vnplv-static-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let frame = LocalFrame::new(LonLat {
+            lon: -63.59,
+            lat: 44.655,
+        })
+        .unwrap();
+        let bbox = [-63.7, 44.5, -63.4, 44.8];
+        for r in ["1e40", "2", "0", "-1"] {
+            let f = dir.join("static.csv");
+            std::fs::write(&f, format!("id,lon,lat,radius_deg\n1,-63.59,44.655,{r}\n")).unwrap();
+            let e = read_static(&f, &frame, bbox, 78_000.0).unwrap_err();
+            assert!(e.to_string().contains("at most 1 degree"), "{r}: {e}");
+        }
+        let _ = std::fs::remove_dir_all(&dir);
     }
 
     #[test]

@@ -214,6 +214,10 @@ fn bad_input_is_one_clear_line() {
     assert!(!o.status.success());
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(err.contains("--missions-per-bin"), "{err}");
+    // A huge wait overflowed the simulator's deadline (Instant + Duration panics).
+    let o = vnplv(&["run", "--controller-wait-s", "18446744073709551615"]);
+    assert!(!o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("--controller-wait-s must be"));
     let o = vnplv(&["run", "--policy", "/nonexistent.onnx"]);
     assert!(!o.status.success());
     assert!(String::from_utf8_lossy(&o.stderr).contains("nonexistent"));

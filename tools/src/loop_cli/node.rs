@@ -202,6 +202,11 @@ pub fn node(cmd: NodeCommand) -> Result<u8> {
     }
 }
 
+/// The longest period, timeout or wait a node takes, milliseconds (an hour): `run` refuses
+/// more, and a node started by hand is held to it, since a deadline of `now + u64::MAX ms`
+/// overflows `Instant`.
+const MAX_MS: u64 = 3_600_000;
+
 fn sim(a: SimArgs) -> Result<()> {
     let data = MapData::load(&a.map)?;
     let scene = data.scene()?;
@@ -220,14 +225,14 @@ fn sim(a: SimArgs) -> Result<()> {
     let mode = match a.mode {
         ModeArg::Lockstep => LoopMode::Lockstep,
         ModeArg::Realtime => LoopMode::Realtime {
-            period: Duration::from_millis(a.period_ms.max(1)),
+            period: Duration::from_millis(a.period_ms.clamp(1, MAX_MS)),
         },
     };
     let opts = SimNodeOptions {
         waiting: waiting(a.busy_poll),
-        lockstep_timeout: Duration::from_millis(a.lockstep_timeout_ms.max(1)),
-        controller_timeout: Duration::from_millis(a.controller_timeout_ms.max(1)),
-        controller_wait: Duration::from_secs(a.controller_wait_s),
+        lockstep_timeout: Duration::from_millis(a.lockstep_timeout_ms.clamp(1, MAX_MS)),
+        controller_timeout: Duration::from_millis(a.controller_timeout_ms.clamp(1, MAX_MS)),
+        controller_wait: Duration::from_secs(a.controller_wait_s.clamp(1, MAX_MS / 1000)),
         max_duration: a
             .max_seconds
             .map(Duration::try_from_secs_f64)

@@ -342,8 +342,8 @@ pub fn check(a: &RunArgs, policy: &str) -> Result<()> {
     if a.missions_per_bin == 0 {
         bail!("--missions-per-bin must be at least 1");
     }
-    if a.controller_wait_s == 0 {
-        bail!("--controller-wait-s must be at least 1");
+    if !(1..=3600).contains(&a.controller_wait_s) {
+        bail!("--controller-wait-s must be 1..=3600 (an hour)");
     }
     if a.mode == ModeArg::Realtime && !(1..=60_000).contains(&a.period_ms) {
         bail!("--period-ms must be 1..=60000 (a minute)");
