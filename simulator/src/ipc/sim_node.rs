@@ -252,10 +252,10 @@ impl Loop<'_> {
         Ok(())
     }
 
-    /// Waits until a controller's heartbeat is heard (again).
+    /// Waits until a controller's heartbeat is heard (again), unless one was heard back
+    /// already since the mission began (a return heard while the lost tick was exchanged).
     fn await_controller(&mut self, tick: u64) -> Result<(), SimNodeError> {
         let until = Instant::now() + self.opts.controller_wait;
-        self.fresh_controller = false;
         while !self.fresh_controller {
             if Instant::now() > until {
                 return Err(SimNodeError::NoController {
@@ -469,6 +469,12 @@ pub fn run_sim_node(
                 m.origin,
                 m.destination,
             ))?;
+            // A controller heard back after the last mission's loss has this start order for
+            // its resume; forgetting that it came back would wait for it for ever.
+            if lp.lost && lp.fresh_controller {
+                lp.lost = false;
+                lp.misses = 0;
+            }
             lp.fresh_controller = false;
             lp.held = None;
             let mut reward = 0.0f64;
