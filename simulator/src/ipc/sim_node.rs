@@ -101,7 +101,14 @@ pub struct LoopStats {
     /// Wall time from the first mission sent to the last one ended, ns: over `ticks`, the
     /// loop's tick interval, which a paced ping-pong copies.
     pub sailing_ns: u64,
+    /// Events told but not kept in the record, past the first [`MAX_KEPT_EVENTS`].
+    #[serde(default)]
+    pub events_dropped: u64,
 }
+
+/// Events a record keeps: a controller sending bad commands every tick for a long soak would
+/// otherwise grow the simulator without bound (all of them are still told as they happen).
+pub const MAX_KEPT_EVENTS: usize = 10_000;
 
 /// Something the loop noticed.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -210,7 +217,11 @@ struct Loop<'a> {
 impl Loop<'_> {
     fn emit(&mut self, e: SimEvent) {
         (self.event)(&e);
-        self.events.push(e);
+        if self.events.len() < MAX_KEPT_EVENTS {
+            self.events.push(e);
+        } else {
+            self.stats.events_dropped += 1;
+        }
     }
 
     /// Heartbeats both ways when due; `tick` is the tick about to be sailed.
