@@ -150,7 +150,12 @@ fn lockstep_run_equals_eval_with_the_onboard_controller() {
     )
     .unwrap();
     std::fs::write(&file, onnx).unwrap();
-    let policy = file.to_str().unwrap();
+    lockstep_run_equals_eval_with(file.to_str().unwrap());
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// `vnplv run` and `vnplv eval` of `policy`, one mission a bin, give the same report.
+fn lockstep_run_equals_eval_with(policy: &str) {
     let args = [
         "--missions-per-bin",
         "1",
@@ -164,26 +169,13 @@ fn lockstep_run_equals_eval_with_the_onboard_controller() {
     let eval = json(&vnplv(&[&["eval", "--json"][..], &args].concat()));
     let run = json(&vnplv(&[&["run", "--json"][..], &args].concat()));
     assert_same_report(&run, &eval);
-    let _ = std::fs::remove_dir_all(&dir);
 }
 
 #[test]
 fn lockstep_run_judges_a_vvn_policy_on_direct_missions_as_eval_does() {
     // The loop judged VVN on the planner's route (100-step goals) where eval gives it the
     // destination as its only goal: the shipped VVN 'vanished' 5 times in the loop, 0 in eval.
-    let args = [
-        "--missions-per-bin",
-        "1",
-        "--seed",
-        "2",
-        "--obstacles",
-        "none",
-        "--policy",
-        "data/halifax/policies/vvn.onnx",
-    ];
-    let eval = json(&vnplv(&[&["eval", "--json"][..], &args].concat()));
-    let run = json(&vnplv(&[&["run", "--json"][..], &args].concat()));
-    assert_same_report(&run, &eval);
+    lockstep_run_equals_eval_with("data/halifax/policies/vvn.onnx");
 }
 
 #[test]
