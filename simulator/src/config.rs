@@ -143,6 +143,16 @@ impl Default for SimConfig {
 }
 
 impl SimConfig {
+    /// This configuration for direct missions (the destination as the only goal, how VVN is
+    /// trained and judged): [`DIRECT_STEP_LIMIT`](crate::mission::DIRECT_STEP_LIMIT)
+    /// decisions an episode.
+    pub fn for_direct_missions(self) -> Self {
+        Self {
+            max_steps_per_episode: crate::mission::DIRECT_STEP_LIMIT,
+            ..self
+        }
+    }
+
     /// Seconds of one physics step.
     pub fn dt(&self) -> f32 {
         self.decision_s / self.substeps.max(1) as f32

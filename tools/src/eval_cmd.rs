@@ -7,7 +7,7 @@ use vnplv_interfaces::EpisodeEnd;
 use vnplv_simulator::ais::{TrafficFileError, read_ais, read_static};
 use vnplv_simulator::config::SimConfig;
 use vnplv_simulator::eval::{EvalError, EvalOptions, MissionResult, Report, report, run_missions};
-use vnplv_simulator::mission::{BINS_DEG, DIRECT_STEP_LIMIT, direct, sample_missions};
+use vnplv_simulator::mission::{BINS_DEG, direct, sample_missions};
 use vnplv_simulator::policy::{Greedy, RandomPolicy};
 use vnplv_simulator::scene::{MapData, SceneError};
 use vnplv_simulator::traffic::TrafficSource;
@@ -183,11 +183,7 @@ pub fn evaluate(
             let direct_missions;
             let (missions, cfg) = if vvn {
                 direct_missions = direct(&missions);
-                let cfg = SimConfig {
-                    max_steps_per_episode: DIRECT_STEP_LIMIT,
-                    ..cfg
-                };
-                (&direct_missions, cfg)
+                (&direct_missions, cfg.for_direct_missions())
             } else {
                 (&missions, cfg)
             };

@@ -16,7 +16,9 @@ use std::path::{Path, PathBuf};
 
 use geo::{BooleanOps, Buffer, Coord, MapCoords, MultiPolygon, Polygon, Rect, unary_union};
 use serde::Serialize;
-use vnplv_interfaces::{FrameError, Local, LocalFrame, LonLat, MapEncodeError, MapHeader};
+use vnplv_interfaces::{
+    FrameError, LandGrid, Local, LocalFrame, LonLat, MapDecodeError, MapEncodeError, MapHeader,
+};
 
 use crate::bbox::BBox;
 use crate::coastline::{CoastlineError, read_land, write_geojson};
@@ -72,6 +74,9 @@ pub enum MapBuildError {
     /// The header could not be encoded.
     #[error(transparent)]
     Encode(#[from] MapEncodeError),
+    /// The map written does not read back (a bug of the encoder).
+    #[error("the map built does not read back: {0}")]
+    ReadBack(#[from] MapDecodeError),
     /// The picture could not be made.
     #[error(transparent)]
     Picture(#[from] PictureError),
@@ -213,11 +218,10 @@ pub fn build(
         width: spec.width,
         height: spec.height,
     };
-    let head = header.encode(&buffered_bits.bits)?;
-    // The checksum field closes the header; land.geojson names it so the pair is checked.
-    let checksum = u32::from_le_bytes(head[head.len() - 4..].try_into().unwrap_or_default());
-    let mut bytes = head.to_vec();
+    let mut bytes = header.encode(&buffered_bits.bits)?.to_vec();
     bytes.extend_from_slice(&buffered_bits.bits);
+    // land.geojson names the map's checksum field, so that the pair is checked on load.
+    let checksum = LandGrid::from_bytes(&bytes)?.checksum();
     write(&opts.out.join("map.bin"), &bytes)?;
 
     let buffered_geo = to_lon_lat(&frame, &buffered)?;

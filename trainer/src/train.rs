@@ -15,7 +15,7 @@ use vnplv_controller::onnx_reader::read_onnx;
 use vnplv_controller::onnx_writer::{random_tensors, write_onnx};
 use vnplv_simulator::config::SimConfig;
 use vnplv_simulator::env::Env;
-use vnplv_simulator::mission::{BINS_DEG, DIRECT_STEP_LIMIT, Mission, direct, sample_missions};
+use vnplv_simulator::mission::{BINS_DEG, Mission, direct, sample_missions};
 use vnplv_simulator::scene::Scene;
 use vnplv_simulator::traffic::TrafficSource;
 
@@ -251,7 +251,7 @@ fn run<M: QNetwork>(
     let mut cfg = SimConfig::default();
     if family == Family::Vvn {
         // One episode from origin to destination, as it is evaluated.
-        cfg.max_steps_per_episode = DIRECT_STEP_LIMIT;
+        cfg = cfg.for_direct_missions();
     }
     let source = if req.traffic {
         TrafficSource::Random

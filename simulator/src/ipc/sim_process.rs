@@ -6,7 +6,7 @@ use crate::env::Env;
 use crate::eval::{EndTally, MissionResult, report};
 use crate::ipc::run_record::{MissionRecord, RunRecord};
 use crate::ipc::sim_node::{SimEvent, SimNodeError, SimNodeOptions, run_sim_node};
-use crate::mission::{BINS_DEG, BinFill, DIRECT_STEP_LIMIT, Mission, direct, sample_missions};
+use crate::mission::{BINS_DEG, BinFill, Mission, direct, sample_missions};
 use crate::scene::Scene;
 use crate::traffic::TrafficSource;
 
@@ -29,8 +29,8 @@ pub struct SimRunRequest {
     pub keep_missions: bool,
     /// Keep other vessels' tracks too (for pictures).
     pub record_obstacles: bool,
-    /// Sail each mission with its destination as its only goal and [`DIRECT_STEP_LIMIT`]
-    /// decisions, as `vnplv eval` sails a VVN policy (which has no planner).
+    /// Sail each mission with its destination as its only goal and
+    /// [`SimConfig::for_direct_missions`], as `vnplv eval` sails a VVN policy (which has no planner).
     pub direct: bool,
 }
 
@@ -104,10 +104,7 @@ pub fn run_sim_process(
 ) -> Result<RunRecord, SimNodeError> {
     let (mut missions, fills) = missions_of(scene, req);
     let cfg = if req.direct {
-        SimConfig {
-            max_steps_per_episode: DIRECT_STEP_LIMIT,
-            ..req.cfg
-        }
+        req.cfg.for_direct_missions()
     } else {
         req.cfg
     };

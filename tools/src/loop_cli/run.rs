@@ -182,6 +182,9 @@ fn remove_stale_run_dirs() {
             .file_name()
             .to_str()
             .is_some_and(|n| n.starts_with("vnplv-run-"));
+        if !is_run {
+            continue;
+        }
         let Ok(stamp) = std::fs::read_to_string(e.path().join(OWNER_FILE)) else {
             continue;
         };
@@ -189,7 +192,7 @@ fn remove_stale_run_dirs() {
         let alive = pid
             .and_then(owner_stamp)
             .is_some_and(|now| now == stamp.trim());
-        if is_run && !alive {
+        if !alive {
             let _ = std::fs::remove_dir_all(e.path());
         }
     }
