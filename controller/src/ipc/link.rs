@@ -9,6 +9,7 @@
 use std::format;
 use std::prelude::rust_2024::*;
 
+use core::cell::Cell;
 use std::time::{Duration, Instant};
 
 use iceoryx2::node::NodeState;
@@ -216,12 +217,16 @@ macro_rules! listener {
     };
 }
 
-/// Blocks on `listener` until woken or `timeout` passes, or spins on `ready` when busy-polling.
+/// Blocks on `listener` until woken or `timeout` passes, or spins on `take` when busy-polling.
+///
+/// A busy-polling side spins on `receive` itself, not on `has_samples` and then `receive`:
+/// each is an iceoryx2 call of 120–160 ns here, and the one saved is on the round trip's
+/// critical path, on both sides. `take` keeps what it receives for the next receive call.
 fn wait_on(
     waiting: Waiting,
     listener: &Listener<Svc>,
     timeout: Duration,
-    ready: impl Fn() -> bool,
+    mut take: impl FnMut() -> bool,
 ) -> Result<(), LinkError> {
     match waiting {
         // iceoryx2 hands the timeout to the socket as whole microseconds, where zero means no
@@ -239,12 +244,31 @@ fn wait_on(
         }
         Waiting::BusyPoll => {
             let until = Instant::now() + timeout;
-            while !ready() && Instant::now() < until {
+            while !take() && Instant::now() < until {
                 std::hint::spin_loop();
             }
         }
     }
     Ok(())
+}
+
+/// Whether a sample is at hand: one held already, or one `receive` brings, which is then held.
+/// An error ends the spin too; the next receive call meets it again and reports it.
+fn hold<T: Copy, E>(
+    held: &Cell<Option<T>>,
+    receive: impl FnOnce() -> Result<Option<T>, E>,
+) -> bool {
+    if held.get().is_some() {
+        return true;
+    }
+    match receive() {
+        Ok(Some(x)) => {
+            held.set(Some(x));
+            true
+        }
+        Ok(None) => false,
+        Err(_) => true,
+    }
 }
 
 /// The simulator's ports.
@@ -258,6 +282,8 @@ pub struct SimLink {
     wake_peer: Notifier<Svc>,
     wake_me: Listener<Svc>,
     waiting: Waiting,
+    /// A command the busy-poll wait received, for the next `receive_command`.
+    held: Cell<Option<(Command, CommandStamp)>>,
 }
 
 impl SimLink {
@@ -274,6 +300,7 @@ impl SimLink {
             wake_me: listener!(s.wake_sim),
             node: s.node,
             waiting,
+            held: Cell::new(None),
         })
     }
 
@@ -312,12 +339,19 @@ impl SimLink {
     /// Waits for the controller's wake-up, at most `timeout`.
     pub fn wait(&self, timeout: Duration) -> Result<(), LinkError> {
         wait_on(self.waiting, &self.wake_me, timeout, || {
-            self.command.has_samples().unwrap_or(true)
+            hold(&self.held, || {
+                self.command
+                    .receive()
+                    .map(|s| s.map(|s| (*s.payload(), *s.user_header())))
+            })
         })
     }
 
     /// The next command with its stamp, unchecked.
     pub fn receive_command(&self) -> Result<Option<(Command, CommandStamp)>, LinkError> {
+        if let Some(held) = self.held.take() {
+            return Ok(Some(held));
+        }
         Ok(self
             .command
             .receive()
@@ -351,6 +385,8 @@ pub struct ControllerLink {
     wake_peer: Notifier<Svc>,
     wake_me: Listener<Svc>,
     waiting: Waiting,
+    /// An observation the busy-poll wait received, for the next `receive_observation`.
+    held: Cell<Option<Observation>>,
 }
 
 impl ControllerLink {
@@ -367,11 +403,15 @@ impl ControllerLink {
             wake_me: listener!(s.wake_ctl),
             node: s.node,
             waiting,
+            held: Cell::new(None),
         })
     }
 
     /// The next observation, unchecked.
     pub fn receive_observation(&self) -> Result<Option<Observation>, LinkError> {
+        if let Some(held) = self.held.take() {
+            return Ok(Some(held));
+        }
         Ok(self
             .observation
             .receive()
@@ -426,7 +466,9 @@ impl ControllerLink {
     /// Waits for the simulator's wake-up, at most `timeout`.
     pub fn wait(&self, timeout: Duration) -> Result<(), LinkError> {
         wait_on(self.waiting, &self.wake_me, timeout, || {
-            self.observation.has_samples().unwrap_or(true)
+            hold(&self.held, || {
+                self.observation.receive().map(|s| s.map(|s| *s.payload()))
+            })
         })
     }
 
@@ -439,6 +481,41 @@ impl ControllerLink {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_busy_poll_wait_hands_on_what_it_took_and_loses_nothing() {
+        let run = RunId::fresh();
+        let sim = SimLink::open(&run, Waiting::BusyPoll).expect("open the simulator's ports");
+        let ctl = ControllerLink::open(&run, Waiting::BusyPoll).expect("open the ports");
+        let obs = |tick| Observation {
+            tick,
+            ..Observation::default()
+        };
+        sim.send_observation(&obs(1)).expect("send");
+        sim.send_observation(&obs(2)).expect("send");
+        // The first wait takes tick 1; a second must not take tick 2 over it.
+        ctl.wait(Duration::from_secs(5)).expect("wait");
+        ctl.wait(Duration::from_secs(5)).expect("wait");
+        let ticks: Vec<u64> = std::iter::from_fn(|| ctl.receive_observation().expect("receive"))
+            .map(|o| o.tick)
+            .collect();
+        assert_eq!(ticks, [1, 2]);
+
+        let c = Command::all_stop(7, 3, crate::interfaces::ControllerStatus::Ok);
+        ctl.send_command(&c, CommandStamp { compute_ns: 42 })
+            .expect("send command");
+        sim.wait(Duration::from_secs(5)).expect("wait");
+        let got = sim
+            .receive_command()
+            .expect("receive")
+            .map(|(c, s)| (c.tick, s));
+        assert_eq!(got, Some((7, CommandStamp { compute_ns: 42 })));
+        assert!(sim.receive_command().expect("receive").is_none());
+        // With nothing to take, the wait ends at its timeout.
+        let t = Instant::now();
+        sim.wait(Duration::from_millis(20)).expect("wait");
+        assert!(t.elapsed() >= Duration::from_millis(20));
+    }
 
     #[test]
     fn a_blocking_wait_shorter_than_a_microsecond_returns() {
