@@ -453,6 +453,25 @@ fn a_run_whose_controller_dies_reports_and_fails() {
 }
 
 #[test]
+fn a_realtime_run_whose_controller_dies_gives_up_after_the_controller_wait() {
+    // Real time never applied `--controller-wait-s`: every remaining mission drifted
+    // all-stop to its step limit, one period a tick (here 300 missions of up to a second).
+    let run = run_id("ctl-dies-realtime");
+    let extra = ["--missions-per-bin", "100", "--period-ms", "10"];
+    let mut parent = realtime_run(
+        &run,
+        &[&extra[..], &["--controller-wait-s", "2"]].concat(),
+        true,
+    );
+    let (status, _, err) = kill_the_controller_mid_run(&run, &mut parent);
+    assert!(!status.success(), "{err}");
+    assert!(
+        err.contains("controller process died") && err.contains("gave up waiting"),
+        "{err}"
+    );
+}
+
+#[test]
 fn a_lockstep_run_whose_controller_dies_names_it_not_the_simulator() {
     // In lockstep the simulator waits for another controller and gives up; the run blamed
     // the simulator.

@@ -12,6 +12,9 @@
 //! deadline miss and the previous command holds; `failsafe_ticks` misses in a row, or silent
 //! heartbeats, engage all-stop until a controller returns. A missed tick whose command never
 //! arrives, even late, is a lost tick.
+//!
+//! In both modes a controller lost for longer than `controller_wait` ends the run with
+//! [`SimNodeError::NoController`].
 
 use std::time::{Duration, Instant};
 
@@ -203,6 +206,8 @@ struct Loop<'a> {
     seq: u64,
     next_beat: Instant,
     lost: bool,
+    /// When the controller was last lost, while it is.
+    lost_since: Option<Instant>,
     /// A controller appeared (first or again) since the mission was last sent.
     fresh_controller: bool,
     last_answered: Option<u64>,
@@ -280,6 +285,20 @@ impl Loop<'_> {
             self.beat(tick, NodeHealth::PeerLost)?;
         }
         Ok(())
+    }
+
+    /// Fails once the controller has been lost for longer than `controller_wait`. Lockstep
+    /// waits in `await_controller`, which has the same limit; real time sails on, all-stop,
+    /// and without this a dead controller left every remaining mission to drift to its step
+    /// limit, one period a tick (hours, for a soak).
+    fn give_up_after_controller_wait(&self) -> Result<(), SimNodeError> {
+        match self.lost_since {
+            Some(t) if t.elapsed() > self.opts.controller_wait => Err(SimNodeError::NoController {
+                run: self.opts.run.clone(),
+                secs: self.opts.controller_wait.as_secs(),
+            }),
+            _ => Ok(()),
+        }
     }
 
     /// Takes in every command waiting; the valid order for `obs`, if it came.
@@ -457,6 +476,7 @@ pub fn run_sim_node(
         seq: 0,
         next_beat: Instant::now(),
         lost: false,
+        lost_since: None,
         fresh_controller: false,
         last_answered: None,
         held: None,
@@ -484,6 +504,7 @@ pub fn run_sim_node(
             // its resume; forgetting that it came back would wait for it for ever.
             if lp.lost && lp.fresh_controller {
                 lp.lost = false;
+                lp.lost_since = None;
                 lp.misses = 0;
             }
             lp.fresh_controller = false;
@@ -496,6 +517,7 @@ pub fn run_sim_node(
                     Answer::Lost => {
                         if !lp.lost {
                             lp.lost = true;
+                            lp.lost_since = Some(Instant::now());
                             lp.stats.controller_lost += 1;
                             let last_answered = lp.last_answered;
                             lp.emit(SimEvent::ControllerLost {
@@ -511,6 +533,7 @@ pub fn run_sim_node(
                         if lp.opts.mode == LoopMode::Lockstep {
                             lp.stats.lost_ticks += 1;
                         }
+                        lp.give_up_after_controller_wait()?;
                         None
                     }
                 };
@@ -531,6 +554,7 @@ pub fn run_sim_node(
                 }
                 if lp.lost && lp.fresh_controller {
                     lp.lost = false;
+                    lp.lost_since = None;
                     lp.fresh_controller = false;
                     lp.held = None;
                     lp.misses = 0;

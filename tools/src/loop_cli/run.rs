@@ -233,8 +233,8 @@ impl Loop {
         }
         let status = self.sim.wait()?;
         if !status.success() {
-            // In lockstep a simulator whose controller died waits for another, then gives up:
-            // the dead controller is the cause to name.
+            // A simulator whose controller died waits for another (in real time sailing
+            // all-stop), then gives up: the dead controller is the cause to name.
             if let Some(c) = self.controller.wait_for(Duration::ZERO)?
                 && !c.success()
             {
