@@ -28,6 +28,7 @@ use vnplv_interfaces::{
     Order,
 };
 
+use super::kept_events::KeptEvents;
 use crate::env::{Env, ResetError};
 use crate::eval::{MissionResult, mission_seed};
 use crate::mission::Mission;
@@ -109,8 +110,7 @@ pub struct LoopStats {
     pub events_dropped: u64,
 }
 
-/// Events a record keeps: a controller sending bad commands every tick for a long soak would
-/// otherwise grow the simulator without bound (all of them are still told as they happen).
+/// Events a record keeps (see [`KeptEvents`]).
 pub const MAX_KEPT_EVENTS: usize = 10_000;
 
 /// Something the loop noticed.
@@ -202,7 +202,7 @@ struct Loop<'a> {
     rtt: Latencies,
     compute: Latencies,
     event: &'a mut dyn FnMut(&SimEvent),
-    events: Vec<SimEvent>,
+    events: KeptEvents<SimEvent>,
     seq: u64,
     next_beat: Instant,
     lost: bool,
@@ -222,11 +222,7 @@ struct Loop<'a> {
 impl Loop<'_> {
     fn emit(&mut self, e: SimEvent) {
         (self.event)(&e);
-        if self.events.len() < MAX_KEPT_EVENTS {
-            self.events.push(e);
-        } else {
-            self.stats.events_dropped += 1;
-        }
+        self.events.push(e);
     }
 
     /// Heartbeats both ways when due; `tick` is the tick about to be sailed.
@@ -472,7 +468,7 @@ pub fn run_sim_node(
         rtt: Latencies::default(),
         compute: Latencies::default(),
         event,
-        events: Vec::new(),
+        events: KeptEvents::new(MAX_KEPT_EVENTS),
         seq: 0,
         next_beat: Instant::now(),
         lost: false,
@@ -604,5 +600,6 @@ pub fn run_sim_node(
     result?;
     lp.stats.rtt_ns = lp.rtt.summary();
     lp.stats.compute_ns = lp.compute.summary();
-    Ok((lp.stats, lp.events))
+    lp.stats.events_dropped = lp.events.dropped();
+    Ok((lp.stats, lp.events.into_vec()))
 }
