@@ -21,6 +21,28 @@ pub const BINS_DEG: [f64; 6] = [0.01, 0.02, 0.04, 0.08, 0.16, 0.32];
 pub const BIN_TOLERANCE: f64 = 0.25;
 /// Random pairs tried per requested mission before a bin is declared short.
 pub const TRIES_PER_MISSION: usize = 4_000;
+/// Most missions a bin is drawn: every drawn mission is held at once (with its track, in an
+/// evaluation), and a billion asked for ran the machine out of memory instead of failing.
+/// 600,000 missions in all is far past any evaluation; a soak cycles its drawn missions.
+pub const MAX_MISSIONS_PER_BIN: usize = 100_000;
+
+/// Reads a `--missions-per-bin` value: 1 to [`MAX_MISSIONS_PER_BIN`].
+///
+/// ```
+/// use vnplv_simulator::mission::parse_missions_per_bin;
+///
+/// assert_eq!(parse_missions_per_bin("20"), Ok(20));
+/// assert!(parse_missions_per_bin("0").is_err());
+/// assert!(parse_missions_per_bin("1000000000").is_err());
+/// ```
+pub fn parse_missions_per_bin(s: &str) -> Result<usize, String> {
+    match s.parse::<usize>() {
+        Ok(n) if (1..=MAX_MISSIONS_PER_BIN).contains(&n) => Ok(n),
+        _ => Err(format!(
+            "must be a whole number from 1 to {MAX_MISSIONS_PER_BIN}"
+        )),
+    }
+}
 
 /// One mission.
 #[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize)]
@@ -79,13 +101,15 @@ pub fn path_length_m(table: &WaypointTable<'_>, from: NodeIndex, to: NodeIndex) 
     None
 }
 
-/// `per_bin` missions for each of `bins`, deterministically from `seed`.
+/// `per_bin` missions for each of `bins`, deterministically from `seed`; at most
+/// [`MAX_MISSIONS_PER_BIN`] each, the shortfall of a larger request shown in its [`BinFill`].
 pub fn sample_missions(
     scene: &Scene<'_>,
     bins: &[f64],
-    per_bin: usize,
+    requested: usize,
     seed: u64,
 ) -> (Vec<Mission>, Vec<BinFill>) {
+    let per_bin = requested.min(MAX_MISSIONS_PER_BIN);
     let table = scene.planner.table();
     let n = table.node_count();
     let m_per_deg = f64::from(scene.metres_per_degree);
@@ -123,7 +147,7 @@ pub fn sample_missions(
         }
         fills.push(BinFill {
             bin_deg: bin,
-            requested: per_bin,
+            requested,
             missions: found,
         });
     }

@@ -6,6 +6,7 @@ use std::process::ExitCode;
 use anyhow::{Context, Result};
 use clap::{Args, Parser, Subcommand};
 use vnplv_interfaces::LonLat;
+use vnplv_simulator::mission::parse_missions_per_bin;
 use vnplv_tools::bbox::BBox;
 use vnplv_tools::nav_graph::GraphOptions;
 use vnplv_tools::{coastline, eval_cmd, gshhs, map_build, map_compare, plan, route_query};
@@ -113,7 +114,7 @@ struct Eval {
     #[arg(long, default_value = "greedy")]
     policy: eval_cmd::PolicyChoice,
     /// Missions per distance bin (0.01 … 0.32 degrees of water path).
-    #[arg(long, default_value_t = 10, value_name = "N")]
+    #[arg(long, default_value_t = 10, value_name = "N", value_parser = parse_missions_per_bin)]
     missions_per_bin: usize,
     /// Seed of the missions and the traffic.
     #[arg(long, default_value_t = 1)]

@@ -93,6 +93,12 @@ fn bad_input_gives_one_line_and_a_nonzero_exit() {
         "--policy takes greedy, random",
     );
     fails(&["eval", "--threads", "100000"], "more than 1024");
+    // A billion missions a bin ran the machine out of memory drawing them.
+    fails(
+        &["eval", "--missions-per-bin", "1000000000"],
+        "from 1 to 100000",
+    );
+    fails(&["run", "--missions-per-bin", "0"], "from 1 to 100000");
     fails(
         &["eval", "--map", "data/halifax/map.bin"],
         "give the folder that holds map.bin",
@@ -110,7 +116,7 @@ fn bad_input_gives_one_line_and_a_nonzero_exit() {
         &["eval", "--obstacles", "ais", "--ais", "/nonexistent.csv"],
         "nonexistent.csv",
     );
-    fails(&["eval", "--missions-per-bin", "0"], "at least 1");
+    fails(&["eval", "--missions-per-bin", "0"], "from 1 to 100000");
     fails(
         &[
             "eval",

@@ -5,6 +5,7 @@ use std::path::PathBuf;
 use anyhow::{Context, Result};
 use clap::{Parser, ValueEnum};
 use vnplv_controller::network::Family;
+use vnplv_simulator::mission::parse_missions_per_bin;
 use vnplv_simulator::scene::MapData;
 use vnplv_trainer::preset::Hyper;
 use vnplv_trainer::train::{TrainRequest, train};
@@ -52,7 +53,7 @@ struct Args {
     #[arg(long)]
     no_traffic: bool,
     /// Training missions per distance bin.
-    #[arg(long, default_value_t = 200)]
+    #[arg(long, default_value_t = 200, value_parser = parse_missions_per_bin)]
     missions_per_bin: usize,
     /// Steps between rows of train.csv.
     #[arg(long, default_value_t = 2_000)]

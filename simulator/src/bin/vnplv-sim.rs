@@ -10,6 +10,7 @@ use clap::Parser;
 use vnplv_controller::ipc::{RunId, Waiting};
 use vnplv_simulator::config::SimConfig;
 use vnplv_simulator::ipc::{LoopMode, SimNodeOptions, SimRunRequest, run_sim_process};
+use vnplv_simulator::mission::parse_missions_per_bin;
 use vnplv_simulator::scene::MapData;
 use vnplv_simulator::traffic::TrafficSource;
 
@@ -26,7 +27,7 @@ struct Cli {
     #[arg(long, value_name = "DIR", default_value = "data/halifax")]
     map: PathBuf,
     /// Missions per distance bin.
-    #[arg(long, default_value_t = 2, value_name = "N")]
+    #[arg(long, default_value_t = 2, value_name = "N", value_parser = parse_missions_per_bin)]
     missions_per_bin: usize,
     /// Seed of the missions and the traffic.
     #[arg(long, default_value_t = 1)]

@@ -10,6 +10,7 @@ use clap::Args;
 use serde::Serialize;
 use vnplv_controller::interfaces::Observation;
 use vnplv_controller::ipc::{Latencies, LatencySummary, RunId, SimLink, Waiting, clean_dead_nodes};
+use vnplv_simulator::mission::parse_missions_per_bin;
 use vnplv_tools::child::NodeChild;
 use vnplv_tools::cpu_pin::{NodeCpus, pin_current_thread};
 use vnplv_tools::hiccups::{self, Hiccups};
@@ -30,7 +31,7 @@ pub struct BenchIpcArgs {
     #[arg(long, value_name = "US")]
     pub pace_us: Option<u64>,
     /// Missions per bin of the real loop (greedy, no traffic, lockstep).
-    #[arg(long, default_value_t = 2, value_name = "N")]
+    #[arg(long, default_value_t = 2, value_name = "N", value_parser = parse_missions_per_bin)]
     pub missions_per_bin: usize,
     /// Map folder.
     #[arg(long, value_name = "DIR", default_value = "data/halifax")]

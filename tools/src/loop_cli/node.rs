@@ -15,6 +15,7 @@ use vnplv_controller::ipc::{
 };
 use vnplv_simulator::config::SimConfig;
 use vnplv_simulator::ipc::{LoopMode, PolicyPilot, SimNodeOptions, SimRunRequest, run_sim_process};
+use vnplv_simulator::mission::parse_missions_per_bin;
 use vnplv_simulator::policy::{Greedy, RandomPolicy};
 use vnplv_simulator::scene::MapData;
 use vnplv_tools::controller_policy::{ControllerPolicy, load_policy_file};
@@ -63,7 +64,7 @@ pub struct SimArgs {
     #[arg(long, value_name = "DIR", default_value = "data/halifax")]
     pub map: PathBuf,
     /// Missions per distance bin.
-    #[arg(long, default_value_t = 3, value_name = "N")]
+    #[arg(long, default_value_t = 3, value_name = "N", value_parser = parse_missions_per_bin)]
     pub missions_per_bin: usize,
     /// Sail this many missions in all, cycling through those drawn (a soak).
     #[arg(long, value_name = "N")]

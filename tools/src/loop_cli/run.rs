@@ -10,6 +10,7 @@ use clap::Args;
 use vnplv_controller::ipc::RunId;
 use vnplv_simulator::eval::MissionResult;
 use vnplv_simulator::ipc::RunRecord;
+use vnplv_simulator::mission::parse_missions_per_bin;
 use vnplv_simulator::scene::MapData;
 use vnplv_tools::child::NodeChild;
 use vnplv_tools::cpu_pin::{NodeCpus, check_cpu};
@@ -28,7 +29,7 @@ pub struct RunArgs {
     #[arg(long)]
     pub policy: Option<String>,
     /// Missions per distance bin.
-    #[arg(long, default_value_t = 3, value_name = "N")]
+    #[arg(long, default_value_t = 3, value_name = "N", value_parser = parse_missions_per_bin)]
     pub missions_per_bin: usize,
     /// Seed of the missions and the traffic.
     #[arg(long, default_value_t = 1)]
