@@ -49,8 +49,10 @@ pub struct Track {
 }
 
 impl Track {
-    /// Position and velocity at `t` seconds (from the file's first report), interpolated; the
-    /// track is replayed in a loop over its own span so that a ferry keeps crossing.
+    /// Position and velocity at `t` seconds (from the file's first report), interpolated.
+    /// Past its last report the track is sailed backwards, then forwards again, so that a
+    /// ferry keeps crossing: replayed in a loop instead, it jumped from its last position to
+    /// its first, through whatever lay between (a mission lasts up to hours of ship time).
     pub fn at(&self, t: f64) -> ([f32; 2], [f32; 2]) {
         let (Some(first), Some(last)) = (self.points.first(), self.points.last()) else {
             return ([f32::NAN; 2], [0.0; 2]);
@@ -59,7 +61,12 @@ impl Track {
         if self.points.len() < 2 || span <= 0.0 {
             return (first.1, [0.0; 2]);
         }
-        let t = first.0 + (t - first.0).rem_euclid(span);
+        let phase = (t - first.0).rem_euclid(2.0 * span);
+        let (t, sign) = if phase <= span {
+            (first.0 + phase, 1.0)
+        } else {
+            (first.0 + 2.0 * span - phase, -1.0)
+        };
         let i = self
             .points
             .partition_point(|p| p.0 <= t)
@@ -72,7 +79,7 @@ impl Track {
                 a.1[0] + u * (b.1[0] - a.1[0]),
                 a.1[1] + u * (b.1[1] - a.1[1]),
             ],
-            [(b.1[0] - a.1[0]) / dt, (b.1[1] - a.1[1]) / dt],
+            [sign * (b.1[0] - a.1[0]) / dt, sign * (b.1[1] - a.1[1]) / dt],
         )
     }
 }
@@ -323,6 +330,34 @@ mod tests {
         let (p, v) = tr.at(15.0);
         assert_eq!(p, [100.0, 25.0]);
         assert_eq!(v, [0.0, 5.0]);
-        assert_eq!(tr.at(25.0).0, tr.at(5.0).0);
+    }
+
+    #[test]
+    fn a_replayed_track_turns_back_at_its_end_instead_of_jumping_to_its_start() {
+        let tr = Track {
+            mmsi: 1,
+            points: vec![
+                (0.0, [0.0, 0.0]),
+                (10.0, [100.0, 0.0]),
+                (20.0, [100.0, 50.0]),
+            ],
+        };
+        // Two seconds past the end it is two seconds back along its last leg, heading back.
+        let (p, v) = tr.at(22.0);
+        assert_eq!(p, [100.0, 40.0]);
+        assert_eq!(v, [0.0, -5.0]);
+        assert_eq!(tr.at(35.0), ([50.0, 0.0], [-10.0, 0.0]));
+        // Back at its start it sails forwards again.
+        assert_eq!(tr.at(45.0), tr.at(5.0));
+        // However long it is replayed, it never moves faster than its fastest leg.
+        let mut last = tr.at(0.0).0;
+        for k in 1..=2_000 {
+            let p = tr.at(f64::from(k) * 0.1).0;
+            assert!(
+                (p[0] - last[0]).hypot(p[1] - last[1]) <= 1.0 + 1e-3,
+                "at {k}"
+            );
+            last = p;
+        }
     }
 }
