@@ -47,6 +47,45 @@ fn lockstep_run_sails_the_evaluations_trajectories() {
 }
 
 #[test]
+fn a_realtime_run_keeps_a_two_millisecond_period_instead_of_overrunning_it() {
+    // The simulator waited out each period with iceoryx2's timed wait, whose timeout the
+    // kernel keeps in jiffies: a period of 2 ms took 8 ms or more, every tick after an
+    // overrun was published with its deadline gone, and three in four were missed (the
+    // controller "lost" hundreds of times a minute while answering in 50 µs). The bound is
+    // loose: the fixed loop misses under 1% here, the broken one 75%.
+    let run = json(&vnplv(&[
+        "run",
+        "--mode",
+        "realtime",
+        "--period-ms",
+        "2",
+        "--missions-per-bin",
+        "1",
+        "--obstacles",
+        "none",
+        "--policy",
+        "greedy",
+        "--json",
+    ]));
+    let ipc = &run["ipc"];
+    let (ticks, misses) = (
+        ipc["ticks"].as_u64().unwrap(),
+        ipc["deadline_misses"].as_u64().unwrap(),
+    );
+    assert!(ticks > 100, "{ipc}");
+    assert!(
+        misses * 10 < ticks,
+        "{misses} of {ticks} ticks missed: {ipc}"
+    );
+    // Sailing took about a period a tick, not several.
+    let sailing_ms = ipc["sailing_ns"].as_u64().unwrap() / 1_000_000;
+    assert!(
+        sailing_ms < ticks * 2 * 3 / 2,
+        "{sailing_ms} ms for {ticks} ticks"
+    );
+}
+
+#[test]
 fn a_run_without_the_shipped_policy_at_hand_refuses_instead_of_sailing_greedy() {
     // It sailed the greedy follower with a note, and its report named no policy: greedy
     // results could pass for the trained policy's.

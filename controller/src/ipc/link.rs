@@ -217,6 +217,18 @@ macro_rules! listener {
     };
 }
 
+/// How closely a blocking wait keeps its timeout when no wake-up comes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Expiry {
+    /// iceoryx2's own timed wait: the cheapest wake-up (one syscall fewer), but a timeout
+    /// that runs out is kept only to the kernel's jiffies (see [`sleep_until_woken`]). Fine
+    /// where a wake-up ends the wait and the timeout is a safety net: lockstep, heartbeats.
+    Coarse,
+    /// `ppoll`: the timeout kept to tens of microseconds, for a wait that runs out as a rule
+    /// (a real-time tick waiting out its period).
+    Precise,
+}
+
 /// Blocks on `listener` until woken or `timeout` passes, or spins on `take` when busy-polling.
 ///
 /// A busy-polling side spins on `receive` itself, not on `has_samples` and then `receive`:
@@ -224,25 +236,40 @@ macro_rules! listener {
 /// critical path, on both sides. `take` keeps what it receives for the next receive call.
 fn wait_on(
     waiting: Waiting,
+    expiry: Expiry,
     listener: &Listener<Svc>,
     timeout: Duration,
     mut take: impl FnMut() -> bool,
 ) -> Result<(), LinkError> {
-    match waiting {
+    match (waiting, expiry) {
         // iceoryx2 hands the timeout to the socket as whole microseconds, where zero means no
         // timeout at all: a wait shorter than a microsecond would block for ever, so it only
         // looks. (A real-time tick with under 1 µs left before its deadline hung this way.)
-        Waiting::Blocking if timeout < Duration::from_micros(1) => {
+        (Waiting::Blocking, Expiry::Coarse) if timeout < Duration::from_micros(1) => {
             listener
                 .try_wait(|_| {})
                 .map_err(err("wait for the peer"))?;
         }
-        Waiting::Blocking => {
+        (Waiting::Blocking, Expiry::Coarse) => {
             listener
                 .timed_wait(|_| {}, timeout)
                 .map_err(err("wait for the peer"))?;
         }
-        Waiting::BusyPoll => {
+        (Waiting::Blocking, Expiry::Precise) => {
+            // A wake-up already there is taken without sleeping; taking it also re-arms the
+            // event, so that the next notify sends one the poll below can see.
+            let mut woken = false;
+            listener
+                .try_wait(|_| woken = true)
+                .map_err(err("wait for the peer"))?;
+            if !woken && !timeout.is_zero() {
+                sleep_until_woken(listener, timeout)?;
+                listener
+                    .try_wait(|_| {})
+                    .map_err(err("wait for the peer"))?;
+            }
+        }
+        (Waiting::BusyPoll, _) => {
             let until = Instant::now() + timeout;
             while !take() && Instant::now() < until {
                 std::hint::spin_loop();
@@ -250,6 +277,35 @@ fn wait_on(
         }
     }
     Ok(())
+}
+
+/// Sleeps until `listener`'s socket holds a wake-up or `timeout` passes.
+///
+/// iceoryx2's own `timed_wait` hands the timeout to the socket (`SO_RCVTIMEO`), which the kernel
+/// keeps in whole jiffies: here (250 Hz) a 100 µs wait took 8 ms and a 5 ms one 12 ms, so a
+/// real-time simulator waiting out its period overran it and every tick after it was late.
+/// `ppoll` keeps nanoseconds.
+fn sleep_until_woken(listener: &Listener<Svc>, timeout: Duration) -> Result<(), LinkError> {
+    use rustix::event::{PollFd, PollFlags, Timespec, poll};
+    // SAFETY: `native_handle` is the listener's own socket, open as long as `listener` lives;
+    // `borrow_raw` borrows it for this call only, which `listener` outlives, and nothing
+    // closes it meanwhile.
+    #[allow(unsafe_code)]
+    let fd =
+        unsafe { rustix::fd::BorrowedFd::borrow_raw(listener.file_descriptor().native_handle()) };
+    let mut fds = [PollFd::new(&fd, PollFlags::IN)];
+    let ts = Timespec {
+        tv_sec: i64::try_from(timeout.as_secs()).unwrap_or(i64::MAX),
+        tv_nsec: i64::from(timeout.subsec_nanos()),
+    };
+    match poll(&mut fds, Some(&ts)) {
+        // A signal ends the sleep early, as a wake-up would: the caller looks and waits again.
+        Ok(_) | Err(rustix::io::Errno::INTR) => Ok(()),
+        Err(e) => Err(LinkError {
+            what: "wait for the peer".into(),
+            why: e.to_string(),
+        }),
+    }
 }
 
 /// Whether a sample is at hand: one held already, or one `receive` brings, which is then held.
@@ -336,9 +392,23 @@ impl SimLink {
             .map_err(err("wake the controller"))
     }
 
-    /// Waits for the controller's wake-up, at most `timeout`.
+    /// Waits for the controller's wake-up, at most `timeout`, kept coarsely if none comes
+    /// (see [`SimLink::wait_precisely`]).
     pub fn wait(&self, timeout: Duration) -> Result<(), LinkError> {
-        wait_on(self.waiting, &self.wake_me, timeout, || {
+        self.wait_with(Expiry::Coarse, timeout)
+    }
+
+    /// Waits for the controller's wake-up, at most `timeout`, kept to tens of microseconds if
+    /// none comes: for a wait that usually runs out (a real-time period), where [`wait`]'s
+    /// jiffies would overrun it. A wake-up costs one syscall more.
+    ///
+    /// [`wait`]: SimLink::wait
+    pub fn wait_precisely(&self, timeout: Duration) -> Result<(), LinkError> {
+        self.wait_with(Expiry::Precise, timeout)
+    }
+
+    fn wait_with(&self, expiry: Expiry, timeout: Duration) -> Result<(), LinkError> {
+        wait_on(self.waiting, expiry, &self.wake_me, timeout, || {
             hold(&self.held, || {
                 self.command
                     .receive()
@@ -465,7 +535,7 @@ impl ControllerLink {
 
     /// Waits for the simulator's wake-up, at most `timeout`.
     pub fn wait(&self, timeout: Duration) -> Result<(), LinkError> {
-        wait_on(self.waiting, &self.wake_me, timeout, || {
+        wait_on(self.waiting, Expiry::Coarse, &self.wake_me, timeout, || {
             hold(&self.held, || {
                 self.observation.receive().map(|s| s.map(|s| *s.payload()))
             })
@@ -526,6 +596,7 @@ mod tests {
             let link = SimLink::open(&run, Waiting::Blocking).expect("open the ports");
             for ns in [0, 1, 500, 999, 1_000] {
                 link.wait(Duration::from_nanos(ns)).expect("wait");
+                link.wait_precisely(Duration::from_nanos(ns)).expect("wait");
             }
             let _ = done.send(());
         });

@@ -411,7 +411,8 @@ impl Loop<'_> {
             if now >= deadline {
                 break;
             }
-            self.link.wait((deadline - now).min(self.opts.heartbeat))?;
+            self.link
+                .wait_precisely((deadline - now).min(self.opts.heartbeat))?;
             if let Some(order) = self.drain(obs, sent)? {
                 got = Some(order);
             }
