@@ -513,13 +513,14 @@ fn soak(a: loop_cli::soak::SoakArgs) -> Result<()> {
         println!("{}", serde_json::to_string(&r)?);
     } else {
         println!(
-            "{} missions in {:.0} s: {} crashes, {} lost ticks, {} deadline misses, controller lost {} times; RSS growth sim {} KiB, controller {} KiB",
+            "{} missions in {:.0} s: {} crashes, {} lost ticks, {} deadline misses, controller lost {} times, {} simulator overruns; RSS growth sim {} KiB, controller {} KiB",
             r.missions,
             r.wall_s,
             r.crashes,
             r.ipc.lost_ticks,
             r.ipc.deadline_misses,
             r.ipc.controller_lost,
+            r.ipc.overruns,
             r.sim_rss.growth_kib,
             r.controller_rss.growth_kib
         );

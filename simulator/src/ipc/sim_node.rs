@@ -11,7 +11,9 @@
 //! **Real time**: a tick every `period`; a command not there by the end of its period is a
 //! deadline miss and the previous command holds; `failsafe_ticks` misses in a row, or silent
 //! heartbeats, engage all-stop until a controller returns. A missed tick whose command never
-//! arrives, even late, is a lost tick.
+//! arrives, even late, is a lost tick. A tick the simulator itself begins a whole period late
+//! (a mission's set-up, a stalled machine) restarts the schedule from then: an overrun, not
+//! the controller's miss.
 //!
 //! In both modes a controller lost for longer than `controller_wait` ends the run with
 //! [`SimNodeError::NoController`].
@@ -105,6 +107,10 @@ pub struct LoopStats {
     /// Wall time from the first mission sent to the last one ended, ns: over `ticks`, the
     /// loop's tick interval, which a paced ping-pong copies.
     pub sailing_ns: u64,
+    /// Real time: ticks the simulator began a whole period late, by its own doing (physics,
+    /// or the machine); the schedule starts again from each, and they are not misses.
+    #[serde(default)]
+    pub overruns: u64,
     /// Events told but not kept in the record, past the first [`MAX_KEPT_EVENTS`].
     #[serde(default)]
     pub events_dropped: u64,
@@ -396,7 +402,15 @@ impl Loop<'_> {
         obs: &Observation,
         period: Duration,
     ) -> Result<Answer, SimNodeError> {
-        let start = self.next_tick_at.unwrap_or_else(Instant::now);
+        let now = Instant::now();
+        let mut start = self.next_tick_at.unwrap_or(now);
+        if now >= start + period {
+            // The simulator itself is a whole period late (its physics, or the machine):
+            // holding to the old schedule would publish ticks whose deadlines are gone and
+            // blame the controller for each; the schedule starts again from now.
+            self.stats.overruns += 1;
+            start = now;
+        }
         let deadline = start + period;
         self.next_tick_at = Some(deadline);
         let sent = self.publish(obs)?;

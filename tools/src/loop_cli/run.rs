@@ -424,7 +424,7 @@ pub fn run(a: RunArgs) -> Result<()> {
         crate::print_report(&record.report);
         let i = record.ipc;
         println!(
-            "loop: {} ticks, round trip p50 {} ns, p99 {} ns, max {} ns (less the controller's {} ns p50); {} deadline misses, {} lost ticks, controller lost {} times",
+            "loop: {} ticks, round trip p50 {} ns, p99 {} ns, max {} ns (less the controller's {} ns p50); {} deadline misses, {} lost ticks, controller lost {} times, {} simulator overruns",
             i.ticks,
             i.rtt_ns.p50,
             i.rtt_ns.p99,
@@ -432,7 +432,8 @@ pub fn run(a: RunArgs) -> Result<()> {
             i.compute_ns.p50,
             i.deadline_misses,
             i.lost_ticks,
-            i.controller_lost
+            i.controller_lost,
+            i.overruns
         );
     }
     if let Some(p) = &a.png {
