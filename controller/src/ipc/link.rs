@@ -232,8 +232,9 @@ enum Expiry {
 /// Blocks on `listener` until woken or `timeout` passes, or spins on `take` when busy-polling.
 ///
 /// A busy-polling side spins on `receive` itself, not on `has_samples` and then `receive`:
-/// each is an iceoryx2 call of 120–160 ns here, and the one saved is on the round trip's
-/// critical path, on both sides. `take` keeps what it receives for the next receive call.
+/// each is an iceoryx2 call of 80–160 ns here (the more, the busier the machine), and the one
+/// saved is on the round trip's critical path, on both sides. `take` keeps what it receives
+/// for the next receive call.
 fn wait_on(
     waiting: Waiting,
     expiry: Expiry,
