@@ -314,16 +314,21 @@ mod tests {
         let _ = std::fs::remove_dir_all(&dir);
     }
 
-    #[test]
-    fn tracks_interpolate_and_loop() {
-        let tr = Track {
+    /// 100 m east in 10 s, then 50 m north in 10 s.
+    fn l_track() -> Track {
+        Track {
             mmsi: 1,
             points: vec![
                 (0.0, [0.0, 0.0]),
                 (10.0, [100.0, 0.0]),
                 (20.0, [100.0, 50.0]),
             ],
-        };
+        }
+    }
+
+    #[test]
+    fn tracks_interpolate() {
+        let tr = l_track();
         let (p, v) = tr.at(5.0);
         assert_eq!(p, [50.0, 0.0]);
         assert_eq!(v, [10.0, 0.0]);
@@ -334,14 +339,7 @@ mod tests {
 
     #[test]
     fn a_replayed_track_turns_back_at_its_end_instead_of_jumping_to_its_start() {
-        let tr = Track {
-            mmsi: 1,
-            points: vec![
-                (0.0, [0.0, 0.0]),
-                (10.0, [100.0, 0.0]),
-                (20.0, [100.0, 50.0]),
-            ],
-        };
+        let tr = l_track();
         // Two seconds past the end it is two seconds back along its last leg, heading back.
         let (p, v) = tr.at(22.0);
         assert_eq!(p, [100.0, 40.0]);
