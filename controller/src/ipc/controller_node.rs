@@ -1,4 +1,4 @@
-//! The controller process's loop: wait for the simulator's wake-up, answer the newest
+//! The controller process's loop: wait for the simulator's wake-up, answer each
 //! observation, keep the heartbeats going, and notice the simulator's loss.
 
 // The crate is `no_std`; this module is `std` (feature `ipc`).
@@ -126,12 +126,13 @@ pub fn run_controller_node(
                 }
             }
         }
-        // Only the newest observation deserves an answer: older ones are past their deadline.
-        let mut newest = None;
-        while let Some(o) = link.receive_observation()? {
-            newest = Some((o, Instant::now()));
-        }
-        if let Some((obs, arrived)) = newest {
+        // Each observation is answered as it is taken, oldest first, as the bare ping-pong
+        // answers: a newer one found behind it is answered next. (Looking for a newer one
+        // first put a receive call inside every round trip.) The simulator drops answers to
+        // ticks it has sailed, or counts them late; a tick of a mission since replaced makes
+        // the controller plan that mission, and the next tick plans the new one again.
+        while let Some(obs) = link.receive_observation()? {
+            let arrived = Instant::now();
             let cmd = match obs.validate() {
                 Ok(()) => pilot.step(&obs),
                 Err(e) => {
