@@ -343,9 +343,6 @@ fn sails_direct(policy: &str) -> bool {
 
 /// Checks what can be checked before any process starts, with one clear message.
 pub fn check(a: &RunArgs, policy: &str) -> Result<()> {
-    if a.missions_per_bin == 0 {
-        bail!("--missions-per-bin must be at least 1");
-    }
     if !(1..=3600).contains(&a.controller_wait_s) {
         bail!("--controller-wait-s must be 1..=3600 (an hour)");
     }
