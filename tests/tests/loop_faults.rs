@@ -1,6 +1,7 @@
 //! Faults in the closed loop, injected by the test on processes it starts and kills by their
 //! ids: a controller killed mid-mission and restarted, a simulator killed, a controller
-//! stopped in real time, malformed messages on the wire. Every wait is bounded.
+//! stopped in real time, a controller heard back in the mission after its loss, malformed
+//! messages on the wire. Every wait is bounded.
 
 use std::io::{BufRead, BufReader};
 use std::path::{Path, PathBuf};
@@ -291,6 +292,67 @@ fn malformed_commands_are_rejected_by_the_simulator() {
     );
     assert_eq!(r["ipc"]["lost_ticks"], 0);
     assert!(!events(&r, "rejected").is_empty());
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn a_controller_heard_back_in_the_mission_after_a_loss_is_not_waited_for_again() {
+    // A loss whose all-stop tick also ended the mission (here its step limit) left the
+    // controller lost into the next mission. Heard back in that mission's first exchange, it
+    // was forgotten by the wait for a controller that followed, which then waited for a new
+    // one until `controller_wait` ran out (stop 13 fixed it; this is its test).
+    let run = run_id("back-next-mission");
+    let dir = scratch("back-next-mission");
+    let rec = dir.join("record.json");
+    let id: RunId = run.parse().unwrap();
+    let link = ControllerLink::open(&id, Waiting::Blocking).unwrap();
+    let (mut s, rx) = sim(&run, &rec, &["--controller-wait-s", "5"]);
+    let mut seq = 0;
+    let mut beat = |link: &ControllerLink| {
+        link.send_heartbeat(&Heartbeat::new(
+            seq,
+            1,
+            NodeRole::Controller,
+            NodeHealth::Running,
+        ))
+        .unwrap();
+        seq += 1;
+    };
+    // All-stops keep the vessel at its origin, so the first mission ends at its 100th tick
+    // (tick 99) by the step limit; the controller falls silent there.
+    let last_tick_of_first = 99;
+    let mut silent = false;
+    let until = Instant::now() + Duration::from_secs(60);
+    while s.0.try_wait().unwrap().is_none() && Instant::now() < until {
+        link.wait(Duration::from_millis(5)).unwrap();
+        if !silent {
+            beat(&link);
+        }
+        while let Some(obs) = link.receive_observation().unwrap() {
+            if obs.mission == 1 && obs.tick == last_tick_of_first {
+                silent = true;
+            }
+            if silent && obs.mission == 1 {
+                continue;
+            }
+            if silent {
+                // Back in the next mission's first exchange: heard before it answers.
+                silent = false;
+                for _ in 0..10 {
+                    beat(&link);
+                    std::thread::sleep(Duration::from_millis(5));
+                }
+            }
+            let stop = Cmd::all_stop(obs.tick, obs.mission, ControllerStatus::Ok);
+            link.send_command(&stop, Default::default()).unwrap();
+            link.wake_peer().unwrap();
+        }
+    }
+    let status = run_ends(&mut s, &rx, Duration::from_secs(5));
+    assert!(status.success(), "{}", rx.log_tail());
+    let r = record(&rec);
+    assert_eq!(r["ipc"]["controller_lost"], 1, "{}", r["ipc"]);
+    assert_eq!(events(&r, "resumed").len(), 1, "{}", r["events"]);
     let _ = std::fs::remove_dir_all(&dir);
 }
 
