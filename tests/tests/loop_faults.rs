@@ -146,6 +146,53 @@ fn events<'a>(r: &'a Value, kind: &str) -> Vec<&'a Value> {
         .collect()
 }
 
+/// The test playing the controller, with its own ports, against a simulator it starts.
+struct FakeRun {
+    link: ControllerLink,
+    seq: u64,
+    sim: Node,
+    progress: Progress,
+    dir: PathBuf,
+    rec: PathBuf,
+}
+
+impl FakeRun {
+    fn start(name: &str, sim_extra: &[&str]) -> Self {
+        let run = run_id(name);
+        let dir = scratch(name);
+        let rec = dir.join("record.json");
+        let id: RunId = run.parse().unwrap();
+        let link = ControllerLink::open(&id, Waiting::Blocking).unwrap();
+        let (sim, progress) = sim(&run, &rec, sim_extra);
+        Self {
+            link,
+            seq: 0,
+            sim,
+            progress,
+            dir,
+            rec,
+        }
+    }
+
+    /// One heartbeat, as a running controller (pid 1).
+    fn beat(&mut self) {
+        let h = Heartbeat::new(self.seq, 1, NodeRole::Controller, NodeHealth::Running);
+        self.link.send_heartbeat(&h).unwrap();
+        self.seq += 1;
+    }
+
+    /// Whether the simulator is still sailing.
+    fn sailing(&mut self) -> bool {
+        self.sim.0.try_wait().unwrap().is_none()
+    }
+
+    /// Sends `c` and wakes the simulator.
+    fn answer(&self, c: &Cmd) {
+        self.link.send_command(c, Default::default()).unwrap();
+        self.link.wake_peer().unwrap();
+    }
+}
+
 #[test]
 fn killed_controller_stops_the_vessel_and_a_restarted_one_finishes_the_mission() {
     let run = run_id("kill-ctl");
@@ -252,38 +299,28 @@ fn stopped_controller_in_real_time_counts_misses_and_engages_the_failsafe() {
 
 #[test]
 fn malformed_commands_are_rejected_by_the_simulator() {
-    let run = run_id("bad-cmd");
-    let dir = scratch("bad-cmd");
-    let rec = dir.join("record.json");
-    let id: RunId = run.parse().unwrap();
-    let link = ControllerLink::open(&id, Waiting::Blocking).unwrap();
-    let (mut s, _rx) = sim(&run, &rec, &[]);
+    let mut f = FakeRun::start("bad-cmd", &[]);
     let until = Instant::now() + Duration::from_secs(60);
-    let mut seq = 0;
     let mut bad_sent = 0;
-    while s.0.try_wait().unwrap().is_none() && Instant::now() < until {
-        link.wait(Duration::from_millis(5)).unwrap();
-        link.send_heartbeat(&Heartbeat::new(
-            seq,
-            1,
-            NodeRole::Controller,
-            NodeHealth::Running,
-        ))
-        .unwrap();
-        seq += 1;
-        while let Some(obs) = link.receive_observation().unwrap() {
+    while f.sailing() && Instant::now() < until {
+        f.link.wait(Duration::from_millis(5)).unwrap();
+        f.beat();
+        while let Some(obs) = f.link.receive_observation().unwrap() {
             let stop = Cmd::all_stop(obs.tick, obs.mission, ControllerStatus::Ok);
             // A bad action byte, then an all-stop: the first is refused, the second sailed.
-            link.send_command(&Cmd { action: 9, ..stop }, Default::default())
+            f.link
+                .send_command(&Cmd { action: 9, ..stop }, Default::default())
                 .unwrap();
-            link.send_command(&stop, Default::default()).unwrap();
-            link.wake_peer().unwrap();
+            f.answer(&stop);
             bad_sent += 1;
         }
     }
-    let status = s.wait_exit(Duration::from_secs(5)).expect("the run ends");
+    let status = f
+        .sim
+        .wait_exit(Duration::from_secs(5))
+        .expect("the run ends");
     assert!(status.success());
-    let r = record(&rec);
+    let r = record(&f.rec);
     assert_eq!(
         r["ipc"]["rejected"].as_u64().unwrap(),
         bad_sent,
@@ -292,7 +329,7 @@ fn malformed_commands_are_rejected_by_the_simulator() {
     );
     assert_eq!(r["ipc"]["lost_ticks"], 0);
     assert!(!events(&r, "rejected").is_empty());
-    let _ = std::fs::remove_dir_all(&dir);
+    let _ = std::fs::remove_dir_all(&f.dir);
 }
 
 #[test]
@@ -301,34 +338,18 @@ fn a_controller_heard_back_in_the_mission_after_a_loss_is_not_waited_for_again()
     // controller lost into the next mission. Heard back in that mission's first exchange, it
     // was forgotten by the wait for a controller that followed, which then waited for a new
     // one until `controller_wait` ran out (stop 13 fixed it; this is its test).
-    let run = run_id("back-next-mission");
-    let dir = scratch("back-next-mission");
-    let rec = dir.join("record.json");
-    let id: RunId = run.parse().unwrap();
-    let link = ControllerLink::open(&id, Waiting::Blocking).unwrap();
-    let (mut s, rx) = sim(&run, &rec, &["--controller-wait-s", "5"]);
-    let mut seq = 0;
-    let mut beat = |link: &ControllerLink| {
-        link.send_heartbeat(&Heartbeat::new(
-            seq,
-            1,
-            NodeRole::Controller,
-            NodeHealth::Running,
-        ))
-        .unwrap();
-        seq += 1;
-    };
+    let mut f = FakeRun::start("back-next-mission", &["--controller-wait-s", "5"]);
     // All-stops keep the vessel at its origin, so the first mission ends at its 100th tick
     // (tick 99) by the step limit; the controller falls silent there.
     let last_tick_of_first = 99;
     let mut silent = false;
     let until = Instant::now() + Duration::from_secs(60);
-    while s.0.try_wait().unwrap().is_none() && Instant::now() < until {
-        link.wait(Duration::from_millis(5)).unwrap();
+    while f.sailing() && Instant::now() < until {
+        f.link.wait(Duration::from_millis(5)).unwrap();
         if !silent {
-            beat(&link);
+            f.beat();
         }
-        while let Some(obs) = link.receive_observation().unwrap() {
+        while let Some(obs) = f.link.receive_observation().unwrap() {
             if obs.mission == 1 && obs.tick == last_tick_of_first {
                 silent = true;
             }
@@ -339,21 +360,19 @@ fn a_controller_heard_back_in_the_mission_after_a_loss_is_not_waited_for_again()
                 // Back in the next mission's first exchange: heard before it answers.
                 silent = false;
                 for _ in 0..10 {
-                    beat(&link);
+                    f.beat();
                     std::thread::sleep(Duration::from_millis(5));
                 }
             }
-            let stop = Cmd::all_stop(obs.tick, obs.mission, ControllerStatus::Ok);
-            link.send_command(&stop, Default::default()).unwrap();
-            link.wake_peer().unwrap();
+            f.answer(&Cmd::all_stop(obs.tick, obs.mission, ControllerStatus::Ok));
         }
     }
-    let status = run_ends(&mut s, &rx, Duration::from_secs(5));
-    assert!(status.success(), "{}", rx.log_tail());
-    let r = record(&rec);
+    let status = run_ends(&mut f.sim, &f.progress, Duration::from_secs(5));
+    assert!(status.success(), "{}", f.progress.log_tail());
+    let r = record(&f.rec);
     assert_eq!(r["ipc"]["controller_lost"], 1, "{}", r["ipc"]);
     assert_eq!(events(&r, "resumed").len(), 1, "{}", r["events"]);
-    let _ = std::fs::remove_dir_all(&dir);
+    let _ = std::fs::remove_dir_all(&f.dir);
 }
 
 #[test]
