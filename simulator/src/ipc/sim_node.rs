@@ -211,8 +211,7 @@ struct Loop<'a> {
     events: KeptEvents<SimEvent>,
     seq: u64,
     next_beat: Instant,
-    lost: bool,
-    /// When the controller was last lost, while it is.
+    /// Since when the controller has been lost, while it is.
     lost_since: Option<Instant>,
     /// A controller appeared (first or again) since the mission was last sent.
     fresh_controller: bool,
@@ -289,6 +288,10 @@ impl Loop<'_> {
         Ok(())
     }
 
+    fn lost(&self) -> bool {
+        self.lost_since.is_some()
+    }
+
     /// Fails once the controller has been lost for longer than `controller_wait`. Lockstep
     /// waits in `await_controller`, which has the same limit; real time sails on, all-stop,
     /// and without this a dead controller left every remaining mission to drift to its step
@@ -359,7 +362,7 @@ impl Loop<'_> {
     }
 
     fn exchange(&mut self, obs: &Observation) -> Result<Answer, SimNodeError> {
-        let health = if self.lost {
+        let health = if self.lost() {
             NodeHealth::PeerLost
         } else {
             NodeHealth::Running
@@ -415,7 +418,7 @@ impl Loop<'_> {
         self.next_tick_at = Some(deadline);
         let sent = self.publish(obs)?;
         let mut got = None;
-        let health = if self.lost {
+        let health = if self.lost() {
             NodeHealth::PeerLost
         } else {
             NodeHealth::Running
@@ -448,8 +451,8 @@ impl Loop<'_> {
                 self.stats.deadline_misses += 1;
                 self.overdue = Some(obs.tick);
                 self.misses += 1;
-                if silent || self.misses >= self.opts.failsafe_ticks || self.lost {
-                    if !self.lost {
+                if silent || self.misses >= self.opts.failsafe_ticks || self.lost() {
+                    if !self.lost() {
                         self.controller.mark_lost();
                     }
                     Ok(Answer::Lost)
@@ -486,7 +489,6 @@ pub fn run_sim_node(
         events: KeptEvents::new(MAX_KEPT_EVENTS),
         seq: 0,
         next_beat: Instant::now(),
-        lost: false,
         lost_since: None,
         fresh_controller: false,
         last_answered: None,
@@ -513,8 +515,7 @@ pub fn run_sim_node(
             ))?;
             // A controller heard back after the last mission's loss has this start order for
             // its resume; forgetting that it came back would wait for it for ever.
-            if lp.lost && lp.fresh_controller {
-                lp.lost = false;
+            if lp.lost() && lp.fresh_controller {
                 lp.lost_since = None;
                 lp.misses = 0;
             }
@@ -526,8 +527,7 @@ pub fn run_sim_node(
                 let order = match lp.exchange(&obs)? {
                     Answer::Order(o) => o,
                     Answer::Lost => {
-                        if !lp.lost {
-                            lp.lost = true;
+                        if !lp.lost() {
                             lp.lost_since = Some(Instant::now());
                             lp.stats.controller_lost += 1;
                             let last_answered = lp.last_answered;
@@ -559,12 +559,11 @@ pub fn run_sim_node(
                 if let Some(e) = r.end {
                     break e;
                 }
-                if lp.lost && lp.opts.mode == LoopMode::Lockstep {
+                if lp.lost() && lp.opts.mode == LoopMode::Lockstep {
                     // The vessel has been stopped; virtual time waits for a controller.
                     lp.await_controller(tick)?;
                 }
-                if lp.lost && lp.fresh_controller {
-                    lp.lost = false;
+                if lp.lost() && lp.fresh_controller {
                     lp.lost_since = None;
                     lp.fresh_controller = false;
                     lp.held = None;
