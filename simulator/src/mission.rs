@@ -101,7 +101,7 @@ pub fn path_length_m(table: &WaypointTable<'_>, from: NodeIndex, to: NodeIndex) 
     None
 }
 
-/// `per_bin` missions for each of `bins`, deterministically from `seed`; at most
+/// `requested` missions for each of `bins`, deterministically from `seed`; at most
 /// [`MAX_MISSIONS_PER_BIN`] each, the shortfall of a larger request shown in its [`BinFill`].
 pub fn sample_missions(
     scene: &Scene<'_>,
