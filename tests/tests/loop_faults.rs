@@ -1,7 +1,7 @@
 //! Faults in the closed loop, injected by the test on processes it starts and kills by their
 //! ids: a controller killed mid-mission and restarted, a simulator killed, a controller
 //! stopped in real time, a controller heard back in the mission after its loss, malformed
-//! messages on the wire. Every wait is bounded.
+//! messages on the wire, either node stopped by SIGINT or SIGTERM. Every wait is bounded.
 
 use std::io::{BufRead, BufReader};
 use std::path::{Path, PathBuf};
@@ -574,4 +574,80 @@ fn a_lockstep_run_whose_controller_dies_names_it_not_the_simulator() {
         err.contains("controller process died") && err.contains("gave up waiting"),
         "{err}"
     );
+}
+
+/// Waits until `link` hears a controller heartbeat of `health`, sending the simulator's own
+/// heartbeats meanwhile (so that the controller is not waiting for a simulator).
+fn hear_controller(link: &SimLink, health: NodeHealth, limit: Duration) -> bool {
+    let until = Instant::now() + limit;
+    let mut seq = 0;
+    while Instant::now() < until {
+        let h = Heartbeat::new(seq, 1, NodeRole::Simulator, NodeHealth::Running);
+        link.send_heartbeat(&h).unwrap();
+        seq += 1;
+        while let Some(h) = link.receive_heartbeat().unwrap() {
+            if h.health == health as u8 {
+                return true;
+            }
+        }
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    false
+}
+
+#[test]
+fn a_controller_stopped_by_a_signal_while_it_waits_says_so_and_exits_cleanly() {
+    // The wait's `recvfrom` fails with EINTR on a signal, and the node ended on that error
+    // ("InterruptSignal", exit 1) before it looked for the stop request: no `Stopping`
+    // heartbeat, and a simulator that saw a crash.
+    for sig in ["-INT", "-TERM"] {
+        let run = run_id(&format!("signal-ctl{sig}"));
+        let id: RunId = run.parse().unwrap();
+        let link = SimLink::open(&id, Waiting::Blocking).unwrap();
+        let mut c = controller(&run, &[], Stdio::piped());
+        assert!(
+            hear_controller(&link, NodeHealth::Running, Duration::from_secs(60)),
+            "the controller did not start"
+        );
+        c.signal(sig);
+        let status = c.wait_exit(Duration::from_secs(10)).expect("it exits");
+        let mut err = String::new();
+        std::io::Read::read_to_string(c.0.stderr.as_mut().unwrap(), &mut err).unwrap();
+        assert!(status.success(), "kill {sig}: {status}; {err}");
+        assert!(
+            hear_controller(&link, NodeHealth::Stopping, Duration::from_secs(1)),
+            "kill {sig}: no Stopping heartbeat; {err}"
+        );
+    }
+}
+
+#[test]
+fn a_simulator_stopped_by_a_signal_while_it_waits_says_so_and_exits_cleanly() {
+    for sig in ["-INT", "-TERM"] {
+        let name = format!("signal-sim{sig}");
+        let run = run_id(&name);
+        let id: RunId = run.parse().unwrap();
+        let link = ControllerLink::open(&id, Waiting::Blocking).unwrap();
+        let dir = scratch(&name);
+        let (mut s, p) = sim(&run, &dir.join("record.json"), &[]);
+        // Its first heartbeat: it is up, waiting for a controller that never comes.
+        let until = Instant::now() + Duration::from_secs(60);
+        while link.receive_heartbeat().unwrap().is_none() {
+            assert!(Instant::now() < until, "the simulator did not start");
+            std::thread::sleep(Duration::from_millis(5));
+        }
+        s.signal(sig);
+        s.wait_exit(Duration::from_secs(10)).expect("it exits");
+        let log = std::fs::read_to_string(&p.log).unwrap();
+        assert!(log.contains("stopped by a signal"), "kill {sig}: {log}");
+        let until = Instant::now() + Duration::from_secs(1);
+        let mut stopping = false;
+        while !stopping && Instant::now() < until {
+            while let Some(h) = link.receive_heartbeat().unwrap() {
+                stopping |= h.health == NodeHealth::Stopping as u8;
+            }
+        }
+        assert!(stopping, "kill {sig}: no Stopping heartbeat; {log}");
+        let _ = std::fs::remove_dir_all(&dir);
+    }
 }

@@ -13,7 +13,7 @@ use core::cell::Cell;
 use std::time::{Duration, Instant};
 
 use iceoryx2::node::NodeState;
-use iceoryx2::port::listener::Listener;
+use iceoryx2::port::listener::{Listener, ListenerWaitError};
 use iceoryx2::port::notifier::Notifier;
 use iceoryx2::port::publisher::Publisher;
 use iceoryx2::port::subscriber::Subscriber;
@@ -247,27 +247,19 @@ fn wait_on(
         // timeout at all: a wait shorter than a microsecond would block for ever, so it only
         // looks. (A real-time tick with under 1 µs left before its deadline hung this way.)
         (Waiting::Blocking, Expiry::Coarse) if timeout < Duration::from_micros(1) => {
-            listener
-                .try_wait(|_| {})
-                .map_err(err("wait for the peer"))?;
+            woken_by_signal(listener.try_wait(|_| {}))?;
         }
         (Waiting::Blocking, Expiry::Coarse) => {
-            listener
-                .timed_wait(|_| {}, timeout)
-                .map_err(err("wait for the peer"))?;
+            woken_by_signal(listener.timed_wait(|_| {}, timeout))?;
         }
         (Waiting::Blocking, Expiry::Precise) => {
             // A wake-up already there is taken without sleeping; taking it also re-arms the
             // event, so that the next notify sends one the poll below can see.
             let mut woken = false;
-            listener
-                .try_wait(|_| woken = true)
-                .map_err(err("wait for the peer"))?;
+            woken_by_signal(listener.try_wait(|_| woken = true))?;
             if !woken && !timeout.is_zero() {
                 sleep_until_woken(listener, timeout)?;
-                listener
-                    .try_wait(|_| {})
-                    .map_err(err("wait for the peer"))?;
+                woken_by_signal(listener.try_wait(|_| {}))?;
             }
         }
         (Waiting::BusyPoll, _) => {
@@ -278,6 +270,17 @@ fn wait_on(
         }
     }
     Ok(())
+}
+
+/// A wait that a signal cut short ends as a wake-up does, not as an error: the socket's
+/// `recvfrom` is not restarted after SIGINT or SIGTERM, and a loop that failed on it never
+/// reached its `stop_requested` check, so a stop request ended either node with an error
+/// instead of a `Stopping` heartbeat.
+fn woken_by_signal<T>(waited: Result<T, ListenerWaitError>) -> Result<(), LinkError> {
+    match waited {
+        Ok(_) | Err(ListenerWaitError::InterruptSignal) => Ok(()),
+        Err(e) => Err(err("wait for the peer")(e)),
+    }
 }
 
 /// Sleeps until `listener`'s socket holds a wake-up or `timeout` passes.
