@@ -651,3 +651,57 @@ fn a_simulator_stopped_by_a_signal_while_it_waits_says_so_and_exits_cleanly() {
         let _ = std::fs::remove_dir_all(&dir);
     }
 }
+
+#[test]
+fn a_tick_sent_again_is_sailed_on_its_first_answer_not_on_the_all_stop_of_the_second() {
+    // A lockstep tick answered late is published again, and a controller answers both copies:
+    // the move, then an all-stop for a tick it has answered already. The simulator kept the
+    // last answer, so the tick was sailed stopped (and its round trip counted twice).
+    let mut f = FakeRun::start("resent-tick", &[]);
+    let late_tick = 5;
+    let mut copies = 0;
+    let until = Instant::now() + Duration::from_secs(60);
+    while f.sailing() && Instant::now() < until {
+        f.link.wait(Duration::from_millis(5)).unwrap();
+        f.beat();
+        while let Some(obs) = f.link.receive_observation().unwrap() {
+            let stop = Cmd::all_stop(obs.tick, obs.mission, ControllerStatus::Ok);
+            if obs.mission != 1 || obs.tick != late_tick {
+                f.answer(&stop);
+                continue;
+            }
+            copies += 1;
+            if copies == 2 {
+                // The one move of the whole run, then the answer to the copy, both in the
+                // simulator's buffer before it wakes.
+                let late = Cmd::all_stop(obs.tick, obs.mission, ControllerStatus::StaleObservation);
+                for c in [Cmd { action: 0, ..stop }, late] {
+                    f.link.send_command(&c, Default::default()).unwrap();
+                }
+                f.link.wake_peer().unwrap();
+            }
+        }
+    }
+    let status = run_ends(&mut f.sim, &f.progress, Duration::from_secs(5));
+    assert!(status.success(), "{}", f.progress.log_tail());
+    assert_eq!(copies, 2, "tick {late_tick} was not sent again");
+    let r = record(&f.rec);
+    assert_eq!(r["ipc"]["deadline_misses"], 1, "{}", r["ipc"]);
+    let first = r["missions"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|m| m["mission"]["id"] == 1)
+        .expect("mission 1");
+    let track = first["track"].as_array().unwrap();
+    assert!(
+        track.iter().any(|p| p != &track[0]),
+        "mission 1 never left its origin: its one move was sailed as an all-stop"
+    );
+    assert_eq!(
+        r["ipc"]["rtt_ns"]["samples"], r["ipc"]["ticks"],
+        "{}",
+        r["ipc"]
+    );
+    let _ = std::fs::remove_dir_all(&f.dir);
+}

@@ -306,13 +306,19 @@ impl Loop<'_> {
         }
     }
 
-    /// Takes in every command waiting; the valid order for `obs`, if it came.
+    /// Takes in every command waiting, keeping in `answer` the first valid order for `obs`,
+    /// its round trip counted from `asked`, when `obs` was first sent.
+    ///
+    /// The first, not the last: an observation sent again (lockstep, after a late answer) is
+    /// answered twice by a controller that answers each one it takes, the second time with an
+    /// all-stop for a tick it has already answered, and keeping the last sailed that tick
+    /// stopped, off the in-process trajectory.
     fn drain(
         &mut self,
         obs: &Observation,
-        sent: Instant,
-    ) -> Result<Option<Option<Action>>, SimNodeError> {
-        let mut answer = None;
+        asked: Instant,
+        answer: &mut Option<Option<Action>>,
+    ) -> Result<(), SimNodeError> {
         while let Some((c, stamp)) = self.link.receive_command()? {
             if Some(c.tick) == self.overdue && c.mission == obs.mission {
                 self.overdue = None;
@@ -330,11 +336,12 @@ impl Loop<'_> {
                 continue;
             }
             match c.validate() {
+                Ok(_) if answer.is_some() => {}
                 Ok((order, _status)) => {
-                    let rtt = sent.elapsed().as_nanos() as u64;
+                    let rtt = asked.elapsed().as_nanos() as u64;
                     self.rtt.record(rtt.saturating_sub(stamp.compute_ns));
                     self.compute.record(stamp.compute_ns);
-                    answer = Some(match order {
+                    *answer = Some(match order {
                         Order::Move(a) => Some(a),
                         Order::AllStop => None,
                     });
@@ -348,7 +355,7 @@ impl Loop<'_> {
                 }
             }
         }
-        Ok(answer)
+        Ok(())
     }
 
     /// Sends `obs` and wakes the controller; the instant the round trip began. It is taken
@@ -376,11 +383,14 @@ impl Loop<'_> {
 
     fn exchange_lockstep(&mut self, obs: &Observation) -> Result<Answer, SimNodeError> {
         let mut misses = 0;
-        let mut sent = self.publish(obs)?;
+        let asked = self.publish(obs)?;
+        let mut sent = asked;
+        let mut answer = None;
         loop {
             let left = self.opts.lockstep_timeout.saturating_sub(sent.elapsed());
             self.link.wait(left.min(self.opts.heartbeat))?;
-            if let Some(order) = self.drain(obs, sent)? {
+            self.drain(obs, asked, &mut answer)?;
+            if let Some(order) = answer {
                 self.last_answered = Some(obs.tick);
                 return Ok(Answer::Order(order));
             }
@@ -430,9 +440,7 @@ impl Loop<'_> {
             }
             self.link
                 .wait_precisely((deadline - now).min(self.opts.heartbeat))?;
-            if let Some(order) = self.drain(obs, sent)? {
-                got = Some(order);
-            }
+            self.drain(obs, sent, &mut got)?;
             self.beat(obs.tick, health)?;
         }
         if self.overdue.take().is_some() {
