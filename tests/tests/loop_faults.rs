@@ -11,7 +11,7 @@ use std::time::{Duration, Instant};
 
 use serde_json::Value;
 use vnplv_controller::interfaces::{
-    Command as Cmd, ControllerStatus, Heartbeat, NodeHealth, NodeRole, Observation,
+    Command as Cmd, ControllerStatus, Heartbeat, MissionKind, NodeHealth, NodeRole, Observation,
 };
 use vnplv_controller::ipc::{ControllerLink, RunId, SimLink, Waiting};
 use vnplv_tests::{workspace_bin, workspace_root};
@@ -149,6 +149,8 @@ fn events<'a>(r: &'a Value, kind: &str) -> Vec<&'a Value> {
 /// The test playing the controller, with its own ports, against a simulator it starts.
 struct FakeRun {
     link: ControllerLink,
+    /// The process id its heartbeats give: another one plays a restarted controller.
+    pid: u32,
     seq: u64,
     sim: Node,
     progress: Progress,
@@ -166,6 +168,7 @@ impl FakeRun {
         let (sim, progress) = sim(&run, &rec, sim_extra);
         Self {
             link,
+            pid: 1,
             seq: 0,
             sim,
             progress,
@@ -174,11 +177,30 @@ impl FakeRun {
         }
     }
 
-    /// One heartbeat, as a running controller (pid 1).
+    /// One heartbeat, as a running controller.
     fn beat(&mut self) {
-        let h = Heartbeat::new(self.seq, 1, NodeRole::Controller, NodeHealth::Running);
+        self.beat_as(NodeHealth::Running);
+    }
+
+    fn beat_as(&mut self, health: NodeHealth) {
+        let h = Heartbeat::new(self.seq, self.pid, NodeRole::Controller, health);
         self.link.send_heartbeat(&h).unwrap();
         self.seq += 1;
+    }
+
+    /// From now on, a new controller process: another pid, its heartbeats counted from 0.
+    fn restart(&mut self) {
+        self.pid += 1;
+        self.seq = 0;
+    }
+
+    /// Whether a `Resume` of `mission` is among the mission orders received.
+    fn resumed(&self, mission: u32) -> bool {
+        let mut found = false;
+        while let Some(m) = self.link.receive_mission().unwrap() {
+            found |= m.mission == mission && m.kind == MissionKind::Resume as u8;
+        }
+        found
     }
 
     /// Whether the simulator is still sailing.
@@ -704,4 +726,83 @@ fn a_tick_sent_again_is_sailed_on_its_first_answer_not_on_the_all_stop_of_the_se
         r["ipc"]
     );
     let _ = std::fs::remove_dir_all(&f.dir);
+}
+
+/// Plays a controller that answers all-stops, then at mission 1's `at` tick hands over to a
+/// new process in the way `hand_over` says (it may send heartbeats, sleep, and returns whether
+/// the old process answers that tick); returns the record and whether the new one was sent a
+/// `Resume` of mission 1.
+fn hand_over_at(
+    name: &str,
+    at: u64,
+    mut hand_over: impl FnMut(&mut FakeRun) -> bool,
+) -> (Value, bool) {
+    let mut f = FakeRun::start(name, &["--controller-wait-s", "5"]);
+    let mut resumed = false;
+    let mut handed = false;
+    let until = Instant::now() + Duration::from_secs(60);
+    while f.sailing() && Instant::now() < until {
+        f.link.wait(Duration::from_millis(5)).unwrap();
+        f.beat();
+        resumed |= handed && f.resumed(1);
+        while let Some(obs) = f.link.receive_observation().unwrap() {
+            let mut answer = true;
+            if obs.mission == 1 && obs.tick == at && !handed {
+                handed = true;
+                answer = hand_over(&mut f);
+                f.restart();
+                f.beat();
+                // Answered after the simulator's next heartbeat check (every 10 ms), so that
+                // the new process is heard in this mission, not in a later one.
+                std::thread::sleep(Duration::from_millis(30));
+            }
+            if answer {
+                f.answer(&Cmd::all_stop(obs.tick, obs.mission, ControllerStatus::Ok));
+            }
+        }
+    }
+    let status = run_ends(&mut f.sim, &f.progress, Duration::from_secs(5));
+    assert!(status.success(), "{}", f.progress.log_tail());
+    assert!(handed, "mission 1 never reached tick {at}");
+    let r = record(&f.rec);
+    let _ = std::fs::remove_dir_all(&f.dir);
+    (r, resumed)
+}
+
+#[test]
+fn a_controller_restarted_inside_the_heartbeat_timeout_is_sent_the_mission() {
+    // A new controller process heard before the old one was found lost (a restart quicker
+    // than the 500 ms timeout) was never sent the mission: without a plan it answered
+    // all-stops, and the mission sat to its step limit.
+    let (r, resumed) = hand_over_at("restart-quick", 10, |_| true);
+    assert!(
+        resumed,
+        "the new controller was not sent mission 1; {}",
+        r["events"]
+    );
+    assert_eq!(r["ipc"]["controller_lost"], 0, "{}", r["ipc"]);
+    assert_eq!(events(&r, "controller_found").len(), 2, "{}", r["events"]);
+    assert_eq!(events(&r, "resumed").len(), 1, "{}", r["events"]);
+}
+
+#[test]
+fn a_controller_that_says_it_is_stopping_is_lost_at_once_not_three_ticks_later() {
+    // A controller stopped by SIGTERM says so in its last heartbeat; the simulator ignored
+    // that and waited out three unanswered ticks (lockstep: 600 ms) before the all-stop.
+    let (r, resumed) = hand_over_at("ctl-stopping", 10, |f| {
+        f.beat_as(NodeHealth::Stopping);
+        f.link.wake_peer().unwrap();
+        std::thread::sleep(Duration::from_millis(100));
+        false
+    });
+    assert_eq!(r["ipc"]["controller_lost"], 1, "{}", r["ipc"]);
+    assert_eq!(r["ipc"]["deadline_misses"], 0, "{}", r["ipc"]);
+    let stop = events(&r, "all_stop");
+    assert_eq!(stop.len(), 1, "{}", r["events"]);
+    assert_eq!(stop[0]["tick"], 10, "{}", r["events"]);
+    assert!(
+        resumed,
+        "the new controller was not sent mission 1; {}",
+        r["events"]
+    );
 }

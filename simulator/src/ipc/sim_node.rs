@@ -4,9 +4,11 @@
 //! **Lockstep** (tests, evaluation): tick N is published and the world advances only on the
 //! command for tick N, so the trajectory is exactly the in-process evaluation's. A tick left
 //! unanswered for `lockstep_timeout` is published again (a deadline miss); after
-//! `failsafe_ticks` misses in a row, or as soon as the controller's heartbeats stop, the
-//! controller is lost: that tick is sailed as an all-stop (a lost tick), the world waits, and
-//! the mission resumes (sent again with `Resume`) when a controller's heartbeat returns.
+//! `failsafe_ticks` misses in a row, or as soon as the controller's heartbeats stop or say it
+//! is stopping, the controller is lost: that tick is sailed as an all-stop (a lost tick), the
+//! world waits, and the mission resumes (sent again with `Resume`) when a controller's
+//! heartbeat returns. A new controller process heard before the old one was found lost is
+//! sent the mission too.
 //!
 //! **Real time**: a tick every `period`; a command not there by the end of its period is a
 //! deadline miss and the previous command holds; `failsafe_ticks` misses in a row, or silent
@@ -146,7 +148,8 @@ pub enum SimEvent {
         /// The mission.
         mission: u32,
     },
-    /// The mission was sent again to a returning controller.
+    /// The mission was sent again: to a controller back after a loss, or to a new process
+    /// heard in place of the one sailing.
     Resumed {
         /// The first tick it applies to.
         tick: u64,
@@ -213,8 +216,11 @@ struct Loop<'a> {
     next_beat: Instant,
     /// Since when the controller has been lost, while it is.
     lost_since: Option<Instant>,
-    /// A controller appeared (first or again) since the mission was last sent.
+    /// A controller appeared (first, again, or in place of another) since the mission was last
+    /// sent: it does not have the mission, so it is sent again.
     fresh_controller: bool,
+    /// The controller said it is stopping (SIGINT or SIGTERM): lost now, not 3 ticks later.
+    controller_stopping: bool,
     last_answered: Option<u64>,
     held: Option<Action>,
     next_tick_at: Option<Instant>,
@@ -254,9 +260,11 @@ impl Loop<'_> {
             match self.controller.heard(&h, now) {
                 Ok(Heard::New { pid }) => {
                     self.fresh_controller = true;
+                    self.controller_stopping = false;
                     self.emit(SimEvent::ControllerFound { tick, pid });
                 }
-                Ok(Heard::Same | Heard::Stopping) => {}
+                Ok(Heard::Stopping) => self.controller_stopping = true,
+                Ok(Heard::Same) => {}
                 Err(e) => {
                     self.stats.rejected += 1;
                     self.emit(SimEvent::Rejected {
@@ -290,6 +298,17 @@ impl Loop<'_> {
 
     fn lost(&self) -> bool {
         self.lost_since.is_some()
+    }
+
+    /// Whether the controller fell silent, or said it is stopping, since last asked; either
+    /// makes it lost.
+    fn just_lost(&mut self) -> bool {
+        let silent = self.controller.just_lost(Instant::now());
+        if std::mem::take(&mut self.controller_stopping) {
+            self.controller.mark_lost();
+            return true;
+        }
+        silent
     }
 
     /// Fails once the controller has been lost for longer than `controller_wait`. Lockstep
@@ -395,7 +414,7 @@ impl Loop<'_> {
                 return Ok(Answer::Order(order));
             }
             self.beat(obs.tick, NodeHealth::Running)?;
-            if self.controller.just_lost(Instant::now()) {
+            if self.just_lost() {
                 return Ok(Answer::Lost);
             }
             if sent.elapsed() >= self.opts.lockstep_timeout {
@@ -446,8 +465,7 @@ impl Loop<'_> {
         if self.overdue.take().is_some() {
             self.stats.lost_ticks += 1;
         }
-        let now = Instant::now();
-        let silent = self.controller.just_lost(now);
+        let silent = self.just_lost();
         match got {
             Some(order) if !silent => {
                 self.last_answered = Some(obs.tick);
@@ -499,6 +517,7 @@ pub fn run_sim_node(
         next_beat: Instant::now(),
         lost_since: None,
         fresh_controller: false,
+        controller_stopping: false,
         last_answered: None,
         held: None,
         next_tick_at: None,
@@ -536,6 +555,9 @@ pub fn run_sim_node(
                     Answer::Order(o) => o,
                     Answer::Lost => {
                         if !lp.lost() {
+                            // One heard before the loss is forgotten with it: the mission is
+                            // sent again to the next one heard after it.
+                            lp.fresh_controller = false;
                             lp.lost_since = Some(Instant::now());
                             lp.stats.controller_lost += 1;
                             let last_answered = lp.last_answered;
@@ -571,7 +593,9 @@ pub fn run_sim_node(
                     // The vessel has been stopped; virtual time waits for a controller.
                     lp.await_controller(tick)?;
                 }
-                if lp.lost() && lp.fresh_controller {
+                // Back after a loss, or a new process in place of one not yet found lost (a
+                // restart inside the heartbeat timeout): either lacks the mission.
+                if lp.fresh_controller {
                     lp.lost_since = None;
                     lp.fresh_controller = false;
                     lp.held = None;
