@@ -234,13 +234,13 @@ impl Loop {
         }
         let status = self.sim.wait()?;
         if !status.success() {
-            // A simulator whose controller died waits for another (in real time sailing
-            // all-stop), then gives up: the dead controller is the cause to name.
-            if let Some(c) = self.controller.wait_for(Duration::ZERO)?
-                && !c.success()
-            {
+            // A simulator whose controller is gone waits for another (in real time sailing
+            // all-stop), then gives up: the controller's end is the cause to name, a clean one
+            // (a SIGTERM sent to it alone) too.
+            if let Some(c) = self.controller.wait_for(Duration::ZERO)? {
+                let how = if c.success() { "stopped" } else { "died" };
                 bail!(
-                    "the controller process died ({c}: {}), and the simulator gave up waiting for another ({status}: {}); logs in {}",
+                    "the controller process {how} ({c}: {}), and the simulator gave up waiting for another ({status}: {}); logs in {}",
                     log_tail(&dir.join("controller.log")),
                     log_tail(&dir.join("sim.log")),
                     dir.display()
