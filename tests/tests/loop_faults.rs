@@ -497,12 +497,13 @@ fn the_nodes_of_a_killed_vnplv_run_do_not_sail_on() {
     let _ = std::fs::remove_dir_all(std::env::temp_dir().join(format!("vnplv-run-{run}")));
 }
 
-/// Kills run `run`'s controller mid-run (once the simulator has found it: a loaded CI
-/// machine can take seconds to load the map, then a few ticks later), waits for `parent` to
-/// end, and returns its status, stdout and stderr.
-fn kill_the_controller_mid_run(
+/// Sends `sig` to run `run`'s controller mid-run (once the simulator has found it: a loaded
+/// CI machine can take seconds to load the map, then a few ticks later), waits for `parent`
+/// to end, and returns its status, stdout and stderr.
+fn signal_the_controller_mid_run(
     run: &str,
     parent: &mut Node,
+    sig: &str,
 ) -> (std::process::ExitStatus, String, String) {
     let controller = || {
         node_pids(run).into_iter().find(|p| {
@@ -522,11 +523,11 @@ fn kill_the_controller_mid_run(
     };
     std::thread::sleep(Duration::from_millis(300));
     let ok = Command::new("kill")
-        .args(["-KILL", &pid.to_string()])
+        .args([sig, &pid.to_string()])
         .status()
         .expect("run kill")
         .success();
-    assert!(ok, "kill the controller");
+    assert!(ok, "kill {sig} the controller");
     let status = parent
         .wait_exit(Duration::from_secs(120))
         .expect("the run ended");
@@ -545,7 +546,7 @@ fn a_run_whose_controller_dies_reports_and_fails() {
     let run = run_id("ctl-dies");
     let extra = ["--missions-per-bin", "1", "--period-ms", "10", "--json"];
     let mut parent = realtime_run(&run, &extra, true);
-    let (status, out, err) = kill_the_controller_mid_run(&run, &mut parent);
+    let (status, out, err) = signal_the_controller_mid_run(&run, &mut parent, "-KILL");
     assert!(!status.success(), "{err}");
     assert!(err.contains("controller process died"), "{err}");
     let report: Value = serde_json::from_str(&out).expect("the report is still printed");
@@ -566,7 +567,7 @@ fn a_realtime_run_whose_controller_dies_gives_up_after_the_controller_wait() {
         &[&extra[..], &["--controller-wait-s", "2"]].concat(),
         true,
     );
-    let (status, _, err) = kill_the_controller_mid_run(&run, &mut parent);
+    let (status, _, err) = signal_the_controller_mid_run(&run, &mut parent, "-KILL");
     assert!(!status.success(), "{err}");
     assert!(
         err.contains("controller process died") && err.contains("gave up waiting"),
@@ -574,23 +575,29 @@ fn a_realtime_run_whose_controller_dies_gives_up_after_the_controller_wait() {
     );
 }
 
-#[test]
-fn a_lockstep_run_whose_controller_dies_names_it_not_the_simulator() {
-    // In lockstep the simulator waits for another controller and gives up; the run blamed
-    // the simulator.
-    let run = run_id("ctl-dies-lockstep");
-    let mut parent = Node(
+/// `vnplv run` of greedy in lockstep without traffic under `run`, giving up 2 s after its
+/// controller is lost.
+fn lockstep_run(run: &str) -> Node {
+    Node(
         Command::new(workspace_bin("vnplv"))
             .current_dir(workspace_root())
-            .args(["run", "--run-id", &run, "--policy", "greedy"])
+            .args(["run", "--run-id", run, "--policy", "greedy"])
             .args(["--obstacles", "none", "--missions-per-bin", "100"])
             .args(["--controller-wait-s", "2"])
             .stdout(Stdio::piped())
             .stderr(Stdio::piped())
             .spawn()
             .expect("start vnplv run"),
-    );
-    let (status, _, err) = kill_the_controller_mid_run(&run, &mut parent);
+    )
+}
+
+#[test]
+fn a_lockstep_run_whose_controller_dies_names_it_not_the_simulator() {
+    // In lockstep the simulator waits for another controller and gives up; the run blamed
+    // the simulator.
+    let run = run_id("ctl-dies-lockstep");
+    let mut parent = lockstep_run(&run);
+    let (status, _, err) = signal_the_controller_mid_run(&run, &mut parent, "-KILL");
     assert!(!status.success(), "{err}");
     assert!(
         err.contains("controller process died") && err.contains("gave up waiting"),
@@ -804,5 +811,19 @@ fn a_controller_that_says_it_is_stopping_is_lost_at_once_not_three_ticks_later()
         resumed,
         "the new controller was not sent mission 1; {}",
         r["events"]
+    );
+}
+
+#[test]
+fn a_run_whose_controller_is_stopped_alone_names_it_not_the_simulator() {
+    // A controller sent SIGTERM by itself exits 0; the run blamed the simulator that then
+    // gave up waiting for another.
+    let run = run_id("ctl-stopped");
+    let mut parent = lockstep_run(&run);
+    let (status, _, err) = signal_the_controller_mid_run(&run, &mut parent, "-TERM");
+    assert!(!status.success(), "{err}");
+    assert!(
+        err.contains("controller process stopped") && err.contains("gave up waiting"),
+        "{err}"
     );
 }
