@@ -827,3 +827,51 @@ fn a_run_whose_controller_is_stopped_alone_names_it_not_the_simulator() {
         "{err}"
     );
 }
+
+#[test]
+fn a_last_tick_answered_late_is_a_miss_not_a_lost_tick() {
+    // Real time: a command that comes after its deadline is a miss, and lost only if it never
+    // comes. Two were counted lost although they came: the last tick of a mission answered
+    // during the next mission's first (matched against the new mission), and the run's very
+    // last tick (never waited for).
+    let period_ms = 20;
+    let mut f = FakeRun::start(
+        "late-last-tick",
+        &["--mode", "realtime", "--period-ms", &period_ms.to_string()],
+    );
+    // All-stops keep the vessel at its origin: each of the 6 missions ends at its step limit,
+    // 100 ticks, and the run at tick 599.
+    let last_tick = 599;
+    let mut held: Option<Cmd> = None;
+    let until = Instant::now() + Duration::from_secs(120);
+    while f.sailing() && Instant::now() < until {
+        f.link.wait(Duration::from_millis(5)).unwrap();
+        f.beat();
+        while let Some(obs) = f.link.receive_observation().unwrap() {
+            let stop = Cmd::all_stop(obs.tick, obs.mission, ControllerStatus::Ok);
+            if obs.tick == 99 {
+                // Answered only once the next mission's first tick is here.
+                held = Some(stop);
+                continue;
+            }
+            if let Some(late) = held.take() {
+                f.answer(&late);
+            }
+            if obs.tick == last_tick {
+                std::thread::sleep(Duration::from_millis(period_ms + period_ms / 4));
+            }
+            f.answer(&stop);
+        }
+    }
+    let status = run_ends(&mut f.sim, &f.progress, Duration::from_secs(5));
+    assert!(status.success(), "{}", f.progress.log_tail());
+    let r = record(&f.rec);
+    assert_eq!(r["ipc"]["ticks"], last_tick + 1, "{}", r["ipc"]);
+    assert!(
+        r["ipc"]["deadline_misses"].as_u64().unwrap() >= 2,
+        "{}",
+        r["ipc"]
+    );
+    assert_eq!(r["ipc"]["lost_ticks"], 0, "{}", r["ipc"]);
+    let _ = std::fs::remove_dir_all(&f.dir);
+}

@@ -224,8 +224,9 @@ struct Loop<'a> {
     last_answered: Option<u64>,
     held: Option<Action>,
     next_tick_at: Option<Instant>,
-    /// Real time: a missed tick whose command may still arrive late.
-    overdue: Option<u64>,
+    /// Real time: a missed tick (mission, tick) whose command may still arrive late. The
+    /// mission too: the last tick of one mission is answered during the next one's first.
+    overdue: Option<(u32, u64)>,
     /// Real time: ticks missed in a row.
     misses: u32,
 }
@@ -339,7 +340,7 @@ impl Loop<'_> {
         answer: &mut Option<Option<Action>>,
     ) -> Result<(), SimNodeError> {
         while let Some((c, stamp)) = self.link.receive_command()? {
-            if Some(c.tick) == self.overdue && c.mission == obs.mission {
+            if Some((c.mission, c.tick)) == self.overdue {
                 self.overdue = None;
                 continue;
             }
@@ -371,6 +372,30 @@ impl Loop<'_> {
                         tick: obs.tick,
                         why: e.to_string(),
                     });
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Real time: gives the run's last missed tick one period to be answered late, as every
+    /// other missed tick has, before it is counted lost.
+    fn settle_overdue(&mut self) -> Result<(), SimNodeError> {
+        let LoopMode::Realtime { period } = self.opts.mode else {
+            return Ok(());
+        };
+        let until = Instant::now() + period;
+        while let Some(late) = self.overdue {
+            let left = until.saturating_duration_since(Instant::now());
+            if left.is_zero() {
+                self.stats.lost_ticks += 1;
+                self.overdue = None;
+                break;
+            }
+            self.link.wait_precisely(left)?;
+            while let Some((c, _)) = self.link.receive_command()? {
+                if (c.mission, c.tick) == late {
+                    self.overdue = None;
                 }
             }
         }
@@ -475,7 +500,7 @@ impl Loop<'_> {
             }
             _ => {
                 self.stats.deadline_misses += 1;
-                self.overdue = Some(obs.tick);
+                self.overdue = Some((obs.mission, obs.tick));
                 self.misses += 1;
                 if silent || self.misses >= self.opts.failsafe_ticks || self.lost() {
                     if !self.lost() {
@@ -634,7 +659,7 @@ pub fn run_sim_node(
             });
         }
         lp.stats.sailing_ns = began.elapsed().as_nanos() as u64;
-        Ok(())
+        lp.settle_overdue()
     })();
     let stopping = Heartbeat::new(
         lp.seq,
