@@ -2,7 +2,7 @@
 //! memory, reporting crashes, lost ticks, deadline misses and memory growth.
 
 use std::sync::Arc;
-use std::sync::atomic::{AtomicBool, AtomicU32, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU32, AtomicUsize, Ordering};
 use std::time::{Duration, Instant};
 
 use anyhow::{Result, bail};
@@ -72,7 +72,8 @@ pub struct SoakArgs {
 pub struct Rss {
     /// After the first tenth of the soak (warm: maps loaded, buffers sized).
     pub warm_kib: u64,
-    /// At the end.
+    /// At the end: the last sample taken before the last mission ended (one taken later can
+    /// fall in the process's exit, after its ports are freed, 1–1.5 MiB below).
     pub end_kib: u64,
     /// Largest seen.
     pub peak_kib: u64,
@@ -144,27 +145,39 @@ pub fn soak(a: SoakArgs, progress: &mut dyn FnMut(usize, usize)) -> Result<Soak>
     let lp = spec.start()?;
     let (sim_pid, ctl_pid) = (lp.sim.id(), lp.controller.id());
     let done_frac = Arc::new(AtomicU32::new(0));
+    let done = Arc::new(AtomicUsize::new(0));
     let stop = Arc::new(AtomicBool::new(false));
     let sampler = {
-        let (done_frac, stop) = (done_frac.clone(), stop.clone());
+        let (done_frac, done, stop) = (done_frac.clone(), done.clone(), stop.clone());
         std::thread::spawn(move || {
             let (mut s, mut c) = (Rss::default(), Rss::default());
             // The last sample before the warm point: the baseline of a soak too short to
             // reach a sample after it.
             let mut cold = [0u64; 2];
+            // The latest sample and the missions done when it was taken: it becomes the end
+            // once a later mission has ended, which shows that it was taken while sailing.
+            let mut latest = ([None; 2], 0);
             while !stop.load(Ordering::Relaxed) {
                 let warm = done_frac.load(Ordering::Relaxed) >= 100;
+                let missions = done.load(Ordering::Relaxed);
+                if missions > latest.1 {
+                    for (r, kib) in [(&mut s, latest.0[0]), (&mut c, latest.0[1])] {
+                        r.end_kib = kib.unwrap_or(r.end_kib);
+                    }
+                }
+                latest.1 = missions;
                 for (i, (r, pid)) in [(&mut s, sim_pid), (&mut c, ctl_pid)]
                     .into_iter()
                     .enumerate()
                 {
-                    if let Some(kib) = rss_kib(pid) {
+                    let kib = rss_kib(pid);
+                    latest.0[i] = kib;
+                    if let Some(kib) = kib {
                         if !warm {
                             cold[i] = kib;
                         } else if r.warm_kib == 0 {
                             r.warm_kib = kib;
                         }
-                        r.end_kib = kib;
                         r.peak_kib = r.peak_kib.max(kib);
                     }
                 }
@@ -174,6 +187,9 @@ pub fn soak(a: SoakArgs, progress: &mut dyn FnMut(usize, usize)) -> Result<Soak>
             for (r, cold) in [(&mut s, cold[0]), (&mut c, cold[1])] {
                 if r.warm_kib == 0 {
                     r.warm_kib = cold;
+                }
+                if r.end_kib == 0 {
+                    r.end_kib = r.warm_kib;
                 }
             }
             (s, c)
@@ -186,6 +202,7 @@ pub fn soak(a: SoakArgs, progress: &mut dyn FnMut(usize, usize)) -> Result<Soak>
             None => (d as f64 / t.max(1) as f64 * 1000.0) as u32,
         };
         done_frac.store(frac, Ordering::Relaxed);
+        done.store(d, Ordering::Relaxed);
         progress(d, if minutes.is_some() { 0 } else { t });
     });
     stop.store(true, Ordering::Relaxed);
