@@ -64,15 +64,9 @@ impl core::fmt::Display for PolicyError {
     }
 }
 
-impl std::error::Error for PolicyError {
-    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
-        match self {
-            Self::Io { source, .. } => Some(source),
-            Self::Weights(e) => Some(e),
-            _ => None,
-        }
-    }
-}
+// The message already carries the cause (`Display` above); a `source` as well printed it twice
+// in an error chain ("cannot read policy p: No such file …: No such file …").
+impl std::error::Error for PolicyError {}
 
 /// A checked policy: its ONNX, its family and the same weights as a blob.
 #[derive(Debug, Clone)]

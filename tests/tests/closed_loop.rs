@@ -323,3 +323,68 @@ fn bench_ipc_paces_and_pins_as_told_and_refuses_nothing_to_measure() {
         assert!(err.contains(bad[0]), "{err}");
     }
 }
+
+#[test]
+fn the_standalone_binaries_close_the_loop_and_the_controller_refuses_bad_input() {
+    // `vnplv-sim` and `vnplv-controller`, as a user starts them by hand: the controller runs
+    // the shipped policy on the fixed-size kernel and exits when the simulator finishes.
+    let run = format!("standalone-{}", std::process::id());
+    let dir = std::env::temp_dir().join(format!("vnplv-{run}"));
+    std::fs::create_dir_all(&dir).unwrap();
+    let rec = dir.join("record.json");
+    let controller = Command::new(workspace_bin("vnplv-controller"))
+        .current_dir(workspace_root())
+        .args([
+            "--run-id",
+            &run,
+            "--policy",
+            "data/halifax/policies/vnplv.onnx",
+        ])
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("start vnplv-controller");
+    let sim = Command::new(workspace_bin("vnplv-sim"))
+        .current_dir(workspace_root())
+        .args(["--run-id", &run, "--missions-per-bin", "1"])
+        .args(["--record", rec.to_str().unwrap()])
+        .output()
+        .expect("run vnplv-sim");
+    let controller = controller.wait_with_output().unwrap();
+    let ctl_err = String::from_utf8_lossy(&controller.stderr);
+    assert!(
+        sim.status.success(),
+        "{}\nthe controller said: {ctl_err}",
+        String::from_utf8_lossy(&sim.stderr)
+    );
+    assert!(controller.status.success(), "{ctl_err}");
+    assert!(ctl_err.contains("sim_finished"), "{ctl_err}");
+    let r: Value = serde_json::from_str(&std::fs::read_to_string(&rec).unwrap()).unwrap();
+    assert!(!r["missions"].as_array().unwrap().is_empty());
+    assert_eq!(r["ipc"]["lost_ticks"], 0, "{}", r["ipc"]);
+    assert_eq!(r["ipc"]["rejected"], 0, "{}", r["ipc"]);
+    let _ = std::fs::remove_dir_all(&dir);
+    // A heartbeat due `now + u64::MAX ms` panicked; the cause of a missing policy was told twice.
+    let ctl = |args: &[&str]| {
+        Command::new(workspace_bin("vnplv-controller"))
+            .current_dir(workspace_root())
+            .args([&["--run-id", "bad-input"][..], args].concat())
+            .output()
+            .unwrap()
+    };
+    let o = ctl(&[
+        "--policy",
+        "p.onnx",
+        "--heartbeat-ms",
+        "18446744073709551615",
+    ]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        !o.status.success() && err.contains("--heartbeat-ms"),
+        "{err}"
+    );
+    assert!(!err.contains("panicked"), "{err}");
+    let o = ctl(&["--policy", "/nonexistent/p.onnx"]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success(), "{err}");
+    assert_eq!(err.matches("No such file").count(), 1, "{err}");
+}

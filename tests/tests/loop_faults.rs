@@ -875,3 +875,34 @@ fn a_last_tick_answered_late_is_a_miss_not_a_lost_tick() {
     assert_eq!(r["ipc"]["lost_ticks"], 0, "{}", r["ipc"]);
     let _ = std::fs::remove_dir_all(&f.dir);
 }
+
+#[test]
+fn a_simulator_that_never_comes_is_reported_once_not_every_heartbeat() {
+    // Past its startup timeout a waiting controller reported `sim_lost` at every heartbeat
+    // (60 a second, for ever), each counted as a loss and worded as a silent heartbeat.
+    let run = run_id("never-came");
+    let mut c = controller(&run, &["--startup-timeout-ms", "100"], Stdio::piped());
+    let err = c.0.stderr.take().unwrap();
+    let (tx, rx) = mpsc::channel();
+    let reader = std::thread::spawn(move || {
+        for l in BufReader::new(err).lines().map_while(Result::ok) {
+            let _ = tx.send(l);
+        }
+    });
+    let first = rx
+        .iter()
+        .find(|l| l.contains("sim_lost"))
+        .expect("no sim_lost at all");
+    assert!(first.contains("no simulator within 100 ms"), "{first}");
+    // Thirty heartbeats more, each of which reported it again.
+    std::thread::sleep(Duration::from_millis(300));
+    c.signal("-TERM");
+    let status = c.wait_exit(Duration::from_secs(10)).expect("it exits");
+    reader.join().unwrap();
+    let rest: Vec<String> = rx.try_iter().collect();
+    assert!(status.success(), "{status}: {rest:?}");
+    assert!(
+        !rest.iter().any(|l| l.contains("sim_lost")),
+        "reported again: {rest:?}"
+    );
+}

@@ -32,15 +32,24 @@ struct Cli {
     /// When the simulator falls silent: keep waiting for it, or exit with status 3.
     #[arg(long, value_enum, default_value = "wait")]
     on_sim_lost: OnSimLost,
-    /// Heartbeat interval, milliseconds.
-    #[arg(long, default_value_t = 10, value_name = "MS")]
+    /// Heartbeat interval, milliseconds (1 to an hour).
+    #[arg(long, default_value_t = 10, value_name = "MS", value_parser = millis())]
     heartbeat_ms: u64,
-    /// Silence after which the simulator is lost, milliseconds.
-    #[arg(long, default_value_t = 500, value_name = "MS")]
+    /// Silence after which the simulator is lost, milliseconds (1 to an hour).
+    #[arg(long, default_value_t = 500, value_name = "MS", value_parser = millis())]
     sim_timeout_ms: u64,
+    /// How long to wait for a first simulator before reporting it lost, milliseconds (1 to
+    /// an hour).
+    #[arg(long, default_value_t = 30_000, value_name = "MS", value_parser = millis())]
+    startup_timeout_ms: u64,
     /// Spin instead of blocking on wake-ups (latency runs; burns a core).
     #[arg(long)]
     busy_poll: bool,
+}
+
+/// Milliseconds from 1 to an hour: a heartbeat due `now + u64::MAX ms` overflows `Instant`.
+fn millis() -> clap::builder::RangedU64ValueParser {
+    clap::value_parser!(u64).range(1..=3_600_000)
 }
 
 #[derive(Debug, Clone, Copy, clap::ValueEnum)]
@@ -80,8 +89,9 @@ fn run(cli: Cli) -> Result<ControllerExit> {
         } else {
             Waiting::Blocking
         },
-        heartbeat: Duration::from_millis(cli.heartbeat_ms.max(1)),
-        sim_timeout: Duration::from_millis(cli.sim_timeout_ms.max(1)),
+        heartbeat: Duration::from_millis(cli.heartbeat_ms),
+        sim_timeout: Duration::from_millis(cli.sim_timeout_ms),
+        startup_timeout: Some(Duration::from_millis(cli.startup_timeout_ms)),
         on_sim_lost: match cli.on_sim_lost {
             OnSimLost::Wait => SimLostPolicy::Wait,
             OnSimLost::Exit => SimLostPolicy::Exit,
@@ -92,8 +102,8 @@ fn run(cli: Cli) -> Result<ControllerExit> {
         eprintln!("vnplv-controller: {e}")
     })?;
     eprintln!(
-        "vnplv-controller: {exit:?}: {} commands, {} observations rejected",
-        stats.commands, stats.rejected_observations
+        "vnplv-controller: {exit:?}: {} commands, {} observations rejected, {} other messages rejected, simulator lost {} times",
+        stats.commands, stats.rejected_observations, stats.rejected_other, stats.sim_lost
     );
     Ok(exit)
 }

@@ -34,7 +34,8 @@ pub struct ControllerNodeOptions {
     pub heartbeat: Duration,
     /// Silence after which a simulator that was heard is lost.
     pub sim_timeout: Duration,
-    /// How long to wait for a first simulator before giving up (`None`: for ever).
+    /// How long to wait for a first simulator before reporting it lost, once (`None`: never
+    /// reported).
     pub startup_timeout: Option<Duration>,
     /// What to do when the simulator is lost.
     pub on_sim_lost: SimLostPolicy,
@@ -110,6 +111,7 @@ pub fn run_controller_node(
     // as compute in the next command's stamp, not as round trip: the simulator sends the
     // mission just before its first observation, whose round trip the planning would delay.
     let mut planning = Duration::ZERO;
+    let mut told_never_came = false;
     loop {
         let wait = next_beat.saturating_duration_since(Instant::now());
         link.wait(wait.min(opts.heartbeat))?;
@@ -170,17 +172,28 @@ pub fn run_controller_node(
                 }
             }
         }
-        let never_came = sim.pid().is_none()
-            && opts
-                .startup_timeout
-                .is_some_and(|t| now.duration_since(started) > t);
-        if sim.just_lost(now) || never_came {
-            stats.sim_lost += 1;
-            health = NodeHealth::PeerLost;
-            event(&format!(
+        let lost = if sim.just_lost(now) {
+            Some(format!(
                 "sim_lost: no heartbeat for {} ms",
                 opts.sim_timeout.as_millis()
-            ));
+            ))
+        } else {
+            match opts.startup_timeout {
+                Some(t) if !told_never_came && sim.pid().is_none() && now - started > t => {
+                    // Told once: a controller left waiting told it every heartbeat, for ever.
+                    told_never_came = true;
+                    Some(format!(
+                        "sim_lost: no simulator within {} ms",
+                        t.as_millis()
+                    ))
+                }
+                _ => None,
+            }
+        };
+        if let Some(why) = lost {
+            stats.sim_lost += 1;
+            health = NodeHealth::PeerLost;
+            event(&why);
             if opts.on_sim_lost == SimLostPolicy::Exit {
                 return Ok((ControllerExit::SimLost, stats));
             }

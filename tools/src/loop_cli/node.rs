@@ -151,6 +151,9 @@ pub struct ControllerArgs {
     /// Simulator heartbeat silence after which it is lost, milliseconds.
     #[arg(long, default_value_t = 500, value_name = "MS")]
     pub sim_timeout_ms: u64,
+    /// How long to wait for a first simulator before reporting it lost, milliseconds.
+    #[arg(long, default_value_t = 30_000, value_name = "MS")]
+    pub startup_timeout_ms: u64,
     /// Spin instead of blocking on wake-ups.
     #[arg(long)]
     pub busy_poll: bool,
@@ -272,7 +275,8 @@ fn controller(a: ControllerArgs) -> Result<u8> {
     let shield = (a.shield == vnplv_tools::eval_cmd::Switch::On).then(|| cfg.traffic_shield());
     let opts = ControllerNodeOptions {
         waiting: waiting(a.busy_poll),
-        sim_timeout: Duration::from_millis(a.sim_timeout_ms.max(1)),
+        sim_timeout: Duration::from_millis(a.sim_timeout_ms.clamp(1, MAX_MS)),
+        startup_timeout: Some(Duration::from_millis(a.startup_timeout_ms.clamp(1, MAX_MS))),
         on_sim_lost: match a.on_sim_lost {
             OnSimLost::Wait => SimLostPolicy::Wait,
             OnSimLost::Exit => SimLostPolicy::Exit,
