@@ -17,9 +17,10 @@ use crate::vvn_input::vvn_input;
 enum Mission {
     /// No plan.
     None,
-    /// Planned by [`Controller::start_mission`]; the next observation's mission number is
-    /// adopted.
-    Pending,
+    /// Planned by [`Controller::start_mission`] (`None`: the next observation's mission number
+    /// is adopted) or [`Controller::start_numbered_mission`] (only that number's observations
+    /// sail this plan).
+    Pending(Option<u32>),
     /// Planned for this mission number.
     Active(u32),
 }
@@ -30,8 +31,8 @@ enum Mission {
 /// 1. refuses a tick not greater than the last valid one (`StaleObservation`), then an observation
 ///    that fails [`Observation::validate`] (`InvalidObservation`), a vessel off the map or on
 ///    land (`OffMap`), mission 0 (`NoMission`);
-/// 2. plans the observation's mission if it is new (from the vessel to `obs.destination`;
-///    `NoRoute` if none), advances the rolling-wave plan, stops with `Arrived` within the
+/// 2. plans the observation's mission if it is new, or its destination is not the plan's (from
+///    the vessel to `obs.destination`; `NoRoute` if none), advances the rolling-wave plan, stops with `Arrived` within the
 ///    target radius of the destination, and plans again from the vessel if it is more than
 ///    the replanning distance from its leg (`NoRoute` if that fails);
 /// 3. builds the network's input (the local view around the shadow goal for VNPLV, the four
@@ -85,7 +86,24 @@ impl<'a, E: QEngine, const N: usize> Controller<'a, E, N> {
     ) -> Result<RouteSummary, RouteError> {
         self.mission = Mission::None;
         let s = self.plan.plan(&self.planner, origin, destination)?;
-        self.mission = Mission::Pending;
+        self.mission = Mission::Pending(None);
+        Ok(s)
+    }
+
+    /// Plans mission number `mission`, whose observations begin at tick `first_tick`, as a
+    /// simulator orders it: an observation of another mission is planned on its own, and one
+    /// older than `first_tick` is stale, even if the ticks went backwards (a restarted
+    /// simulator counts from 0 again). On error no mission is held.
+    pub fn start_numbered_mission(
+        &mut self,
+        mission: u32,
+        first_tick: u64,
+        origin: [f32; 2],
+        destination: [f32; 2],
+    ) -> Result<RouteSummary, RouteError> {
+        self.last_tick = first_tick.checked_sub(1);
+        let s = self.start_mission(origin, destination)?;
+        self.mission = Mission::Pending(Some(mission));
         Ok(s)
     }
 
@@ -180,10 +198,19 @@ impl<'a, E: QEngine, const N: usize> Controller<'a, E, N> {
     /// the status of the stop.
     fn follow_plan(&mut self, obs: &Observation) -> Result<Option<[f32; 2]>, ControllerStatus> {
         let pos = obs.position;
+        // The destination too: a mission number may be reused (a restarted simulator numbers
+        // from 1 again), and following the old plan would steer for the old destination.
+        let same_destination = self.plan.destination() == obs.destination;
         match self.mission {
-            Mission::Pending => self.mission = Mission::Active(obs.mission),
-            Mission::Active(m) if m == obs.mission => {}
-            Mission::None | Mission::Active(_) => {
+            Mission::Pending(None) if same_destination => {
+                self.mission = Mission::Active(obs.mission);
+            }
+            Mission::Pending(Some(m)) | Mission::Active(m)
+                if m == obs.mission && same_destination =>
+            {
+                self.mission = Mission::Active(m);
+            }
+            _ => {
                 self.mission = Mission::None;
                 if self.plan.plan(&self.planner, pos, obs.destination).is_err() {
                     return Err(ControllerStatus::NoRoute);

@@ -329,3 +329,61 @@ fn the_plan_reports_progress() {
     }
     assert_eq!(plan.advance(b, 94.0), Progress::Arrived);
 }
+
+#[test]
+fn a_mission_number_seen_again_with_another_destination_is_planned_again() {
+    // A restarted simulator numbers its missions from 1 again: with its order missed, the old
+    // plan of the same number steered for the old destination.
+    let mut c = controller(Family::Vnplv);
+    let planner = common::halifax();
+    let (a, b, _) = common::halifax_route(&planner, 3);
+    c.start_numbered_mission(1, 0, a, b).unwrap();
+    assert_eq!(status(&c.step(&obs(0, a, b))), ControllerStatus::Ok);
+    let cmd = c.step(&obs(1, b, a));
+    assert_eq!(status(&cmd), ControllerStatus::Ok);
+    assert_eq!(c.plan().waypoints()[0], b);
+    assert_eq!(*c.plan().waypoints().last().unwrap(), a);
+}
+
+#[test]
+fn a_numbered_mission_refuses_older_ticks_and_takes_its_own_after_a_restart() {
+    let mut c = controller(Family::Vnplv);
+    let planner = common::halifax();
+    let (a, b, _) = common::halifax_route(&planner, 3);
+    c.start_numbered_mission(1, 0, a, b).unwrap();
+    assert_eq!(status(&c.step(&obs(500, a, b))), ControllerStatus::Ok);
+    // The simulator restarted: its mission 1 begins at tick 0 again, and is sailed.
+    c.start_numbered_mission(1, 0, a, b).unwrap();
+    assert_eq!(status(&c.step(&obs(0, a, b))), ControllerStatus::Ok);
+    // Its next mission begins at tick 40: an observation from before is stale, and leaves
+    // the new plan alone.
+    c.start_numbered_mission(2, 40, b, a).unwrap();
+    assert_eq!(
+        status(&c.step(&obs(39, a, b))),
+        ControllerStatus::StaleObservation
+    );
+    let second = Observation {
+        mission: 2,
+        ..obs(40, b, a)
+    };
+    assert_eq!(status(&c.step(&second)), ControllerStatus::Ok);
+    assert_eq!(c.plan().waypoints()[0], b);
+    assert_eq!(*c.plan().waypoints().last().unwrap(), a);
+}
+
+#[test]
+fn a_numbered_mission_is_not_adopted_by_another_missions_observation() {
+    // Mission 2's plan was adopted by whatever observation came next, mission 1's included.
+    let mut c = controller(Family::Vnplv);
+    let planner = common::halifax();
+    let (a, b, _) = common::halifax_route(&planner, 3);
+    let elsewhere = water_near(planner.grid(), a, 3.0 * c.config().replan_distance_m);
+    c.start_numbered_mission(2, 10, a, b).unwrap();
+    let cmd = c.step(&obs(10, elsewhere, b));
+    assert_eq!(status(&cmd), ControllerStatus::Ok);
+    assert_eq!(
+        c.plan().waypoints()[0],
+        elsewhere,
+        "mission 1 sailed mission 2's plan"
+    );
+}

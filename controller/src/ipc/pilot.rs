@@ -15,10 +15,13 @@ pub trait Pilot {
 
 impl<E: QEngine, const N: usize> Pilot for Controller<'_, E, N> {
     fn start(&mut self, mission: &MissionMessage) {
-        // A mission may come from a restarted simulator whose ticks start again at 0.
-        self.reset_ticks();
         // A failed plan is not lost: the next step answers with an all-stop and NoRoute.
-        let _ = self.start_mission(mission.origin, mission.destination);
+        let _ = self.start_numbered_mission(
+            mission.mission,
+            mission.tick,
+            mission.origin,
+            mission.destination,
+        );
     }
 
     fn step(&mut self, obs: &Observation) -> Command {
