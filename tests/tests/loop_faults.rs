@@ -575,13 +575,13 @@ fn a_realtime_run_whose_controller_dies_gives_up_after_the_controller_wait() {
     );
 }
 
-/// `vnplv run` of greedy in lockstep without traffic under `run`, giving up 2 s after its
-/// controller is lost.
+/// `vnplv run --json` of greedy in lockstep without traffic under `run`, giving up 2 s after
+/// its controller is lost.
 fn lockstep_run(run: &str) -> Node {
     Node(
         Command::new(workspace_bin("vnplv"))
             .current_dir(workspace_root())
-            .args(["run", "--run-id", run, "--policy", "greedy"])
+            .args(["run", "--json", "--run-id", run, "--policy", "greedy"])
             .args(["--obstacles", "none", "--missions-per-bin", "100"])
             .args(["--controller-wait-s", "2"])
             .stdout(Stdio::piped())
@@ -597,11 +597,18 @@ fn a_lockstep_run_whose_controller_dies_names_it_not_the_simulator() {
     // the simulator.
     let run = run_id("ctl-dies-lockstep");
     let mut parent = lockstep_run(&run);
-    let (status, _, err) = signal_the_controller_mid_run(&run, &mut parent, "-KILL");
+    let (status, out, err) = signal_the_controller_mid_run(&run, &mut parent, "-KILL");
     assert!(!status.success(), "{err}");
     assert!(
         err.contains("controller process died") && err.contains("gave up waiting"),
         "{err}"
+    );
+    // What was sailed until then is reported, not lost with the run.
+    let report: Value = serde_json::from_str(&out).expect("the report is still printed");
+    assert_eq!(report["ipc"]["controller_lost"], 1, "{report}");
+    assert!(
+        report["outcomes"]["arrive"].as_u64().unwrap() >= 1,
+        "{report}"
     );
 }
 
@@ -905,4 +912,86 @@ fn a_simulator_that_never_comes_is_reported_once_not_every_heartbeat() {
         !rest.iter().any(|l| l.contains("sim_lost")),
         "reported again: {rest:?}"
     );
+}
+
+/// The ids of the live children of `parent` whose command line holds `arg`.
+fn children_with(parent: u32, arg: &[u8]) -> Vec<u32> {
+    let Ok(dir) = std::fs::read_dir("/proc") else {
+        return Vec::new();
+    };
+    dir.filter_map(|e| {
+        let pid: u32 = e.ok()?.file_name().to_str()?.parse().ok()?;
+        let stat = std::fs::read_to_string(format!("/proc/{pid}/stat")).ok()?;
+        let ppid: u32 = stat
+            .rsplit_once(')')?
+            .1
+            .split_whitespace()
+            .nth(1)?
+            .parse()
+            .ok()?;
+        let cmd = std::fs::read(format!("/proc/{pid}/cmdline")).ok()?;
+        (ppid == parent && cmd.split(|&b| b == 0).any(|a| a == arg)).then_some(pid)
+    })
+    .collect()
+}
+
+#[test]
+fn a_soak_whose_controller_dies_reports_the_crash_with_its_figures() {
+    // The simulator gave up waiting for another controller, the soak failed with an error,
+    // and nothing of what it had sailed was reported: its crash count could not reach 1.
+    let mut soak = Node(
+        Command::new(workspace_bin("vnplv"))
+            .current_dir(workspace_root())
+            .args([
+                "soak",
+                "--missions",
+                "100000",
+                "--controller-wait-s",
+                "2",
+                "--json",
+            ])
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .expect("start vnplv soak"),
+    );
+    let until = Instant::now() + Duration::from_secs(60);
+    let controller = loop {
+        if let Some(&pid) = children_with(soak.0.id(), b"controller").first() {
+            break pid;
+        }
+        assert!(
+            Instant::now() < until,
+            "the soak's controller did not start"
+        );
+        std::thread::sleep(Duration::from_millis(20));
+    };
+    // Some missions sailed first (map loading on a busy machine takes seconds).
+    std::thread::sleep(Duration::from_secs(3));
+    let ok = Command::new("kill")
+        .args(["-KILL", &controller.to_string()])
+        .status()
+        .unwrap()
+        .success();
+    assert!(ok, "kill the controller");
+    let status = soak
+        .wait_exit(Duration::from_secs(60))
+        .expect("the soak ended");
+    let (mut out, mut err) = (String::new(), String::new());
+    use std::io::Read;
+    let _ = soak.0.stdout.take().unwrap().read_to_string(&mut out);
+    let _ = soak.0.stderr.take().unwrap().read_to_string(&mut err);
+    assert!(!status.success(), "{err}");
+    let r: Value = serde_json::from_str(&out).expect("the soak's figures are printed");
+    assert_eq!(r["crashes"], 1, "{r}");
+    assert!(
+        r["ended_early"]
+            .as_str()
+            .unwrap()
+            .contains("gave up waiting"),
+        "{r}"
+    );
+    assert!(r["missions"].as_u64().unwrap() >= 1, "{r}");
+    assert!(r["sim_rss"]["end_kib"].as_u64().unwrap() > 0, "{r}");
+    assert!(err.contains("the soak stopped after"), "{err}");
 }

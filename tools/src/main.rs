@@ -525,6 +525,9 @@ fn soak(a: loop_cli::soak::SoakArgs) -> Result<()> {
             r.controller_rss.growth_kib
         );
     }
+    if let Some(why) = &r.ended_early {
+        anyhow::bail!("the soak stopped after {} missions: {why}", r.missions);
+    }
     anyhow::ensure!(r.crashes == 0, "the soak had {} crash(es)", r.crashes);
     Ok(())
 }

@@ -109,7 +109,7 @@ fn run(cli: Cli) -> Result<()> {
         controller_timeout: Duration::from_millis(cli.controller_timeout_ms.max(1)),
         ..SimNodeOptions::new(cli.run_id, mode)
     };
-    let record = run_sim_process(
+    let (record, ended_early) = run_sim_process(
         &scene,
         &req,
         &opts,
@@ -129,5 +129,8 @@ fn run(cli: Cli) -> Result<()> {
         "{}",
         serde_json::json!({ "report": record.report, "ipc": record.ipc })
     );
-    Ok(())
+    match ended_early {
+        Some(e) => Err(e.into()),
+        None => Ok(()),
+    }
 }

@@ -18,5 +18,7 @@ pub mod sim_process;
 pub use kept_events::KeptEvents;
 pub use policy_pilot::PolicyPilot;
 pub use run_record::{MissionRecord, RunRecord};
-pub use sim_node::{LoopMode, LoopStats, SimEvent, SimNodeError, SimNodeOptions, run_sim_node};
+pub use sim_node::{
+    LoopMode, LoopStats, SimEvent, SimNodeError, SimNodeOptions, SimNodeRun, run_sim_node,
+};
 pub use sim_process::{MissionQueue, SimRunRequest, missions_of, run_sim_process};

@@ -82,6 +82,10 @@ pub struct RunRecord {
     pub events: Vec<SimEvent>,
     /// Every mission, in order (empty when not kept).
     pub missions: Vec<MissionRecord>,
+    /// Why the run stopped before its last mission, if it did (the report then counts the
+    /// missions sailed until then).
+    #[serde(default)]
+    pub ended_early: Option<String>,
 }
 
 fn end_from_byte(b: u8) -> Option<EpisodeEnd> {

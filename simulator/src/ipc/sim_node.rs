@@ -515,10 +515,22 @@ impl Loop<'_> {
     }
 }
 
+/// What a loop sailed: its statistics and events, and why it stopped early if it did.
+#[derive(Debug)]
+pub struct SimNodeRun {
+    /// The loop's statistics, up to where it stopped.
+    pub stats: LoopStats,
+    /// What the loop noticed, in order.
+    pub events: Vec<SimEvent>,
+    /// Why it stopped before its last mission (a controller that never came back, a signal,
+    /// iceoryx2): what it sailed until then is kept all the same.
+    pub ended_early: Option<SimNodeError>,
+}
+
 /// Runs `missions` through the loop, one after the other in `env`, each seeded as the
 /// in-process evaluation seeds it (`mission_seed(seed, id)`). `on_result` is given each
-/// mission as it ends; `event` is told what the loop notices. Returns the statistics and the
-/// events.
+/// mission as it ends; `event` is told what the loop notices. Fails only if the loop cannot
+/// start; a loop that stops early returns what it sailed, with why.
 pub fn run_sim_node(
     env: &mut Env<'_>,
     missions: &mut dyn Iterator<Item = Mission>,
@@ -526,7 +538,7 @@ pub fn run_sim_node(
     opts: &SimNodeOptions,
     on_result: &mut dyn FnMut(MissionResult),
     event: &mut dyn FnMut(&SimEvent),
-) -> Result<(LoopStats, Vec<SimEvent>), SimNodeError> {
+) -> Result<SimNodeRun, SimNodeError> {
     clean_dead_nodes();
     let link = SimLink::open(&opts.run, opts.waiting)?;
     let mut lp = Loop {
@@ -550,9 +562,10 @@ pub fn run_sim_node(
         misses: 0,
     };
     let mut tick = 0u64;
+    let mut began = None;
     let result = (|| -> Result<(), SimNodeError> {
         lp.await_controller(tick)?;
-        let began = Instant::now();
+        let began = *began.insert(Instant::now());
         for m in missions {
             if opts.max_duration.is_some_and(|d| began.elapsed() >= d) {
                 break;
@@ -668,9 +681,15 @@ pub fn run_sim_node(
         NodeHealth::Stopping,
     );
     let _ = lp.link.send_heartbeat(&stopping);
-    result?;
+    if let (Err(_), Some(began)) = (&result, began) {
+        lp.stats.sailing_ns = began.elapsed().as_nanos() as u64;
+    }
     lp.stats.rtt_ns = lp.rtt.summary();
     lp.stats.compute_ns = lp.compute.summary();
     lp.stats.events_dropped = lp.events.dropped();
-    Ok((lp.stats, lp.events.into_vec()))
+    Ok(SimNodeRun {
+        stats: lp.stats,
+        events: lp.events.into_vec(),
+        ended_early: result.err(),
+    })
 }

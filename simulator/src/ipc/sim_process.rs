@@ -94,14 +94,16 @@ impl Iterator for MissionQueue {
 }
 
 /// Sails `req` on `scene` through the loop of `opts`; `progress(done, total)` after each
-/// mission, `event` for what the loop notices.
+/// mission, `event` for what the loop notices. A loop that stops early still gives its record
+/// (with [`RunRecord::ended_early`]), and its error beside it: hours of a soak are not lost
+/// to a controller that died in its last minute.
 pub fn run_sim_process(
     scene: &Scene<'_>,
     req: &SimRunRequest,
     opts: &SimNodeOptions,
     progress: &mut dyn FnMut(usize, usize),
     event: &mut dyn FnMut(&SimEvent),
-) -> Result<RunRecord, SimNodeError> {
+) -> Result<(RunRecord, Option<SimNodeError>), SimNodeError> {
     let (mut missions, fills) = missions_of(scene, req);
     let cfg = if req.direct {
         req.cfg.for_direct_missions()
@@ -114,7 +116,7 @@ pub fn run_sim_process(
     let mut kept: Vec<MissionResult> = Vec::new();
     let mut tally = EndTally::default();
     let mut done = 0;
-    let (stats, events) = run_sim_node(
+    let run = run_sim_node(
         &mut env,
         &mut missions,
         req.seed,
@@ -134,12 +136,14 @@ pub fn run_sim_process(
     } else {
         tally.report(req.seed, &fills, String::new())
     };
-    Ok(RunRecord {
+    let record = RunRecord {
         report,
-        ipc: stats,
-        events,
+        ipc: run.stats,
+        events: run.events,
         missions: kept.into_iter().map(MissionRecord::from).collect(),
-    })
+        ended_early: run.ended_early.as_ref().map(ToString::to_string),
+    };
+    Ok((record, run.ended_early))
 }
 
 #[cfg(test)]

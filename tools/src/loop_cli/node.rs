@@ -245,7 +245,7 @@ fn sim(a: SimArgs) -> Result<()> {
         ..SimNodeOptions::new(a.run_id, mode)
     };
     let progress_lines = a.progress_lines;
-    let record = run_sim_process(
+    let (record, ended_early) = run_sim_process(
         &scene,
         &req,
         &opts,
@@ -265,7 +265,10 @@ fn sim(a: SimArgs) -> Result<()> {
     )?;
     let text = serde_json::to_string(&record)?;
     std::fs::write(&a.record, text).with_context(|| a.record.display().to_string())?;
-    Ok(())
+    match ended_early {
+        Some(e) => Err(e.into()),
+        None => Ok(()),
+    }
 }
 
 fn controller(a: ControllerArgs) -> Result<u8> {

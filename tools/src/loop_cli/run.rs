@@ -73,8 +73,8 @@ pub struct RunArgs {
     /// default: where the OS puts them.
     #[arg(long, value_name = "A[,B]")]
     pub cpus: Option<NodeCpus>,
-    /// How long the simulator waits for a controller (at the start, and in lockstep after
-    /// losing one) before it gives up, seconds.
+    /// How long the simulator waits for a controller (at the start, or after losing one)
+    /// before it gives up, seconds.
     #[arg(long, default_value_t = 30, value_name = "S")]
     pub controller_wait_s: u64,
 }
@@ -208,12 +208,14 @@ pub fn log_tail(path: &Path) -> String {
 
 /// What a finished loop leaves: the simulator's record, and how the controller ended.
 pub struct Finished {
-    /// The simulator's record.
+    /// The simulator's record (of the missions sailed until it stopped, if it stopped early).
     pub record: RunRecord,
     /// Why the controller process did not end as a run ends (by a signal or with a failure),
-    /// if it did not: in real time the simulator sails on without a dead controller (in
-    /// lockstep it gives up, and `finish` fails instead).
+    /// if it did not.
     pub controller_crash: Option<String>,
+    /// Why the run stopped before its last mission, if it did: the simulator gave up waiting
+    /// for a controller, or failed. The caller reports the record and then fails with this.
+    pub failure: Option<String>,
 }
 
 impl Loop {
@@ -233,27 +235,45 @@ impl Loop {
             }
         }
         let status = self.sim.wait()?;
+        let mut controller_crash = None;
         if !status.success() {
             // A simulator whose controller is gone waits for another (in real time sailing
             // all-stop), then gives up: the controller's end is the cause to name, a clean one
             // (a SIGTERM sent to it alone) too.
-            if let Some(c) = self.controller.wait_for(Duration::ZERO)? {
-                let how = if c.success() { "stopped" } else { "died" };
-                bail!(
-                    "the controller process {how} ({c}: {}), and the simulator gave up waiting for another ({status}: {}); logs in {}",
-                    log_tail(&dir.join("controller.log")),
+            let why = match self.controller.wait_for(Duration::ZERO)? {
+                Some(c) => {
+                    let how = if c.success() { "stopped" } else { "died" };
+                    let tail = log_tail(&dir.join("controller.log"));
+                    if !c.success() {
+                        controller_crash = Some(format!("{c}: {tail}"));
+                    }
+                    format!(
+                        "the controller process {how} ({c}: {tail}), and the simulator gave up waiting for another ({status}: {}); logs in {}",
+                        log_tail(&dir.join("sim.log")),
+                        dir.display()
+                    )
+                }
+                None => format!(
+                    "the simulator process failed ({status}): {} (logs in {})",
                     log_tail(&dir.join("sim.log")),
                     dir.display()
-                );
+                ),
+            };
+            // A simulator that stopped early on purpose has written what it sailed; one that
+            // crashed has not, and there is nothing to report.
+            match read_record(&self.record) {
+                Ok(r) if r.ended_early.is_some() => {
+                    return Ok(Finished {
+                        record: r,
+                        controller_crash,
+                        failure: Some(why),
+                    });
+                }
+                _ => bail!(why),
             }
-            bail!(
-                "the simulator process failed ({status}): {} (logs in {})",
-                log_tail(&dir.join("sim.log")),
-                dir.display()
-            );
         }
         // The simulator's last heartbeat says it is done; the controller exits on it.
-        let controller_crash = match self.controller.wait_for(Duration::from_secs(5))? {
+        controller_crash = match self.controller.wait_for(Duration::from_secs(5))? {
             None => {
                 eprintln!("note: the controller process did not exit after the run; stopped");
                 None
@@ -261,13 +281,17 @@ impl Loop {
             Some(s) if s.success() => None,
             Some(s) => Some(format!("{s}: {}", log_tail(&dir.join("controller.log")))),
         };
-        let text = std::fs::read_to_string(&self.record)
-            .with_context(|| self.record.display().to_string())?;
         Ok(Finished {
-            record: serde_json::from_str(&text).context("the simulator's record")?,
+            record: read_record(&self.record)?,
             controller_crash,
+            failure: None,
         })
     }
+}
+
+fn read_record(path: &Path) -> Result<RunRecord> {
+    let text = std::fs::read_to_string(path).with_context(|| path.display().to_string())?;
+    serde_json::from_str(&text).context("the simulator's record")
 }
 
 /// The node arguments shared by `run`, `soak` and `bench ipc`.
@@ -395,6 +419,7 @@ pub fn run(a: RunArgs) -> Result<()> {
     let Finished {
         record,
         controller_crash,
+        failure,
     } = spec.start()?.finish(&dir, &mut |done, total| {
         bar.set_length(total as u64);
         bar.set_position(done as u64);
@@ -436,7 +461,11 @@ pub fn run(a: RunArgs) -> Result<()> {
     if let Some(p) = &a.png {
         eprintln!("drew {}", p.display());
     }
-    // The report is printed either way: it counts the missions as they ended without it.
+    // The report is printed either way: it counts the missions as they ended without the
+    // controller, or up to where the simulator gave up.
+    if let Some(why) = failure {
+        bail!("{why}");
+    }
     if let Some(why) = controller_crash {
         bail!(
             "the controller process died during the run ({why}); logs in {}",

@@ -62,6 +62,10 @@ pub struct SoakArgs {
     /// on B (as `vnplv run --cpus`).
     #[arg(long, value_name = "A[,B]")]
     pub cpus: Option<vnplv_tools::cpu_pin::NodeCpus>,
+    /// How long the simulator waits for a controller (at the start, or after losing one)
+    /// before the soak stops, seconds.
+    #[arg(long, default_value_t = 30, value_name = "S")]
+    pub controller_wait_s: u64,
     /// Print the result as JSON.
     #[arg(long)]
     pub json: bool,
@@ -98,6 +102,9 @@ pub struct Soak {
     pub controller_rss: Rss,
     /// Missions that arrived.
     pub arrived: usize,
+    /// Why the soak stopped before its last mission, if it did (the figures above are up to
+    /// there).
+    pub ended_early: Option<String>,
 }
 
 /// Runs the soak; `progress(done, total)` as missions end.
@@ -129,7 +136,7 @@ pub fn soak(a: SoakArgs, progress: &mut dyn FnMut(usize, usize)) -> Result<Soak>
         png: None,
         busy_poll: a.busy_poll,
         cpus: a.cpus,
-        controller_wait_s: 30,
+        controller_wait_s: a.controller_wait_s,
     };
     super::run::check(&run_args, &a.policy)?;
     let (mut sim_args, controller_args) = node_args(&run_args, &a.policy);
@@ -212,15 +219,16 @@ pub fn soak(a: SoakArgs, progress: &mut dyn FnMut(usize, usize)) -> Result<Soak>
     for r in [&mut sim_rss, &mut controller_rss] {
         r.growth_kib = r.end_kib as i64 - r.warm_kib as i64;
     }
-    // A simulator that crashes leaves no record (the soak fails above); a controller that
-    // does is sailed on without, and counted here.
+    // A simulator that crashes leaves no record (the soak fails above). A controller that
+    // dies is counted here, whether the simulator sailed on without it (real time, near the
+    // end) or gave up waiting for another (`ended_early`, reported with the figures so far).
     let crash = finished.controller_crash;
     if let Some(why) = &crash {
         eprintln!(
             "the controller process died during the soak ({why}); logs in {}",
             dir.display()
         );
-    } else {
+    } else if finished.failure.is_none() {
         let _ = std::fs::remove_dir_all(&dir);
     }
     let o = record.report.outcomes;
@@ -232,5 +240,6 @@ pub fn soak(a: SoakArgs, progress: &mut dyn FnMut(usize, usize)) -> Result<Soak>
         sim_rss,
         controller_rss,
         arrived: o.arrive,
+        ended_early: finished.failure,
     })
 }
