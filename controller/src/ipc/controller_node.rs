@@ -11,7 +11,7 @@ use super::link::{CommandStamp, ControllerLink, LinkError, Waiting, clean_dead_n
 use super::liveness::{Heard, Liveness};
 use super::pilot::Pilot;
 use super::run_id::RunId;
-use crate::interfaces::{Command, ControllerStatus, Heartbeat, NodeHealth, NodeRole};
+use crate::interfaces::{Command, ControllerStatus, Heartbeat, NodeHealth, NodeRole, Observation};
 
 /// What the controller does when the simulator falls silent.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -87,6 +87,46 @@ pub enum ControllerNodeError {
     Link(#[from] LinkError),
 }
 
+/// The mission orders taken in, and the last one's number and destination.
+#[derive(Default)]
+struct Orders {
+    last: Option<(u32, [f32; 2])>,
+}
+
+impl Orders {
+    /// Takes in every order waiting and starts `pilot` on each valid one; the planning time
+    /// goes to the next command's compute.
+    fn take(
+        &mut self,
+        link: &ControllerLink,
+        pilot: &mut impl Pilot,
+        stats: &mut ControllerStats,
+        planning: &mut Duration,
+        event: &mut dyn FnMut(&str),
+    ) -> Result<(), LinkError> {
+        while let Some(m) = link.receive_mission()? {
+            match m.validate() {
+                Ok(_) => {
+                    let t = Instant::now();
+                    pilot.start(&m);
+                    *planning += t.elapsed();
+                    self.last = Some((m.mission, m.destination));
+                }
+                Err(e) => {
+                    stats.rejected_other += 1;
+                    event(&format!("rejected {e}"));
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Whether `obs` belongs to the last order taken; if not, its order may be waiting.
+    fn is_for(&self, obs: &Observation) -> bool {
+        self.last == Some((obs.mission, obs.destination))
+    }
+}
+
 /// Runs the controller's side of the loop with `pilot` until the simulator finishes, is lost
 /// (with [`SimLostPolicy::Exit`]) or a signal stops it. `event` is told what happens, one line
 /// each (`sim_found`, `sim_lost`, `rejected …`).
@@ -112,22 +152,11 @@ pub fn run_controller_node(
     // mission just before its first observation, whose round trip the planning would delay.
     let mut planning = Duration::ZERO;
     let mut told_never_came = false;
+    let mut orders = Orders::default();
     loop {
         let wait = next_beat.saturating_duration_since(Instant::now());
         link.wait(wait.min(opts.heartbeat))?;
-        while let Some(m) = link.receive_mission()? {
-            match m.validate() {
-                Ok(_) => {
-                    let t = Instant::now();
-                    pilot.start(&m);
-                    planning += t.elapsed();
-                }
-                Err(e) => {
-                    stats.rejected_other += 1;
-                    event(&format!("rejected {e}"));
-                }
-            }
-        }
+        orders.take(&link, pilot, &mut stats, &mut planning, event)?;
         // Each observation is answered as it is taken, oldest first, as the bare ping-pong
         // answers: a newer one found behind it is answered next. (Looking for a newer one
         // first put a receive call inside every round trip.) The simulator drops answers to
@@ -135,6 +164,13 @@ pub fn run_controller_node(
         // the controller plan that mission, and the next tick plans the new one again.
         while let Some(obs) = link.receive_observation()? {
             let arrived = Instant::now();
+            if !orders.is_for(&obs) {
+                // The order of a new mission is sent before its first observation, but can
+                // land between the look for orders above and this one: stepped on the old
+                // mission, that tick left the in-process trajectory (greedy steered for the
+                // old destination) whenever the machine was busy.
+                orders.take(&link, pilot, &mut stats, &mut planning, event)?;
+            }
             let cmd = match obs.validate() {
                 Ok(()) => pilot.step(&obs),
                 Err(e) => {
@@ -206,5 +242,95 @@ pub fn run_controller_node(
             return Ok((ControllerExit::Stopped, stats));
         }
         next_beat = now + opts.heartbeat;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::interfaces::{MissionKind, MissionMessage};
+    use crate::ipc::SimLink;
+
+    /// A pilot that logs what it is given and, while it steps one mission's observation,
+    /// publishes the next mission's order and first observation, as a simulator a tick ahead
+    /// of it would: they land between the controller's look for orders and its next
+    /// observation.
+    struct RacingPilot {
+        sim: SimLink,
+        log: Vec<(&'static str, u32)>,
+    }
+
+    const LAST: u32 = 3;
+
+    fn order(mission: u32, tick: u64) -> (MissionMessage, Observation) {
+        let destination = [mission as f32, 0.0];
+        let m = MissionMessage::new(mission, MissionKind::Start, tick, [0.0; 2], destination);
+        let obs = Observation {
+            tick,
+            mission,
+            destination,
+            ..Default::default()
+        };
+        (m, obs)
+    }
+
+    impl Pilot for RacingPilot {
+        fn start(&mut self, m: &MissionMessage) {
+            self.log.push(("start", m.mission));
+        }
+
+        fn step(&mut self, obs: &Observation) -> Command {
+            self.log.push(("step", obs.mission));
+            if obs.mission < LAST {
+                let (m, next) = order(obs.mission + 1, obs.tick + 1);
+                self.sim.send_mission(&m).unwrap();
+                self.sim.send_observation(&next).unwrap();
+                self.sim.wake_peer().unwrap();
+            } else {
+                let bye = Heartbeat::new(0, 1, NodeRole::Simulator, NodeHealth::Stopping);
+                self.sim.send_heartbeat(&bye).unwrap();
+            }
+            Command::all_stop(obs.tick, obs.mission, ControllerStatus::Ok)
+        }
+    }
+
+    #[test]
+    fn a_missions_order_landing_just_before_its_first_observation_is_taken_first() {
+        // The controller looked for orders once a wake-up and then answered every observation
+        // waiting: an order and observation landing in between had the observation stepped on
+        // the previous mission (greedy steered for the old destination, and a lockstep soak
+        // on a busy machine left the in-process trajectories).
+        let run = RunId::fresh();
+        let opts = ControllerNodeOptions {
+            sim_timeout: Duration::from_secs(5),
+            startup_timeout: Some(Duration::from_secs(5)),
+            on_sim_lost: SimLostPolicy::Exit,
+            ..ControllerNodeOptions::new(run.clone())
+        };
+        let mut pilot = RacingPilot {
+            sim: SimLink::open(&run, Waiting::Blocking).unwrap(),
+            log: Vec::new(),
+        };
+        let kick = {
+            let run = run.clone();
+            std::thread::spawn(move || {
+                // Once the controller's ports are open, the first mission.
+                std::thread::sleep(Duration::from_millis(300));
+                let sim = SimLink::open(&run, Waiting::Blocking).unwrap();
+                let (m, obs) = order(1, 0);
+                sim.send_mission(&m).unwrap();
+                sim.send_observation(&obs).unwrap();
+                sim.wake_peer().unwrap();
+                std::thread::sleep(Duration::from_millis(100));
+            })
+        };
+        let (exit, stats) = run_controller_node(&opts, &mut pilot, &mut |_| {}).unwrap();
+        kick.join().unwrap();
+        assert_eq!(exit, ControllerExit::Finished);
+        assert_eq!(stats.commands, u64::from(LAST));
+        let expected: Vec<_> = (1..=LAST)
+            .flat_map(|m| [("start", m), ("step", m)])
+            .collect();
+        assert_eq!(pilot.log, expected);
     }
 }
