@@ -26,14 +26,29 @@ impl Drop for Node {
     }
 }
 
+/// Sends `sig` to process `pid`.
+fn kill(sig: &str, pid: u32) {
+    let ok = Command::new("kill")
+        .args([sig, &pid.to_string()])
+        .status()
+        .expect("run kill")
+        .success();
+    assert!(ok, "kill {sig} {pid} failed");
+}
+
 impl Node {
     fn signal(&self, sig: &str) {
-        let ok = Command::new("kill")
-            .args([sig, &self.0.id().to_string()])
-            .status()
-            .expect("run kill")
-            .success();
-        assert!(ok, "kill {sig} failed");
+        kill(sig, self.0.id());
+    }
+
+    /// Its exit status within `limit`, and what it wrote on its piped stdout and stderr.
+    fn output_within(&mut self, limit: Duration) -> (std::process::ExitStatus, String, String) {
+        let status = self.wait_exit(limit).expect("it ended");
+        let (mut out, mut err) = (String::new(), String::new());
+        use std::io::Read;
+        let _ = self.0.stdout.take().unwrap().read_to_string(&mut out);
+        let _ = self.0.stderr.take().unwrap().read_to_string(&mut err);
+        (status, out, err)
     }
 
     fn wait_exit(&mut self, limit: Duration) -> Option<std::process::ExitStatus> {
@@ -522,21 +537,10 @@ fn signal_the_controller_mid_run(
         std::thread::sleep(Duration::from_millis(20));
     };
     std::thread::sleep(Duration::from_millis(300));
-    let ok = Command::new("kill")
-        .args([sig, &pid.to_string()])
-        .status()
-        .expect("run kill")
-        .success();
-    assert!(ok, "kill {sig} the controller");
-    let status = parent
-        .wait_exit(Duration::from_secs(120))
-        .expect("the run ended");
-    let (mut out, mut err) = (String::new(), String::new());
-    use std::io::Read;
-    let _ = parent.0.stdout.take().unwrap().read_to_string(&mut out);
-    let _ = parent.0.stderr.take().unwrap().read_to_string(&mut err);
+    kill(sig, pid);
+    let ended = parent.output_within(Duration::from_secs(120));
     let _ = std::fs::remove_dir_all(std::env::temp_dir().join(format!("vnplv-run-{run}")));
-    (status, out, err)
+    ended
 }
 
 #[test]
@@ -568,11 +572,7 @@ fn a_realtime_run_whose_controller_dies_gives_up_after_the_controller_wait() {
         true,
     );
     let (status, _, err) = signal_the_controller_mid_run(&run, &mut parent, "-KILL");
-    assert!(!status.success(), "{err}");
-    assert!(
-        err.contains("controller process died") && err.contains("gave up waiting"),
-        "{err}"
-    );
+    assert_blames_the_controller(status, &err, "died");
 }
 
 /// `vnplv run --json` of greedy in lockstep without traffic under `run`, giving up 2 s after
@@ -598,11 +598,7 @@ fn a_lockstep_run_whose_controller_dies_names_it_not_the_simulator() {
     let run = run_id("ctl-dies-lockstep");
     let mut parent = lockstep_run(&run);
     let (status, out, err) = signal_the_controller_mid_run(&run, &mut parent, "-KILL");
-    assert!(!status.success(), "{err}");
-    assert!(
-        err.contains("controller process died") && err.contains("gave up waiting"),
-        "{err}"
-    );
+    assert_blames_the_controller(status, &err, "died");
     // What was sailed until then is reported, not lost with the run.
     let report: Value = serde_json::from_str(&out).expect("the report is still printed");
     assert_eq!(report["ipc"]["controller_lost"], 1, "{report}");
@@ -828,9 +824,14 @@ fn a_run_whose_controller_is_stopped_alone_names_it_not_the_simulator() {
     let run = run_id("ctl-stopped");
     let mut parent = lockstep_run(&run);
     let (status, _, err) = signal_the_controller_mid_run(&run, &mut parent, "-TERM");
+    assert_blames_the_controller(status, &err, "stopped");
+}
+
+/// That a run failed, naming its controller's end (`how`) and the simulator's giving up.
+fn assert_blames_the_controller(status: std::process::ExitStatus, err: &str, how: &str) {
     assert!(!status.success(), "{err}");
     assert!(
-        err.contains("controller process stopped") && err.contains("gave up waiting"),
+        err.contains(&format!("controller process {how}")) && err.contains("gave up waiting"),
         "{err}"
     );
 }
@@ -968,19 +969,8 @@ fn a_soak_whose_controller_dies_reports_the_crash_with_its_figures() {
     };
     // Some missions sailed first (map loading on a busy machine takes seconds).
     std::thread::sleep(Duration::from_secs(3));
-    let ok = Command::new("kill")
-        .args(["-KILL", &controller.to_string()])
-        .status()
-        .unwrap()
-        .success();
-    assert!(ok, "kill the controller");
-    let status = soak
-        .wait_exit(Duration::from_secs(60))
-        .expect("the soak ended");
-    let (mut out, mut err) = (String::new(), String::new());
-    use std::io::Read;
-    let _ = soak.0.stdout.take().unwrap().read_to_string(&mut out);
-    let _ = soak.0.stderr.take().unwrap().read_to_string(&mut err);
+    kill("-KILL", controller);
+    let (status, out, err) = soak.output_within(Duration::from_secs(60));
     assert!(!status.success(), "{err}");
     let r: Value = serde_json::from_str(&out).expect("the soak's figures are printed");
     assert_eq!(r["crashes"], 1, "{r}");
