@@ -19,7 +19,7 @@ enum Mission {
     None,
     /// Planned by [`Controller::start_mission`] (`None`: the next observation's mission number
     /// is adopted) or [`Controller::start_numbered_mission`] (only that number's observations
-    /// sail this plan).
+    /// sail this plan); either way only observations with the plan's destination.
     Pending(Option<u32>),
     /// Planned for this mission number.
     Active(u32),
@@ -78,7 +78,8 @@ impl<'a, E: QEngine, const N: usize> Controller<'a, E, N> {
     }
 
     /// Plans a mission from `origin` to `destination` (metres); the next observation with a
-    /// non-zero mission number sails it. On error no mission is held.
+    /// non-zero mission number and this destination sails it (another destination is planned
+    /// on its own). On error no mission is held.
     pub fn start_mission(
         &mut self,
         origin: [f32; 2],

@@ -377,8 +377,11 @@ fn a_numbered_mission_is_not_adopted_by_another_missions_observation() {
     let mut c = controller(Family::Vnplv);
     let planner = common::halifax();
     let (a, b, _) = common::halifax_route(&planner, 3);
-    let elsewhere = water_near(planner.grid(), a, 3.0 * c.config().replan_distance_m);
+    // Within the replanning distance of the plan's first leg: only the mission number tells
+    // this observation is not the plan's.
+    let elsewhere = water_near(planner.grid(), a, 0.5 * c.config().replan_distance_m);
     c.start_numbered_mission(2, 10, a, b).unwrap();
+    assert!(c.plan().distance_to_leg(elsewhere) < c.config().replan_distance_m);
     let cmd = c.step(&obs(10, elsewhere, b));
     assert_eq!(status(&cmd), ControllerStatus::Ok);
     assert_eq!(

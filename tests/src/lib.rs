@@ -49,3 +49,22 @@ pub fn vnplv(args: &[&str]) -> Output {
         .output()
         .expect("run vnplv")
 }
+
+/// The output of `child` (its pipes read once it has ended), which must end within `limit`:
+/// past it the child is killed and the test fails, naming it `what`.
+pub fn output_within(
+    mut child: std::process::Child,
+    limit: std::time::Duration,
+    what: &str,
+) -> Output {
+    let until = std::time::Instant::now() + limit;
+    while child.try_wait().ok().flatten().is_none() {
+        if std::time::Instant::now() > until {
+            let _ = child.kill();
+            let _ = child.wait();
+            panic!("{what} did not end within {limit:?}");
+        }
+        std::thread::sleep(std::time::Duration::from_millis(10));
+    }
+    child.wait_with_output().expect("read the child's output")
+}

@@ -6,7 +6,7 @@ use std::path::Path;
 use std::process::{Command, Output};
 
 use serde_json::Value;
-use vnplv_tests::{vnplv, workspace_bin, workspace_root};
+use vnplv_tests::{output_within, vnplv, workspace_bin, workspace_root};
 
 fn json(o: &Output) -> Value {
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
@@ -347,9 +347,13 @@ fn the_standalone_binaries_close_the_loop_and_the_controller_refuses_bad_input()
         .current_dir(workspace_root())
         .args(["--run-id", &run, "--missions-per-bin", "1"])
         .args(["--record", rec.to_str().unwrap()])
-        .output()
-        .expect("run vnplv-sim");
-    let controller = controller.wait_with_output().unwrap();
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("start vnplv-sim");
+    let limit = std::time::Duration::from_secs(120);
+    let sim = output_within(sim, limit, "vnplv-sim");
+    let controller = output_within(controller, limit, "vnplv-controller");
     let ctl_err = String::from_utf8_lossy(&controller.stderr);
     assert!(
         sim.status.success(),

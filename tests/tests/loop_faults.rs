@@ -520,10 +520,20 @@ fn signal_the_controller_mid_run(
     parent: &mut Node,
     sig: &str,
 ) -> (std::process::ExitStatus, String, String) {
+    signal_a_node_mid_run(run, parent, b"controller", sig)
+}
+
+/// As [`signal_the_controller_mid_run`], for the node whose role (`node ROLE`) is `role`.
+fn signal_a_node_mid_run(
+    run: &str,
+    parent: &mut Node,
+    role: &[u8],
+    sig: &str,
+) -> (std::process::ExitStatus, String, String) {
     let controller = || {
         node_pids(run).into_iter().find(|p| {
             std::fs::read(format!("/proc/{p}/cmdline"))
-                .is_ok_and(|c| c.split(|&b| b == 0).any(|a| a == b"controller"))
+                .is_ok_and(|c| c.split(|&b| b == 0).any(|a| a == role))
         })
     };
     let until = Instant::now() + Duration::from_secs(60);
@@ -842,7 +852,9 @@ fn a_last_tick_answered_late_is_a_miss_not_a_lost_tick() {
     // comes. Two were counted lost although they came: the last tick of a mission answered
     // during the next mission's first (matched against the new mission), and the run's very
     // last tick (never waited for).
-    let period_ms = 20;
+    // Each late answer comes 5 ms after its deadline, 25 ms before its late one: room for a
+    // busy machine.
+    let period_ms = 30;
     let mut f = FakeRun::start(
         "late-last-tick",
         &["--mode", "realtime", "--period-ms", &period_ms.to_string()],
@@ -866,7 +878,7 @@ fn a_last_tick_answered_late_is_a_miss_not_a_lost_tick() {
                 f.answer(&late);
             }
             if obs.tick == last_tick {
-                std::thread::sleep(Duration::from_millis(period_ms + period_ms / 4));
+                std::thread::sleep(Duration::from_millis(period_ms + 5));
             }
             f.answer(&stop);
         }
@@ -897,10 +909,14 @@ fn a_simulator_that_never_comes_is_reported_once_not_every_heartbeat() {
             let _ = tx.send(l);
         }
     });
-    let first = rx
-        .iter()
-        .find(|l| l.contains("sim_lost"))
-        .expect("no sim_lost at all");
+    let until = Instant::now() + Duration::from_secs(60);
+    let first = loop {
+        match rx.recv_timeout(until.saturating_duration_since(Instant::now())) {
+            Ok(l) if l.contains("sim_lost") => break l,
+            Ok(_) => {}
+            Err(e) => panic!("no sim_lost within 60 s: {e:?}"),
+        }
+    };
     assert!(first.contains("no simulator within 100 ms"), "{first}");
     // Thirty heartbeats more, each of which reported it again.
     std::thread::sleep(Duration::from_millis(300));
@@ -967,8 +983,28 @@ fn a_soak_whose_controller_dies_reports_the_crash_with_its_figures() {
         );
         std::thread::sleep(Duration::from_millis(20));
     };
-    // Some missions sailed first (map loading on a busy machine takes seconds).
-    std::thread::sleep(Duration::from_secs(3));
+    // Some missions sailed first: the simulator has found its controller (map loading on a
+    // busy machine takes seconds), and then sails a mission in milliseconds.
+    let prefix = format!("vnplv-run-{}-", soak.0.id());
+    let found = || {
+        std::fs::read_dir(std::env::temp_dir())
+            .into_iter()
+            .flatten()
+            .flatten()
+            .filter(|e| e.file_name().to_string_lossy().starts_with(&prefix))
+            .any(|e| {
+                std::fs::read_to_string(e.path().join("sim.log"))
+                    .is_ok_and(|l| l.contains("controller_found"))
+            })
+    };
+    while !found() {
+        assert!(
+            Instant::now() < until,
+            "the soak's simulator found no controller"
+        );
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    std::thread::sleep(Duration::from_millis(500));
     kill("-KILL", controller);
     let (status, out, err) = soak.output_within(Duration::from_secs(60));
     assert!(!status.success(), "{err}");
@@ -984,4 +1020,76 @@ fn a_soak_whose_controller_dies_reports_the_crash_with_its_figures() {
     assert!(r["missions"].as_u64().unwrap() >= 1, "{r}");
     assert!(r["sim_rss"]["end_kib"].as_u64().unwrap() > 0, "{r}");
     assert!(err.contains("the soak stopped after"), "{err}");
+}
+
+#[test]
+fn a_run_whose_simulator_is_stopped_alone_names_it_and_reports_what_it_sailed() {
+    // A simulator stopped by SIGTERM tells its controller, which exits cleanly; the run named
+    // that clean exit as the cause ("the controller process stopped").
+    let run = run_id("sim-stopped");
+    let mut parent = lockstep_run(&run);
+    let (status, out, err) = signal_a_node_mid_run(&run, &mut parent, b"sim", "-TERM");
+    assert!(!status.success(), "{err}");
+    assert!(err.contains("the simulator process failed"), "{err}");
+    assert!(err.contains("stopped by a signal"), "{err}");
+    let report: Value = serde_json::from_str(&out).expect("the report is still printed");
+    assert!(
+        report["outcomes"]["arrive"].as_u64().unwrap() >= 1,
+        "{report}"
+    );
+}
+
+#[test]
+fn a_tick_answered_before_the_controller_says_it_is_stopping_is_sailed_not_missed() {
+    // Real time: a controller stopped by SIGTERM answers its tick, then says it is stopping
+    // within the same period; that answer was thrown away, counted as a miss and a lost tick.
+    let mut f = FakeRun::start(
+        "answered-then-stopping",
+        &["--mode", "realtime", "--period-ms", "50"],
+    );
+    let (last, stop_at) = (10, 20);
+    let (mut silent, mut said, mut termed) = (false, false, false);
+    let until = Instant::now() + Duration::from_secs(60);
+    while f.sailing() && Instant::now() < until {
+        f.link.wait(Duration::from_millis(5)).unwrap();
+        if !silent {
+            f.beat();
+        }
+        while let Some(obs) = f.link.receive_observation().unwrap() {
+            let stop = Cmd::all_stop(obs.tick, obs.mission, ControllerStatus::Ok);
+            if obs.tick == last && !said {
+                f.answer(&stop);
+                f.beat_as(NodeHealth::Stopping);
+                f.link.wake_peer().unwrap();
+                (silent, said) = (true, true);
+                continue;
+            }
+            if silent {
+                // Gone for a tick, then a new process.
+                if obs.tick < last + 2 {
+                    continue;
+                }
+                silent = false;
+                f.restart();
+                f.beat();
+            }
+            if obs.tick >= stop_at && !termed {
+                f.sim.signal("-TERM");
+                termed = true;
+            }
+            f.answer(&stop);
+        }
+    }
+    let _ = run_ends(&mut f.sim, &f.progress, Duration::from_secs(10));
+    let r = record(&f.rec);
+    let lost = events(&r, "controller_lost");
+    assert_eq!(lost.len(), 1, "{}", r["events"]);
+    assert_eq!(lost[0]["last_answered"], last, "{}", r["events"]);
+    assert_eq!(
+        events(&r, "all_stop")[0]["tick"],
+        last + 1,
+        "{}",
+        r["events"]
+    );
+    let _ = std::fs::remove_dir_all(&f.dir);
 }

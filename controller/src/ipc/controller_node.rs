@@ -87,10 +87,10 @@ pub enum ControllerNodeError {
     Link(#[from] LinkError),
 }
 
-/// The mission orders taken in, and the last one's number and destination.
+/// The mission orders taken in, and the last one's number, destination and first tick.
 #[derive(Default)]
 struct Orders {
-    last: Option<(u32, [f32; 2])>,
+    last: Option<(u32, [f32; 2], u64)>,
 }
 
 impl Orders {
@@ -110,7 +110,7 @@ impl Orders {
                     let t = Instant::now();
                     pilot.start(&m);
                     *planning += t.elapsed();
-                    self.last = Some((m.mission, m.destination));
+                    self.last = Some((m.mission, m.destination, m.tick));
                 }
                 Err(e) => {
                     stats.rejected_other += 1;
@@ -121,9 +121,14 @@ impl Orders {
         Ok(())
     }
 
-    /// Whether `obs` belongs to the last order taken; if not, its order may be waiting.
+    /// Whether `obs` belongs to the last order taken; if not, its order may be waiting. The
+    /// first tick too: a restarted simulator's mission 1 may have the old one's destination.
+    /// (A `Resume` of the same mission cannot be told from its observations; landing late,
+    /// it leaves one tick on the plan it replaces.)
     fn is_for(&self, obs: &Observation) -> bool {
-        self.last == Some((obs.mission, obs.destination))
+        self.last.is_some_and(|(m, d, first)| {
+            (m, d) == (obs.mission, obs.destination) && obs.tick >= first
+        })
     }
 }
 
@@ -287,8 +292,11 @@ mod tests {
                 self.sim.send_observation(&next).unwrap();
                 self.sim.wake_peer().unwrap();
             } else {
-                let bye = Heartbeat::new(0, 1, NodeRole::Simulator, NodeHealth::Stopping);
-                self.sim.send_heartbeat(&bye).unwrap();
+                // Heard as the simulator first: only the simulator followed can stop.
+                for (seq, health) in [(0, NodeHealth::Running), (1, NodeHealth::Stopping)] {
+                    let h = Heartbeat::new(seq, 1, NodeRole::Simulator, health);
+                    self.sim.send_heartbeat(&h).unwrap();
+                }
             }
             Command::all_stop(obs.tick, obs.mission, ControllerStatus::Ok)
         }
@@ -314,9 +322,14 @@ mod tests {
         let kick = {
             let run = run.clone();
             std::thread::spawn(move || {
-                // Once the controller's ports are open, the first mission.
-                std::thread::sleep(Duration::from_millis(300));
+                // Once the controller's ports are open (its first heartbeat), the first
+                // mission.
                 let sim = SimLink::open(&run, Waiting::Blocking).unwrap();
+                let until = Instant::now() + Duration::from_secs(30);
+                while sim.receive_heartbeat().unwrap().is_none() {
+                    assert!(Instant::now() < until, "no controller heartbeat");
+                    std::thread::sleep(Duration::from_millis(1));
+                }
                 let (m, obs) = order(1, 0);
                 sim.send_mission(&m).unwrap();
                 sim.send_observation(&obs).unwrap();

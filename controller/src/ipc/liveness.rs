@@ -62,11 +62,16 @@ impl Liveness {
         if role != self.role {
             return Err(LivenessError::WrongRole(role));
         }
+        let same_process = self.pid == Some(h.pid);
         if health == NodeHealth::Stopping {
+            // Only the peer followed can stop: the last words of one it has replaced (read
+            // after the new one's first heartbeat) would mark the new one lost.
+            if !same_process {
+                return Ok(Heard::Same);
+            }
             self.last = None;
             return Ok(Heard::Stopping);
         }
-        let same_process = self.pid == Some(h.pid);
         if same_process && self.last.is_some() && h.seq <= self.seq {
             // Left in the buffer from before: says nothing about now.
             return Ok(Heard::Same);
@@ -144,6 +149,10 @@ mod tests {
             l.heard(&bad, t0),
             Err(LivenessError::Malformed(_))
         ));
+        // A replaced peer's last heartbeat says nothing of the one followed now.
+        let old = Heartbeat::new(3, 7, NodeRole::Simulator, NodeHealth::Stopping);
+        assert_eq!(l.heard(&old, t0 + ms(72)), Ok(Heard::Same));
+        assert!(l.alive(t0 + ms(72)));
         let stop = Heartbeat::new(1, 8, NodeRole::Simulator, NodeHealth::Stopping);
         assert_eq!(l.heard(&stop, t0 + ms(72)), Ok(Heard::Stopping));
     }

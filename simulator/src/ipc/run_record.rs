@@ -86,6 +86,10 @@ pub struct RunRecord {
     /// missions sailed until then).
     #[serde(default)]
     pub ended_early: Option<String>,
+    /// Whether it stopped because no controller came back within the wait (the controller's
+    /// end is then the cause to name, not the simulator).
+    #[serde(default)]
+    pub gave_up_on_controller: bool,
 }
 
 fn end_from_byte(b: u8) -> Option<EpisodeEnd> {

@@ -490,15 +490,17 @@ impl Loop<'_> {
         if self.overdue.take().is_some() {
             self.stats.lost_ticks += 1;
         }
-        let silent = self.just_lost();
         match got {
-            Some(order) if !silent => {
+            // Answered in time: sailed, even if the controller said after it that it is
+            // stopping (SIGTERM); that loss is taken at the next tick.
+            Some(order) => {
                 self.last_answered = Some(obs.tick);
                 self.held = order;
                 self.misses = 0;
                 Ok(Answer::Order(order))
             }
-            _ => {
+            None => {
+                let silent = self.just_lost();
                 self.stats.deadline_misses += 1;
                 self.overdue = Some((obs.mission, obs.tick));
                 self.misses += 1;
@@ -522,8 +524,8 @@ pub struct SimNodeRun {
     pub stats: LoopStats,
     /// What the loop noticed, in order.
     pub events: Vec<SimEvent>,
-    /// Why it stopped before its last mission (a controller that never came back, a signal,
-    /// iceoryx2): what it sailed until then is kept all the same.
+    /// Why it stopped early (a controller that never came back, a signal, iceoryx2), or failed
+    /// after its last mission (waiting for a late answer): what it sailed is kept all the same.
     pub ended_early: Option<SimNodeError>,
 }
 
@@ -681,7 +683,7 @@ pub fn run_sim_node(
         NodeHealth::Stopping,
     );
     let _ = lp.link.send_heartbeat(&stopping);
-    if let (Err(_), Some(began)) = (&result, began) {
+    if let (Err(_), Some(began), 0) = (&result, began, lp.stats.sailing_ns) {
         lp.stats.sailing_ns = began.elapsed().as_nanos() as u64;
     }
     lp.stats.rtt_ns = lp.rtt.summary();

@@ -142,6 +142,7 @@ pub fn run_sim_process(
         events: run.events,
         missions: kept.into_iter().map(MissionRecord::from).collect(),
         ended_early: run.ended_early.as_ref().map(ToString::to_string),
+        gave_up_on_controller: matches!(run.ended_early, Some(SimNodeError::NoController { .. })),
     };
     Ok((record, run.ended_early))
 }

@@ -237,39 +237,43 @@ impl Loop {
         let status = self.sim.wait()?;
         let mut controller_crash = None;
         if !status.success() {
-            // A simulator whose controller is gone waits for another (in real time sailing
-            // all-stop), then gives up: the controller's end is the cause to name, a clean one
-            // (a SIGTERM sent to it alone) too.
+            // A simulator that stopped early on purpose has written what it sailed; one that
+            // crashed has not, and there is nothing to report.
+            let record = read_record(&self.record)
+                .ok()
+                .filter(|r| r.ended_early.is_some());
+            // One whose controller is gone waits for another (in real time sailing all-stop),
+            // then gives up: the controller's end is the cause to name, a clean one (a SIGTERM
+            // sent to it alone) too. One that stopped for its own reasons told the controller,
+            // which then exited cleanly: no cause.
+            let blame_controller = record.as_ref().is_none_or(|r| r.gave_up_on_controller);
+            let sim_log = log_tail(&dir.join("sim.log"));
             let why = match self.controller.wait_for(Duration::ZERO)? {
-                Some(c) => {
+                Some(c) if blame_controller || !c.success() => {
                     let how = if c.success() { "stopped" } else { "died" };
                     let tail = log_tail(&dir.join("controller.log"));
                     if !c.success() {
                         controller_crash = Some(format!("{c}: {tail}"));
                     }
                     format!(
-                        "the controller process {how} ({c}: {tail}), and the simulator gave up waiting for another ({status}: {}); logs in {}",
-                        log_tail(&dir.join("sim.log")),
+                        "the controller process {how} ({c}: {tail}), and the simulator gave up waiting for another ({status}: {sim_log}); logs in {}",
                         dir.display()
                     )
                 }
-                None => format!(
-                    "the simulator process failed ({status}): {} (logs in {})",
-                    log_tail(&dir.join("sim.log")),
+                _ => format!(
+                    "the simulator process failed ({status}): {sim_log} (logs in {})",
                     dir.display()
                 ),
             };
-            // A simulator that stopped early on purpose has written what it sailed; one that
-            // crashed has not, and there is nothing to report.
-            match read_record(&self.record) {
-                Ok(r) if r.ended_early.is_some() => {
+            match record {
+                Some(record) => {
                     return Ok(Finished {
-                        record: r,
+                        record,
                         controller_crash,
                         failure: Some(why),
                     });
                 }
-                _ => bail!(why),
+                None => bail!(why),
             }
         }
         // The simulator's last heartbeat says it is done; the controller exits on it.
