@@ -161,18 +161,21 @@ pub fn soak(a: SoakArgs, progress: &mut dyn FnMut(usize, usize)) -> Result<Soak>
             // The last sample before the warm point: the baseline of a soak too short to
             // reach a sample after it.
             let mut cold = [0u64; 2];
-            // The latest sample and the missions done when it was taken: it becomes the end
-            // once a later mission has ended, which shows that it was taken while sailing.
-            let mut latest = ([None; 2], 0);
+            // The latest sample, the missions done when it was taken, and whether it was past
+            // the warm point: it becomes the end once a later mission has ended, which shows
+            // that it was taken while sailing (and, being warm, is comparable with the warm
+            // sample; a soak too short for one ends at its warm sample).
+            let mut latest = ([None; 2], 0, false);
             while !stop.load(Ordering::Relaxed) {
                 let warm = done_frac.load(Ordering::Relaxed) >= 100;
                 let missions = done.load(Ordering::Relaxed);
-                if missions > latest.1 {
+                if missions > latest.1 && latest.2 {
                     for (r, kib) in [(&mut s, latest.0[0]), (&mut c, latest.0[1])] {
                         r.end_kib = kib.unwrap_or(r.end_kib);
                     }
                 }
                 latest.1 = missions;
+                latest.2 = warm;
                 for (i, (r, pid)) in [(&mut s, sim_pid), (&mut c, ctl_pid)]
                     .into_iter()
                     .enumerate()
