@@ -1,7 +1,8 @@
 //! Faults in the closed loop, injected by the test on processes it starts and kills by their
 //! ids: a controller killed mid-mission and restarted, a simulator killed, a controller
-//! stopped in real time, a controller heard back in the mission after its loss, malformed
-//! messages on the wire, either node stopped by SIGINT or SIGTERM. Every wait is bounded.
+//! stopped in real time, a controller heard back in the mission after its loss or restarted
+//! inside the heartbeat timeout, malformed messages of every kind on the wire, either node
+//! stopped by SIGINT or SIGTERM, a run or soak stopped early. Every wait is bounded.
 
 use std::io::{BufRead, BufReader};
 use std::path::{Path, PathBuf};
@@ -41,13 +42,18 @@ impl Node {
         kill(sig, self.0.id());
     }
 
-    /// Its exit status within `limit`, and what it wrote on its piped stdout and stderr.
+    /// Its exit status within `limit`, and what it wrote on its stdout and stderr (empty
+    /// where not piped).
     fn output_within(&mut self, limit: Duration) -> (std::process::ExitStatus, String, String) {
         let status = self.wait_exit(limit).expect("it ended");
         let (mut out, mut err) = (String::new(), String::new());
         use std::io::Read;
-        let _ = self.0.stdout.take().unwrap().read_to_string(&mut out);
-        let _ = self.0.stderr.take().unwrap().read_to_string(&mut err);
+        if let Some(mut o) = self.0.stdout.take() {
+            let _ = o.read_to_string(&mut out);
+        }
+        if let Some(mut e) = self.0.stderr.take() {
+            let _ = e.read_to_string(&mut err);
+        }
         (status, out, err)
     }
 
@@ -1091,5 +1097,91 @@ fn a_tick_answered_before_the_controller_says_it_is_stopping_is_sailed_not_misse
         "{}",
         r["events"]
     );
+    let _ = std::fs::remove_dir_all(&f.dir);
+}
+
+#[test]
+fn malformed_orders_and_heartbeats_are_rejected_by_both_nodes() {
+    // The two message kinds the other fault tests leave out, on the wire between processes:
+    // each refused by its receiver and told, never trusted.
+    let run = run_id("bad-orders");
+    let id: RunId = run.parse().unwrap();
+    let link = SimLink::open(&id, Waiting::Blocking).unwrap();
+    let mut c = controller(&run, &[], Stdio::piped());
+    assert!(
+        hear_controller(&link, NodeHealth::Running, Duration::from_secs(60)),
+        "the controller did not start"
+    );
+    let good = vnplv_controller::interfaces::MissionMessage::new(
+        1,
+        MissionKind::Start,
+        0,
+        [0.0; 2],
+        [1.0; 2],
+    );
+    let bad_kind = vnplv_controller::interfaces::MissionMessage { kind: 9, ..good };
+    let not_finite = vnplv_controller::interfaces::MissionMessage {
+        destination: [f32::NAN, 0.0],
+        ..good
+    };
+    for m in [bad_kind, not_finite] {
+        link.send_mission(&m).unwrap();
+    }
+    let sick = Heartbeat {
+        health: 9,
+        ..Heartbeat::new(1_000, 1, NodeRole::Simulator, NodeHealth::Running)
+    };
+    link.send_heartbeat(&sick).unwrap();
+    link.wake_peer().unwrap();
+    // The controller's heartbeat check runs every 10 ms; then it is stopped.
+    std::thread::sleep(Duration::from_millis(200));
+    c.signal("-TERM");
+    let (status, _, err) = c.output_within(Duration::from_secs(10));
+    assert!(status.success(), "{err}");
+    for why in [
+        "9 is not a mission kind",
+        "a coordinate is not finite",
+        "9 is not a node health",
+    ] {
+        assert!(err.contains(why), "{why}: {err}");
+    }
+
+    // The other way: a simulator given a malformed controller heartbeat records it as
+    // rejected and sails on.
+    let mut f = FakeRun::start("bad-heartbeat", &[]);
+    let mut sent = false;
+    let until = Instant::now() + Duration::from_secs(60);
+    while f.sailing() && Instant::now() < until {
+        f.link.wait(Duration::from_millis(5)).unwrap();
+        f.beat();
+        while let Some(obs) = f.link.receive_observation().unwrap() {
+            if !sent {
+                // The simulator is up (it sails): a heartbeat with a reserved byte set.
+                let h = Heartbeat::new(f.seq, f.pid, NodeRole::Controller, NodeHealth::Running);
+                let bad = Heartbeat {
+                    reserved: [1, 0],
+                    ..h
+                };
+                f.link.send_heartbeat(&bad).unwrap();
+                sent = true;
+                // No heartbeat after it until the simulator's next look (every 10 ms): it
+                // keeps only the newest 4.
+                std::thread::sleep(Duration::from_millis(30));
+            }
+            f.answer(&Cmd::all_stop(obs.tick, obs.mission, ControllerStatus::Ok));
+        }
+    }
+    let status = run_ends(&mut f.sim, &f.progress, Duration::from_secs(5));
+    assert!(status.success(), "{}", f.progress.log_tail());
+    let r = record(&f.rec);
+    let rejected = events(&r, "rejected");
+    assert!(
+        rejected
+            .iter()
+            .any(|e| e["why"].as_str().unwrap().contains("reserved bytes")),
+        "{}",
+        r["events"]
+    );
+    assert_eq!(r["ipc"]["controller_lost"], 0, "{}", r["ipc"]);
     let _ = std::fs::remove_dir_all(&f.dir);
 }
