@@ -420,10 +420,7 @@ fn a_controller_heard_back_in_the_mission_after_a_loss_is_not_waited_for_again()
 
 #[test]
 fn malformed_observations_are_answered_with_a_status() {
-    let run = run_id("bad-obs");
-    let id: RunId = run.parse().unwrap();
-    let link = SimLink::open(&id, Waiting::Blocking).unwrap();
-    let _c = controller(&run, &[], Stdio::null());
+    let (link, _c) = played_simulator("bad-obs", Stdio::null());
     let until = Instant::now() + Duration::from_secs(30);
     let mut answer = None;
     let mut seq = 0;
@@ -624,6 +621,15 @@ fn a_lockstep_run_whose_controller_dies_names_it_not_the_simulator() {
     );
 }
 
+/// The test playing the simulator, with its own ports, and a greedy controller process on the
+/// same run with its stderr to `stderr`.
+fn played_simulator(name: &str, stderr: Stdio) -> (SimLink, Node) {
+    let run = run_id(name);
+    let id: RunId = run.parse().unwrap();
+    let link = SimLink::open(&id, Waiting::Blocking).unwrap();
+    (link, controller(&run, &[], stderr))
+}
+
 /// Waits until `link` hears a controller heartbeat of `health`, sending the simulator's own
 /// heartbeats meanwhile (so that the controller is not waiting for a simulator).
 fn hear_controller(link: &SimLink, health: NodeHealth, limit: Duration) -> bool {
@@ -649,10 +655,7 @@ fn a_controller_stopped_by_a_signal_while_it_waits_says_so_and_exits_cleanly() {
     // ("InterruptSignal", exit 1) before it looked for the stop request: no `Stopping`
     // heartbeat, and a simulator that saw a crash.
     for sig in ["-INT", "-TERM"] {
-        let run = run_id(&format!("signal-ctl{sig}"));
-        let id: RunId = run.parse().unwrap();
-        let link = SimLink::open(&id, Waiting::Blocking).unwrap();
-        let mut c = controller(&run, &[], Stdio::piped());
+        let (link, mut c) = played_simulator(&format!("signal-ctl{sig}"), Stdio::piped());
         assert!(
             hear_controller(&link, NodeHealth::Running, Duration::from_secs(60)),
             "the controller did not start"
@@ -1104,10 +1107,7 @@ fn a_tick_answered_before_the_controller_says_it_is_stopping_is_sailed_not_misse
 fn malformed_orders_and_heartbeats_are_rejected_by_both_nodes() {
     // The two message kinds the other fault tests leave out, on the wire between processes:
     // each refused by its receiver and told, never trusted.
-    let run = run_id("bad-orders");
-    let id: RunId = run.parse().unwrap();
-    let link = SimLink::open(&id, Waiting::Blocking).unwrap();
-    let mut c = controller(&run, &[], Stdio::piped());
+    let (link, mut c) = played_simulator("bad-orders", Stdio::piped());
     assert!(
         hear_controller(&link, NodeHealth::Running, Duration::from_secs(60)),
         "the controller did not start"
