@@ -4,6 +4,7 @@
 
 pub mod bench_ipc;
 pub mod node;
+pub mod rss_track;
 pub mod run;
 pub mod soak;
 

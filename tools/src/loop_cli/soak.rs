@@ -13,6 +13,7 @@ use vnplv_simulator::ipc::LoopStats;
 use vnplv_tools::child::rss_kib;
 
 use super::node::ModeArg;
+use super::rss_track::{Rss, RssTrack};
 use super::run::{LoopSpec, RunArgs, node_args};
 
 /// The longest soak asked for in minutes: a year.
@@ -69,20 +70,6 @@ pub struct SoakArgs {
     /// Print the result as JSON.
     #[arg(long)]
     pub json: bool,
-}
-
-/// Memory of one process, KiB.
-#[derive(Debug, Clone, Copy, Default, Serialize)]
-pub struct Rss {
-    /// After the first tenth of the soak (warm: maps loaded, buffers sized).
-    pub warm_kib: u64,
-    /// At the end: the last sample taken before the last mission ended (one taken later can
-    /// fall in the process's exit, after its ports are freed, 1–1.5 MiB below).
-    pub end_kib: u64,
-    /// Largest seen.
-    pub peak_kib: u64,
-    /// `end - warm`, KiB (negative: it shrank).
-    pub growth_kib: i64,
 }
 
 /// The result.
@@ -157,52 +144,16 @@ pub fn soak(a: SoakArgs, progress: &mut dyn FnMut(usize, usize)) -> Result<Soak>
     let sampler = {
         let (done_frac, done, stop) = (done_frac.clone(), done.clone(), stop.clone());
         std::thread::spawn(move || {
-            let (mut s, mut c) = (Rss::default(), Rss::default());
-            // The last sample before the warm point: the baseline of a soak too short to
-            // reach a sample after it.
-            let mut cold = [0u64; 2];
-            // The latest sample, the missions done when it was taken, and whether it was past
-            // the warm point: it becomes the end once a later mission has ended, which shows
-            // that it was taken while sailing (and, being warm, is comparable with the warm
-            // sample; a soak too short for one ends at its warm sample).
-            let mut latest = ([None; 2], 0, false);
+            let (mut s, mut c) = (RssTrack::default(), RssTrack::default());
             while !stop.load(Ordering::Relaxed) {
                 let warm = done_frac.load(Ordering::Relaxed) >= 100;
                 let missions = done.load(Ordering::Relaxed);
-                if missions > latest.1 && latest.2 {
-                    for (r, kib) in [(&mut s, latest.0[0]), (&mut c, latest.0[1])] {
-                        r.end_kib = kib.unwrap_or(r.end_kib);
-                    }
-                }
-                latest.1 = missions;
-                latest.2 = warm;
-                for (i, (r, pid)) in [(&mut s, sim_pid), (&mut c, ctl_pid)]
-                    .into_iter()
-                    .enumerate()
-                {
-                    let kib = rss_kib(pid);
-                    latest.0[i] = kib;
-                    if let Some(kib) = kib {
-                        if !warm {
-                            cold[i] = kib;
-                        } else if r.warm_kib == 0 {
-                            r.warm_kib = kib;
-                        }
-                        r.peak_kib = r.peak_kib.max(kib);
-                    }
-                }
+                s.sample(rss_kib(sim_pid), missions, warm);
+                c.sample(rss_kib(ctl_pid), missions, warm);
                 // /proc/PID/status costs tens of µs; often enough for a soak of a second.
                 std::thread::sleep(Duration::from_millis(50));
             }
-            for (r, cold) in [(&mut s, cold[0]), (&mut c, cold[1])] {
-                if r.warm_kib == 0 {
-                    r.warm_kib = cold;
-                }
-                if r.end_kib == 0 {
-                    r.end_kib = r.warm_kib;
-                }
-            }
-            (s, c)
+            (s.finish(), c.finish())
         })
     };
     let minutes = a.minutes;
@@ -216,12 +167,9 @@ pub fn soak(a: SoakArgs, progress: &mut dyn FnMut(usize, usize)) -> Result<Soak>
         progress(d, if minutes.is_some() { 0 } else { t });
     });
     stop.store(true, Ordering::Relaxed);
-    let (mut sim_rss, mut controller_rss) = sampler.join().unwrap_or_default();
+    let (sim_rss, controller_rss) = sampler.join().unwrap_or_default();
     let finished = result?;
     let record = finished.record;
-    for r in [&mut sim_rss, &mut controller_rss] {
-        r.growth_kib = r.end_kib as i64 - r.warm_kib as i64;
-    }
     // A simulator that crashes leaves no record (the soak fails above). A controller that
     // dies is counted here, whether the simulator sailed on without it (real time, near the
     // end) or gave up waiting for another (`ended_early`, reported with the figures so far).
