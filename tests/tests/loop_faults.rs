@@ -608,10 +608,7 @@ fn lockstep_run(run: &str) -> Node {
 fn a_lockstep_run_whose_controller_dies_names_it_not_the_simulator() {
     // In lockstep the simulator waits for another controller and gives up; the run blamed
     // the simulator.
-    let run = run_id("ctl-dies-lockstep");
-    let mut parent = lockstep_run(&run);
-    let (status, out, err) = signal_the_controller_mid_run(&run, &mut parent, "-KILL");
-    assert_blames_the_controller(status, &err, "died");
+    let out = lockstep_run_blames_its_controller("ctl-dies-lockstep", "-KILL", "died");
     // What was sailed until then is reported, not lost with the run.
     let report: Value = serde_json::from_str(&out).expect("the report is still printed");
     assert_eq!(report["ipc"]["controller_lost"], 1, "{report}");
@@ -840,10 +837,17 @@ fn a_controller_that_says_it_is_stopping_is_lost_at_once_not_three_ticks_later()
 fn a_run_whose_controller_is_stopped_alone_names_it_not_the_simulator() {
     // A controller sent SIGTERM by itself exits 0; the run blamed the simulator that then
     // gave up waiting for another.
-    let run = run_id("ctl-stopped");
+    lockstep_run_blames_its_controller("ctl-stopped", "-TERM", "stopped");
+}
+
+/// Sends `sig` to a lockstep run's controller mid-run; asserts that the run failed naming
+/// the controller's end (`how`) and the simulator's giving up; returns the run's stdout.
+fn lockstep_run_blames_its_controller(name: &str, sig: &str, how: &str) -> String {
+    let run = run_id(name);
     let mut parent = lockstep_run(&run);
-    let (status, _, err) = signal_the_controller_mid_run(&run, &mut parent, "-TERM");
-    assert_blames_the_controller(status, &err, "stopped");
+    let (status, out, err) = signal_the_controller_mid_run(&run, &mut parent, sig);
+    assert_blames_the_controller(status, &err, how);
+    out
 }
 
 /// That a run failed, naming its controller's end (`how`) and the simulator's giving up.

@@ -41,6 +41,8 @@ pub struct Liveness {
     pid: Option<u32>,
     seq: u64,
     lost: bool,
+    /// It said it is stopping, and `just_lost` has not told that yet.
+    stopping: bool,
 }
 
 impl Liveness {
@@ -53,6 +55,7 @@ impl Liveness {
             pid: None,
             seq: 0,
             lost: false,
+            stopping: false,
         }
     }
 
@@ -70,6 +73,7 @@ impl Liveness {
                 return Ok(Heard::Same);
             }
             self.last = None;
+            self.stopping = true;
             return Ok(Heard::Stopping);
         }
         if same_process && self.last.is_some() && h.seq <= self.seq {
@@ -81,6 +85,7 @@ impl Liveness {
         self.pid = Some(h.pid);
         self.seq = h.seq;
         self.lost = false;
+        self.stopping = false;
         Ok(if new {
             Heard::New { pid: h.pid }
         } else {
@@ -96,8 +101,14 @@ impl Liveness {
                 .is_some_and(|t| now.saturating_duration_since(t) <= self.timeout)
     }
 
-    /// True once, at the first call after a peer that was alive fell silent.
+    /// True once, at the first call after a peer that was alive fell silent or said it is
+    /// stopping (then at once, not a timeout later).
     pub fn just_lost(&mut self, now: Instant) -> bool {
+        if std::mem::take(&mut self.stopping) {
+            let first = !self.lost;
+            self.lost = true;
+            return first;
+        }
         if self.lost || self.last.is_none() || self.alive(now) {
             return false;
         }
@@ -155,5 +166,8 @@ mod tests {
         assert!(l.alive(t0 + ms(72)));
         let stop = Heartbeat::new(1, 8, NodeRole::Simulator, NodeHealth::Stopping);
         assert_eq!(l.heard(&stop, t0 + ms(72)), Ok(Heard::Stopping));
+        // Saying so is a loss at once, told once.
+        assert!(l.just_lost(t0 + ms(73)) && !l.just_lost(t0 + ms(74)));
+        assert_eq!(l.heard(&hb(2, 8), t0 + ms(75)), Ok(Heard::New { pid: 8 }));
     }
 }

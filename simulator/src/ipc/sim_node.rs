@@ -219,8 +219,6 @@ struct Loop<'a> {
     /// A controller appeared (first, again, or in place of another) since the mission was last
     /// sent: it does not have the mission, so it is sent again.
     fresh_controller: bool,
-    /// The controller said it is stopping (SIGINT or SIGTERM): lost now, not 3 ticks later.
-    controller_stopping: bool,
     last_answered: Option<u64>,
     held: Option<Action>,
     next_tick_at: Option<Instant>,
@@ -261,11 +259,10 @@ impl Loop<'_> {
             match self.controller.heard(&h, now) {
                 Ok(Heard::New { pid }) => {
                     self.fresh_controller = true;
-                    self.controller_stopping = false;
                     self.emit(SimEvent::ControllerFound { tick, pid });
                 }
-                Ok(Heard::Stopping) => self.controller_stopping = true,
-                Ok(Heard::Same) => {}
+                // A controller stopping on SIGTERM is lost at once (`just_lost` tells it).
+                Ok(Heard::Same | Heard::Stopping) => {}
                 Err(e) => {
                     self.stats.rejected += 1;
                     self.emit(SimEvent::Rejected {
@@ -299,17 +296,6 @@ impl Loop<'_> {
 
     fn lost(&self) -> bool {
         self.lost_since.is_some()
-    }
-
-    /// Whether the controller fell silent, or said it is stopping, since last asked; either
-    /// makes it lost.
-    fn just_lost(&mut self) -> bool {
-        let silent = self.controller.just_lost(Instant::now());
-        if std::mem::take(&mut self.controller_stopping) {
-            self.controller.mark_lost();
-            return true;
-        }
-        silent
     }
 
     /// Fails once the controller has been lost for longer than `controller_wait`. Lockstep
@@ -439,7 +425,7 @@ impl Loop<'_> {
                 return Ok(Answer::Order(order));
             }
             self.beat(obs.tick, NodeHealth::Running)?;
-            if self.just_lost() {
+            if self.controller.just_lost(Instant::now()) {
                 return Ok(Answer::Lost);
             }
             if sent.elapsed() >= self.opts.lockstep_timeout {
@@ -500,7 +486,7 @@ impl Loop<'_> {
                 Ok(Answer::Order(order))
             }
             None => {
-                let silent = self.just_lost();
+                let silent = self.controller.just_lost(Instant::now());
                 self.stats.deadline_misses += 1;
                 self.overdue = Some((obs.mission, obs.tick));
                 self.misses += 1;
@@ -556,7 +542,6 @@ pub fn run_sim_node(
         next_beat: Instant::now(),
         lost_since: None,
         fresh_controller: false,
-        controller_stopping: false,
         last_answered: None,
         held: None,
         next_tick_at: None,
