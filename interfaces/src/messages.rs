@@ -4,7 +4,8 @@
 //! thing in every process that shares them (over iceoryx2 shared memory, zero-copy). A
 //! receiver never trusts a message: [`Observation::validate`] and [`Command::validate`] check
 //! every field a peer could have got wrong, and the controller turns a failed check into an
-//! all-stop with a status code.
+//! all-stop with a status code (a refused mission order, into [`ControllerStatus::OrderRefused`]
+//! on that mission's commands).
 //!
 //! # `Observation` (440 bytes, align 8)
 //!
@@ -209,6 +210,10 @@ pub enum ControllerStatus {
     Arrived = 7,
     /// The peer (simulator or sensors) has gone silent.
     PeerLost = 8,
+    /// Steering toward the goal, planned from the observation alone: this mission's order was
+    /// refused as malformed (see [`crate::MissionMessage::validate`]). A move, not a stop, as
+    /// for a mission whose order never came; the status tells the sender what it got wrong.
+    OrderRefused = 9,
 }
 
 /// A byte that names no status.
@@ -227,7 +232,7 @@ impl TryFrom<u8> for ControllerStatus {
     type Error = InvalidStatus;
 
     fn try_from(v: u8) -> Result<Self, Self::Error> {
-        const ALL: [ControllerStatus; 9] = [
+        const ALL: [ControllerStatus; 10] = [
             ControllerStatus::Ok,
             ControllerStatus::NoMission,
             ControllerStatus::InvalidObservation,
@@ -237,6 +242,7 @@ impl TryFrom<u8> for ControllerStatus {
             ControllerStatus::NoSafeAction,
             ControllerStatus::Arrived,
             ControllerStatus::PeerLost,
+            ControllerStatus::OrderRefused,
         ];
         ALL.get(usize::from(v)).copied().ok_or(InvalidStatus(v))
     }
@@ -406,7 +412,11 @@ mod tests {
         for a in 8..=254u8 {
             assert!(Command { action: a, ..mv }.validate().is_err());
         }
-        for s in 9..=255u8 {
+        for s in 0..=9u8 {
+            let (_, status) = Command { status: s, ..mv }.validate().unwrap();
+            assert_eq!(status as u8, s);
+        }
+        for s in 10..=255u8 {
             assert!(Command { status: s, ..mv }.validate().is_err());
         }
         assert_eq!(

@@ -13,6 +13,7 @@ use std::time::{Duration, Instant};
 use serde_json::Value;
 use vnplv_controller::interfaces::{
     Command as Cmd, ControllerStatus, Heartbeat, MissionKind, NodeHealth, NodeRole, Observation,
+    Order,
 };
 use vnplv_controller::ipc::{ControllerLink, RunId, SimLink, Waiting};
 use vnplv_tests::{workspace_bin, workspace_root};
@@ -80,10 +81,15 @@ fn scratch(name: &str) -> PathBuf {
 }
 
 fn controller(run: &str, extra: &[&str], stderr: Stdio) -> Node {
+    controller_with(run, "greedy", extra, stderr)
+}
+
+/// A controller process steering with `policy` (`greedy`, or an ONNX file).
+fn controller_with(run: &str, policy: &str, extra: &[&str], stderr: Stdio) -> Node {
     Node(
         Command::new(workspace_bin("vnplv"))
             .current_dir(workspace_root())
-            .args(["node", "controller", "--run-id", run, "--policy", "greedy"])
+            .args(["node", "controller", "--run-id", run, "--policy", policy])
             .args(extra)
             .stdout(Stdio::null())
             .stderr(stderr)
@@ -621,10 +627,14 @@ fn a_lockstep_run_whose_controller_dies_names_it_not_the_simulator() {
 /// The test playing the simulator, with its own ports, and a greedy controller process on the
 /// same run with its stderr to `stderr`.
 fn played_simulator(name: &str, stderr: Stdio) -> (SimLink, Node) {
+    played_simulator_with(name, "greedy", stderr)
+}
+
+fn played_simulator_with(name: &str, policy: &str, stderr: Stdio) -> (SimLink, Node) {
     let run = run_id(name);
     let id: RunId = run.parse().unwrap();
     let link = SimLink::open(&id, Waiting::Blocking).unwrap();
-    (link, controller(&run, &[], stderr))
+    (link, controller_with(&run, policy, &[], stderr))
 }
 
 /// Waits until `link` hears a controller heartbeat of `health`, sending the simulator's own
@@ -1111,55 +1121,17 @@ fn a_tick_answered_before_the_controller_says_it_is_stopping_is_sailed_not_misse
 fn malformed_orders_and_heartbeats_are_rejected_by_both_nodes() {
     // The two message kinds the other fault tests leave out, on the wire between processes:
     // each refused by its receiver and told, never trusted.
-    let (link, mut c) = played_simulator("bad-orders", Stdio::piped());
-    assert!(
-        hear_controller(&link, NodeHealth::Running, Duration::from_secs(60)),
-        "the controller did not start"
-    );
-    let good = vnplv_controller::interfaces::MissionMessage::new(
-        1,
-        MissionKind::Start,
-        0,
-        [0.0; 2],
-        [1.0; 2],
-    );
-    let bad_kind = vnplv_controller::interfaces::MissionMessage { kind: 9, ..good };
-    let not_finite = vnplv_controller::interfaces::MissionMessage {
-        destination: [f32::NAN, 0.0],
-        ..good
-    };
-    for m in [bad_kind, not_finite] {
-        link.send_mission(&m).unwrap();
-    }
-    let sick = Heartbeat {
-        health: 9,
-        ..Heartbeat::new(1_000, 1, NodeRole::Simulator, NodeHealth::Running)
-    };
-    link.send_heartbeat(&sick).unwrap();
-    link.wake_peer().unwrap();
-    // The controller's heartbeat check runs every 10 ms; then it is stopped.
-    std::thread::sleep(Duration::from_millis(200));
-    c.signal("-TERM");
-    let (status, _, err) = c.output_within(Duration::from_secs(10));
-    assert!(status.success(), "{err}");
-    for why in [
-        "9 is not a mission kind",
-        "a coordinate is not finite",
-        "9 is not a node health",
-    ] {
-        assert!(err.contains(why), "{why}: {err}");
-    }
 
-    // The other way: a simulator given a malformed controller heartbeat records it as
-    // rejected and sails on.
+    // A simulator given a malformed controller heartbeat records it as rejected and sails
+    // on; told that a mission's order was refused, it records that once.
     let mut f = FakeRun::start("bad-heartbeat", &[]);
-    let mut sent = false;
+    let mut first: Option<Observation> = None;
     let until = Instant::now() + Duration::from_secs(60);
     while f.sailing() && Instant::now() < until {
         f.link.wait(Duration::from_millis(5)).unwrap();
         f.beat();
         while let Some(obs) = f.link.receive_observation().unwrap() {
-            if !sent {
+            if first.is_none() {
                 // The simulator is up (it sails): a heartbeat with a reserved byte set.
                 let h = Heartbeat::new(f.seq, f.pid, NodeRole::Controller, NodeHealth::Running);
                 let bad = Heartbeat {
@@ -1167,12 +1139,17 @@ fn malformed_orders_and_heartbeats_are_rejected_by_both_nodes() {
                     ..h
                 };
                 f.link.send_heartbeat(&bad).unwrap();
-                sent = true;
+                first = Some(obs);
                 // No heartbeat after it until the simulator's next look (every 10 ms): it
                 // keeps only the newest 4.
                 std::thread::sleep(Duration::from_millis(30));
             }
-            f.answer(&Cmd::all_stop(obs.tick, obs.mission, ControllerStatus::Ok));
+            let status = if obs.mission == 1 && obs.tick < 3 {
+                ControllerStatus::OrderRefused
+            } else {
+                ControllerStatus::Ok
+            };
+            f.answer(&Cmd::all_stop(obs.tick, obs.mission, status));
         }
     }
     let status = run_ends(&mut f.sim, &f.progress, Duration::from_secs(5));
@@ -1187,5 +1164,65 @@ fn malformed_orders_and_heartbeats_are_rejected_by_both_nodes() {
         r["events"]
     );
     assert_eq!(r["ipc"]["controller_lost"], 0, "{}", r["ipc"]);
+    let refused = events(&r, "order_refused");
+    assert_eq!(refused.len(), 1, "{}", r["events"]);
+    assert_eq!(refused[0]["mission"], 1);
+    assert_eq!(r["ipc"]["orders_refused"], 1, "{}", r["ipc"]);
     let _ = std::fs::remove_dir_all(&f.dir);
+
+    // The other way: a controller given malformed orders for that first mission, and then its
+    // first observation, logs each order refused, sails the observation planned on its own
+    // and says why on the command. (The onboard controller: the references need the order.)
+    let first = first.expect("the simulator sent an observation");
+    let policy = "data/halifax/policies/vnplv.onnx";
+    let (link, mut c) = played_simulator_with("bad-orders", policy, Stdio::piped());
+    assert!(
+        hear_controller(&link, NodeHealth::Running, Duration::from_secs(60)),
+        "the controller did not start"
+    );
+    let good = vnplv_controller::interfaces::MissionMessage::new(
+        first.mission,
+        MissionKind::Start,
+        first.tick,
+        first.origin,
+        first.destination,
+    );
+    let bad_kind = vnplv_controller::interfaces::MissionMessage { kind: 9, ..good };
+    let not_finite = vnplv_controller::interfaces::MissionMessage {
+        destination: [f32::NAN, 0.0],
+        ..good
+    };
+    for m in [bad_kind, not_finite] {
+        link.send_mission(&m).unwrap();
+    }
+    let sick = Heartbeat {
+        health: 9,
+        ..Heartbeat::new(1_000, 1, NodeRole::Simulator, NodeHealth::Running)
+    };
+    link.send_heartbeat(&sick).unwrap();
+    link.send_observation(&first).unwrap();
+    link.wake_peer().unwrap();
+    let until = Instant::now() + Duration::from_secs(30);
+    let cmd = loop {
+        assert!(Instant::now() < until, "no command");
+        link.wait(Duration::from_millis(10)).unwrap();
+        if let Some((cmd, _)) = link.receive_command().unwrap() {
+            break cmd;
+        }
+    };
+    let (order, status) = cmd.validate().unwrap();
+    assert_eq!(status, ControllerStatus::OrderRefused);
+    assert!(matches!(order, Order::Move(_)), "{order:?}");
+    // The controller's heartbeat check runs every 10 ms; then it is stopped.
+    std::thread::sleep(Duration::from_millis(200));
+    c.signal("-TERM");
+    let (status, _, err) = c.output_within(Duration::from_secs(10));
+    assert!(status.success(), "{err}");
+    for why in [
+        "9 is not a mission kind",
+        "a coordinate is not finite",
+        "9 is not a node health",
+    ] {
+        assert!(err.contains(why), "{why}: {err}");
+    }
 }

@@ -87,10 +87,12 @@ pub enum ControllerNodeError {
     Link(#[from] LinkError),
 }
 
-/// The mission orders taken in, and the last one's number, destination and first tick.
+/// The mission orders taken in: the last valid one's number, destination and first tick, and
+/// the number of a mission whose order was refused since.
 #[derive(Default)]
 struct Orders {
     last: Option<(u32, [f32; 2], u64)>,
+    refused: Option<u32>,
 }
 
 impl Orders {
@@ -111,10 +113,13 @@ impl Orders {
                     pilot.start(&m);
                     *planning += t.elapsed();
                     self.last = Some((m.mission, m.destination, m.tick));
+                    self.refused = None;
                 }
                 Err(e) => {
                     stats.rejected_other += 1;
                     event(&format!("rejected {e}"));
+                    // Mission 0 is no mission: there is nobody to tell.
+                    self.refused = Some(m.mission).filter(|&n| n != 0);
                 }
             }
         }
@@ -129,6 +134,16 @@ impl Orders {
         self.last.is_some_and(|(m, d, first)| {
             (m, d) == (obs.mission, obs.destination) && obs.tick >= first
         })
+    }
+
+    /// `cmd`, answering `obs`, told that `obs`'s mission order was refused if it was and
+    /// nothing more particular (arrived, no route, …) is said: the observation is sailed on
+    /// its own, as the order was never trusted, and the sender learns why.
+    fn tell_refused(&self, obs: &Observation, mut cmd: Command) -> Command {
+        if self.refused == Some(obs.mission) && cmd.status == ControllerStatus::Ok as u8 {
+            cmd.status = ControllerStatus::OrderRefused as u8;
+        }
+        cmd
     }
 }
 
@@ -177,7 +192,7 @@ pub fn run_controller_node(
                 orders.take(&link, pilot, &mut stats, &mut planning, event)?;
             }
             let cmd = match obs.validate() {
-                Ok(()) => pilot.step(&obs),
+                Ok(()) => orders.tell_refused(&obs, pilot.step(&obs)),
                 Err(e) => {
                     stats.rejected_observations += 1;
                     event(&format!("rejected observation of tick {}: {e}", obs.tick));
@@ -345,5 +360,83 @@ mod tests {
             .flat_map(|m| [("start", m), ("step", m)])
             .collect();
         assert_eq!(pilot.log, expected);
+    }
+
+    /// Steers every observation with `Ok`, as a controller with a route does.
+    struct SteeringPilot;
+
+    impl Pilot for SteeringPilot {
+        fn start(&mut self, _: &MissionMessage) {}
+
+        fn step(&mut self, obs: &Observation) -> Command {
+            Command {
+                action: 0,
+                ..Command::all_stop(obs.tick, obs.mission, ControllerStatus::Ok)
+            }
+        }
+    }
+
+    #[test]
+    fn a_refused_mission_order_is_told_back_on_that_missions_commands() {
+        // A malformed order was refused with a log line and a counter only: its sender never
+        // learnt, as every command of the mission said `Ok`.
+        let run = RunId::fresh();
+        let opts = ControllerNodeOptions {
+            sim_timeout: Duration::from_secs(5),
+            startup_timeout: Some(Duration::from_secs(5)),
+            on_sim_lost: SimLostPolicy::Exit,
+            ..ControllerNodeOptions::new(run.clone())
+        };
+        let sim = std::thread::spawn(move || {
+            let sim = SimLink::open(&run, Waiting::Blocking).unwrap();
+            let until = Instant::now() + Duration::from_secs(30);
+            while sim.receive_heartbeat().unwrap().is_none() {
+                assert!(Instant::now() < until, "no controller heartbeat");
+                std::thread::sleep(Duration::from_millis(1));
+            }
+            let mut statuses = Vec::new();
+            let (good, _) = order(2, 1);
+            let not_finite = MissionMessage {
+                destination: [f32::NAN, 0.0],
+                ..order(1, 0).0
+            };
+            for (m, obs) in [(not_finite, order(1, 0).1), (good, order(2, 1).1)] {
+                sim.send_mission(&m).unwrap();
+                sim.send_observation(&obs).unwrap();
+                sim.wake_peer().unwrap();
+                loop {
+                    assert!(Instant::now() < until, "no command");
+                    sim.wait(Duration::from_millis(10)).unwrap();
+                    if let Some((c, _)) = sim.receive_command().unwrap() {
+                        statuses.push((c.mission, c.action, c.status));
+                        break;
+                    }
+                }
+            }
+            for (seq, health) in [(0, NodeHealth::Running), (1, NodeHealth::Stopping)] {
+                let h = Heartbeat::new(seq, 1, NodeRole::Simulator, health);
+                sim.send_heartbeat(&h).unwrap();
+            }
+            statuses
+        });
+        let mut events = Vec::new();
+        let (exit, stats) = run_controller_node(&opts, &mut SteeringPilot, &mut |e| {
+            events.push(e.to_owned())
+        })
+        .unwrap();
+        let statuses = sim.join().unwrap();
+        assert_eq!(exit, ControllerExit::Finished);
+        assert_eq!(stats.rejected_other, 1);
+        assert!(
+            events.iter().any(|e| e.contains("not finite")),
+            "{events:?}"
+        );
+        assert_eq!(
+            statuses,
+            [
+                (1, 0, ControllerStatus::OrderRefused as u8),
+                (2, 0, ControllerStatus::Ok as u8)
+            ]
+        );
     }
 }

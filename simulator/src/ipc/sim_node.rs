@@ -28,8 +28,8 @@ use vnplv_controller::ipc::{
     Latencies, LatencySummary, LinkError, Liveness, RunId, SimLink, Waiting, clean_dead_nodes,
 };
 use vnplv_interfaces::{
-    Action, EpisodeEnd, Heartbeat, MissionKind, MissionMessage, NodeHealth, NodeRole, Observation,
-    Order,
+    Action, ControllerStatus, EpisodeEnd, Heartbeat, MissionKind, MissionMessage, NodeHealth,
+    NodeRole, Observation, Order,
 };
 
 use super::kept_events::KeptEvents;
@@ -104,6 +104,10 @@ pub struct LoopStats {
     pub controller_lost: u64,
     /// Commands refused (malformed, or for a tick not asked).
     pub rejected: u64,
+    /// Missions whose order the controller refused as malformed (`OrderRefused`, told on
+    /// the mission's commands; it sails them planned from the observations).
+    #[serde(default)]
+    pub orders_refused: u64,
     /// Ticks sailed.
     pub ticks: u64,
     /// Wall time from the first mission sent to the last one ended, ns: over `ticks`, the
@@ -166,6 +170,14 @@ pub enum SimEvent {
         /// The planner's reason.
         why: String,
     },
+    /// The controller refused the mission's order as malformed and sails it planned from
+    /// the observations; told once a mission.
+    OrderRefused {
+        /// The tick whose command said so first.
+        tick: u64,
+        /// The mission.
+        mission: u32,
+    },
     /// A command was refused.
     Rejected {
         /// The tick being waited for.
@@ -227,6 +239,8 @@ struct Loop<'a> {
     overdue: Option<(u32, u64)>,
     /// Real time: ticks missed in a row.
     misses: u32,
+    /// The last mission the controller said it refused the order of.
+    order_refused: Option<u32>,
 }
 
 impl Loop<'_> {
@@ -343,7 +357,17 @@ impl Loop<'_> {
             }
             match c.validate() {
                 Ok(_) if answer.is_some() => {}
-                Ok((order, _status)) => {
+                Ok((order, status)) => {
+                    if status == ControllerStatus::OrderRefused
+                        && self.order_refused != Some(obs.mission)
+                    {
+                        self.order_refused = Some(obs.mission);
+                        self.stats.orders_refused += 1;
+                        self.emit(SimEvent::OrderRefused {
+                            tick: obs.tick,
+                            mission: obs.mission,
+                        });
+                    }
                     let rtt = asked.elapsed().as_nanos() as u64;
                     self.rtt.record(rtt.saturating_sub(stamp.compute_ns));
                     self.compute.record(stamp.compute_ns);
@@ -546,6 +570,7 @@ pub fn run_sim_node(
         held: None,
         next_tick_at: None,
         overdue: None,
+        order_refused: None,
         misses: 0,
     };
     let mut tick = 0u64;

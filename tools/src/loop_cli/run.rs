@@ -461,6 +461,12 @@ pub fn run(a: RunArgs) -> Result<()> {
             i.controller_lost,
             i.overruns
         );
+        if i.rejected > 0 || i.orders_refused > 0 {
+            println!(
+                "refused: {} commands by the simulator, {} mission orders by the controller",
+                i.rejected, i.orders_refused
+            );
+        }
     }
     if let Some(p) = &a.png {
         eprintln!("drew {}", p.display());
