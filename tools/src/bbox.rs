@@ -101,6 +101,11 @@ impl BBox {
         p.lon >= self.west && p.lon <= self.east && p.lat >= self.south && p.lat <= self.north
     }
 
+    /// Whether `o` lies inside this box (edges included).
+    pub fn holds(self, o: BBox) -> bool {
+        self.west <= o.west && o.east <= self.east && self.south <= o.south && o.north <= self.north
+    }
+
     /// Whether the two boxes share any point.
     pub fn intersects(self, o: BBox) -> bool {
         self.west <= o.east && o.west <= self.east && self.south <= o.north && o.south <= self.north

@@ -1,5 +1,11 @@
 //! Land layers on disk: GeoJSON (lon/lat, RFC 7946) and ESRI Shapefiles (any CRS its `.prj`
 //! names that [`crate::crs`] can invert), read as lon/lat polygons; GeoJSON written back.
+//!
+//! A land layer says where land is; it cannot say where it has looked. The GeoJSON files this
+//! project writes therefore carry the box their data cover, as the FeatureCollection's foreign
+//! member `"coverage": [west, south, east, north]` (degrees): inside it, what is not land is
+//! water; outside it, nothing is known. A map is only built inside it (see
+//! [`crate::map_build`]), and a covered box with no land at all is a layer of open water.
 
 use std::path::{Path, PathBuf};
 
@@ -47,24 +53,34 @@ pub enum CoastlineError {
         /// Why.
         err: CrsError,
     },
+    /// The `coverage` member is not a box.
+    #[error("{path}: \"coverage\" must be [west, south, east, north] in degrees ({reason})")]
+    BadCoverage {
+        /// The file.
+        path: PathBuf,
+        /// Why.
+        reason: String,
+    },
     /// No `.prj` and coordinates that are not lon/lat.
     #[error("{0}: no .prj beside the Shapefile and its coordinates are not lon/lat degrees")]
     NoPrj(PathBuf),
     /// The layer holds no polygon.
-    #[error("{0}: holds no polygon")]
+    #[error("{0}: holds no polygon, nor a \"coverage\" saying the area is open water")]
     NoPolygons(PathBuf),
     /// Some coordinate is outside lon/lat range after conversion.
     #[error("{0}: coordinates fall outside lon -180..180 / lat -90..90 (wrong CRS?)")]
     NotLonLat(PathBuf),
 }
 
-/// Land polygons in lon/lat degrees, and the box they span.
+/// Land polygons in lon/lat degrees, the box they span and the box the data cover.
 #[derive(Debug, Clone)]
 pub struct LandLayer {
     /// The polygons, each one read from the file (not merged).
     pub polygons: Vec<Polygon<f64>>,
     /// Their bounding box.
     pub extent: Option<BBox>,
+    /// The box the file says its data cover (GeoJSON `coverage`), if it says.
+    pub coverage: Option<BBox>,
 }
 
 /// Reads a land layer, choosing the format by extension.
@@ -73,19 +89,20 @@ pub fn read_land(path: &Path) -> Result<LandLayer, CoastlineError> {
         .extension()
         .and_then(|e| e.to_str())
         .map(str::to_ascii_lowercase);
-    let polygons = match ext.as_deref() {
+    let (polygons, coverage) = match ext.as_deref() {
         Some("geojson" | "json") => read_geojson(path)?,
-        Some("shp") => read_shapefile(path)?,
+        Some("shp") => (read_shapefile(path)?, None),
         _ => return Err(CoastlineError::UnknownFormat(path.to_path_buf())),
     };
-    if polygons.is_empty() {
+    // Without a coverage, no polygon is more likely a wrong file than open water.
+    if polygons.is_empty() && coverage.is_none() {
         return Err(CoastlineError::NoPolygons(path.to_path_buf()));
     }
     let mp = MultiPolygon::new(polygons);
     let extent = mp
         .bounding_rect()
         .and_then(|r| BBox::new(r.min().x, r.min().y, r.max().x, r.max().y).ok());
-    let in_range = mp.bounding_rect().is_some_and(|r| {
+    let in_range = mp.bounding_rect().is_none_or(|r| {
         r.min().x >= -180.0 && r.max().x <= 180.0 && r.min().y >= -90.0 && r.max().y <= 90.0
     });
     if !in_range {
@@ -94,10 +111,12 @@ pub fn read_land(path: &Path) -> Result<LandLayer, CoastlineError> {
     Ok(LandLayer {
         polygons: mp.0,
         extent,
+        coverage,
     })
 }
 
-fn read_geojson(path: &Path) -> Result<Vec<Polygon<f64>>, CoastlineError> {
+/// The polygons, and the `coverage` member of a FeatureCollection.
+fn read_geojson(path: &Path) -> Result<(Vec<Polygon<f64>>, Option<BBox>), CoastlineError> {
     let text = std::fs::read_to_string(path).map_err(|err| CoastlineError::Io {
         path: path.to_path_buf(),
         err,
@@ -109,10 +128,14 @@ fn read_geojson(path: &Path) -> Result<Vec<Polygon<f64>>, CoastlineError> {
     let gj: GeoJson = text
         .parse()
         .map_err(|e: geojson::Error| bad(e.to_string()))?;
+    let mut coverage = None;
     let geometries: Vec<Geometry> = match gj {
         GeoJson::Geometry(g) => vec![g],
         GeoJson::Feature(f) => f.geometry.into_iter().collect(),
         GeoJson::FeatureCollection(fc) => {
+            if let Some(c) = fc.foreign_members.as_ref().and_then(|m| m.get(COVERAGE)) {
+                coverage = Some(read_coverage(path, c)?);
+            }
             fc.features.into_iter().filter_map(|f| f.geometry).collect()
         }
     };
@@ -130,7 +153,23 @@ fn read_geojson(path: &Path) -> Result<Vec<Polygon<f64>>, CoastlineError> {
             _ => {}
         }
     }
-    Ok(out)
+    Ok((out, coverage))
+}
+
+/// The FeatureCollection member naming the box the data cover.
+const COVERAGE: &str = "coverage";
+
+fn read_coverage(path: &Path, v: &geojson::JsonValue) -> Result<BBox, CoastlineError> {
+    let bad = |reason: String| CoastlineError::BadCoverage {
+        path: path.to_path_buf(),
+        reason,
+    };
+    let a: Vec<f64> = v
+        .as_array()
+        .map(|a| a.iter().filter_map(|x| x.as_f64()).collect())
+        .unwrap_or_default();
+    let a: [f64; 4] = a.try_into().map_err(|_| bad(format!("got {v}")))?;
+    BBox::from_array(a).map_err(|e| bad(e.to_string()))
 }
 
 fn read_shapefile(path: &Path) -> Result<Vec<Polygon<f64>>, CoastlineError> {
@@ -190,11 +229,12 @@ fn read_shapefile(path: &Path) -> Result<Vec<Polygon<f64>>, CoastlineError> {
 }
 
 /// Writes lon/lat polygons as a GeoJSON FeatureCollection, one Feature a polygon, each with
-/// `properties`.
+/// `properties`, and the box the data cover.
 pub fn write_geojson(
     path: &Path,
     land: &MultiPolygon<f64>,
     properties: JsonObject,
+    coverage: BBox,
 ) -> Result<(), CoastlineError> {
     let features = land
         .0
@@ -205,10 +245,12 @@ pub fn write_geojson(
             ..Default::default()
         })
         .collect();
+    let mut members = JsonObject::new();
+    members.insert(COVERAGE.into(), coverage.to_array().to_vec().into());
     let fc = FeatureCollection {
         bbox: None,
         features,
-        foreign_members: None,
+        foreign_members: Some(members),
     };
     std::fs::write(path, fc.to_string()).map_err(|err| CoastlineError::Io {
         path: path.to_path_buf(),

@@ -9,8 +9,12 @@
 //!
 //! `land.geojson` is a FeatureCollection of Polygons in WGS84 lon/lat (7 decimals), each
 //! feature with the properties `kind` (`"land+buffer"`), `buffer_m` and `map_checksum`: the
-//! checksum field of the `map.bin` written beside it, as `"0x%08x"`. Loading a map folder
-//! refuses a layer whose `map_checksum` is another map's.
+//! checksum field of the `map.bin` written beside it, as `"0x%08x"`, and the map's box as its
+//! `coverage` (see [`crate::coastline`]). Loading a map folder refuses a layer whose
+//! `map_checksum` is another map's.
+//!
+//! A box that reaches past the coverage a coastline file declares is refused: with no data
+//! there, its land would be charted as water and planned across.
 
 use std::path::{Path, PathBuf};
 
@@ -53,6 +57,17 @@ pub enum MapBuildError {
         bbox: BBox,
         /// What the data covers.
         extent: BBox,
+    },
+    /// The box reaches past what the land layer says it covers: land there is unknown, and
+    /// would be charted as water.
+    #[error(
+        "box {bbox} reaches beyond the coastline data, which cover {coverage}: land there is unknown and would be charted as water (import a box that holds it)"
+    )]
+    BeyondData {
+        /// The requested box.
+        bbox: BBox,
+        /// What the data cover.
+        coverage: BBox,
     },
     /// Every cell is land.
     #[error("box {0} has no navigable water once land is buffered")]
@@ -141,11 +156,18 @@ pub fn build(
     progress("reading coastline");
     let layer = read_land(&opts.coastline)?;
     let bbox = opts.bbox;
-    match layer.extent {
-        Some(extent) if !extent.intersects(bbox) => {
+    match (layer.coverage, layer.extent) {
+        (Some(extent), _) | (None, Some(extent)) if !extent.intersects(bbox) => {
             return Err(MapBuildError::OutsideData { bbox, extent });
         }
-        _ => {}
+        (Some(coverage), _) if !coverage.holds(bbox) => {
+            return Err(MapBuildError::BeyondData { bbox, coverage });
+        }
+        (Some(_), _) => {}
+        (None, Some(extent)) if !extent.holds(bbox) => progress(&format!(
+            "note: the land layer does not say what it covers; past its land ({extent}) all is charted as water"
+        )),
+        (None, _) => {}
     }
     let frame = LocalFrame::new(bbox.centre())?;
     let spec = grid_spec(&frame, bbox, opts.cell_m)?;
@@ -229,7 +251,7 @@ pub fn build(
     props.insert("kind".into(), "land+buffer".into());
     props.insert("buffer_m".into(), opts.buffer_m.into());
     props.insert("map_checksum".into(), format!("{checksum:#010x}").into());
-    write_geojson(&opts.out.join("land.geojson"), &buffered_geo, props)?;
+    write_geojson(&opts.out.join("land.geojson"), &buffered_geo, props, bbox)?;
 
     save_png(
         &map_picture(&land_bits, &buffered_bits)?,

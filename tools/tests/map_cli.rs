@@ -148,6 +148,48 @@ fn the_papers_shapefile_builds_a_map_too() {
 }
 
 #[test]
+fn a_covered_box_without_land_is_open_water() {
+    // A layer with no polygon was refused ("no land polygons"), so open sea could not be
+    // mapped: with its coverage, no polygon means no land.
+    let dir = scratch("open-sea");
+    let sea = dir.join("sea.geojson");
+    std::fs::write(
+        &sea,
+        r#"{"type":"FeatureCollection","features":[],"coverage":[-62.95,44.0,-62.9,44.04]}"#,
+    )
+    .unwrap();
+    let out = dir.join("map");
+    let o = vnplv(&[
+        "map",
+        "build",
+        "--coastline",
+        sea.to_str().unwrap(),
+        "--bbox",
+        "-62.95,44.0,-62.9,44.04",
+        "--out",
+        out.to_str().unwrap(),
+        "--json",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let summary: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(summary["water_fraction"], 1.0);
+    // Without a coverage, an empty layer is more likely a wrong file.
+    std::fs::write(&sea, r#"{"type":"FeatureCollection","features":[]}"#).unwrap();
+    let o = vnplv(&[
+        "map",
+        "build",
+        "--coastline",
+        sea.to_str().unwrap(),
+        "--bbox",
+        "-62.95,44.0,-62.9,44.04",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_clean_failure(&o, "holds no polygon");
+    std::fs::remove_dir_all(dir).unwrap();
+}
+
+#[test]
 fn bad_input_gives_one_line_and_a_nonzero_exit() {
     let dir = scratch("bad");
     let coast = halifax().join("coastline.geojson");
@@ -215,6 +257,22 @@ fn bad_input_gives_one_line_and_a_nonzero_exit() {
     assert_clean_failure(
         &build(coast, "10,10,10.1,10.1"),
         "outside the coastline data",
+    );
+    // Past the box the coastline was imported for, land was charted as water (78 % of a
+    // box reaching 0.1° beyond it "navigable"), and planned across.
+    assert_clean_failure(
+        &build(coast, "-63.8,44.5,-63.4,44.8"),
+        "reaches beyond the coastline data, which cover -63.69,44.58,-63.49,44.73",
+    );
+    let bad_coverage = dir.join("bad-coverage.geojson");
+    std::fs::write(
+        &bad_coverage,
+        r#"{"type":"FeatureCollection","features":[],"coverage":[1,2,"x",4]}"#,
+    )
+    .unwrap();
+    assert_clean_failure(
+        &build(bad_coverage.to_str().unwrap(), "1,2,1.1,2.1"),
+        "\"coverage\" must be [west, south, east, north]",
     );
     // Entirely inland, west of the harbour: no water once buffered.
     assert_clean_failure(

@@ -213,7 +213,15 @@ pub fn bench_ipc(a: BenchIpcArgs) -> Result<BenchIpc> {
     );
     let finished = spec.start()?.finish(&dir, &mut |_, _| {})?;
     if let Some(why) = finished.controller_crash {
-        bail!("the loop's controller process died ({why})");
+        bail!(
+            "the loop's controller process died ({why}); logs in {}",
+            dir.display()
+        );
+    }
+    // A loop that stopped early has no figures to compare: its wait for a controller is in
+    // the sailing time, which sets the paced ping-pong's interval.
+    if let Some(why) = finished.failure {
+        bail!("the loop stopped early ({why}); logs in {}", dir.display());
     }
     let record = finished.record;
     let _ = std::fs::remove_dir_all(&dir);
