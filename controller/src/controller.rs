@@ -142,8 +142,13 @@ impl<'a, E: QEngine, const N: usize> Controller<'a, E, N> {
                 Err(status) => return stop(status),
             },
             Family::Vvn => {
-                // The baseline has no planner: it steers for the destination itself.
+                // The baseline has no planner: it steers for the destination itself. One off
+                // the map or on land is never reached (it was steered for with `Ok` for ever,
+                // where the planner says `NoRoute`).
                 let d = obs.destination;
+                if self.planner.grid().is_land(d[0], d[1]) {
+                    return stop(ControllerStatus::NoRoute);
+                }
                 if libm::hypotf(pos[0] - d[0], pos[1] - d[1]) <= self.config.target_radius_m {
                     return stop(ControllerStatus::Arrived);
                 }

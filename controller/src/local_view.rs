@@ -183,8 +183,10 @@ fn mark_contact(grid: &LandGrid<'_>, vessel: Cell, c: &Contact, obstacles: &mut 
     // Cells east and north of the vessel's cell centre.
     let (cx, cy) = ((c.position[0] - vx) / s, (c.position[1] - vy) / s);
     let half = VIEW_CENTRE as f32;
-    // Beyond the view the mark is clipped, so a larger radius never costs more than the view.
-    let rr = (c.radius / s + 0.5).min(VIEW_SIZE as f32 * 2.0);
+    // Not capped: a hull far wider than the view can still cover all of it (a cap of two
+    // views left such a contact unmarked once its centre was farther). The loops below are
+    // clipped to the view, so a larger radius never costs more than the view.
+    let rr = c.radius / s + 0.5;
     if !(cx.is_finite() && cy.is_finite() && rr.is_finite()) {
         return;
     }

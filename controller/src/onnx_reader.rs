@@ -35,6 +35,16 @@ pub fn read_onnx(bytes: &[u8]) -> Result<OnnxWeights, PolicyError> {
     if graph.node.is_empty() {
         return Err(PolicyError::NotOnnx("graph has no nodes".into()));
     }
+    // A name given twice means two sets of weights: tract keeps the last (a map), the lookup
+    // below the first, and the two engines of one accepted policy disagreed.
+    let mut names: Vec<&str> = graph.initializer.iter().map(|t| t.name.as_str()).collect();
+    names.sort_unstable();
+    if let Some(w) = names.windows(2).find(|w| w[0] == w[1]) {
+        return Err(PolicyError::Unsupported(format!(
+            "initializer {:?} is given twice",
+            w[0]
+        )));
+    }
     let init = |name: &str| graph.initializer.iter().find(|t| t.name == name);
     let inputs: Vec<&pb::ValueInfoProto> = graph
         .input

@@ -238,7 +238,9 @@ fn every_failsafe_is_an_explicit_all_stop() {
 /// A 21 × 21 world of land with one cell of water in the middle: every move enters land.
 #[test]
 fn no_safe_action_stops_and_the_mask_can_be_switched_off() {
-    let map = Box::leak(common::map(21, 21, |c, r| (c, r) != (10, 10)).into_boxed_slice());
+    // Water in the centre, where the vessel is, and at its destination in the corner.
+    let water = |c, r| (c, r) == (10, 10) || (c, r) == (20, 20);
+    let map = Box::leak(common::map(21, 21, |c, r| !water(c, r)).into_boxed_slice());
     let centre = [210.0, 210.0];
     let table = Box::leak(common::one_node_table(map, centre).into_boxed_slice());
     let grid = LandGrid::from_bytes(map).unwrap();
@@ -296,6 +298,30 @@ fn the_safety_mask_never_lets_the_vessel_aim_at_land() {
         }
     }
     assert!(moves > 2_500, "{moves}");
+}
+
+#[test]
+fn a_vvn_destination_off_the_map_or_on_land_is_no_route() {
+    // The baseline steered for it with `Ok` for ever (network inputs of 1e16 for a
+    // destination at 1e7 m), where the planner's controller says `NoRoute`.
+    let mut c = controller(Family::Vvn);
+    let planner = common::halifax();
+    let (a, b, _) = common::halifax_route(&planner, 3);
+    assert_eq!(status(&c.step(&obs(1, a, b))), ControllerStatus::Ok);
+    let off_map = [1.0e7, -1.0e7];
+    assert_eq!(
+        status(&c.step(&obs(2, a, off_map))),
+        ControllerStatus::NoRoute
+    );
+    let grid = planner.grid();
+    let land = (0..grid.width())
+        .map(|col| grid.cell_centre(vnplv_controller::interfaces::Cell { col, row: 0 }))
+        .find(|&(x, y)| grid.is_land(x, y))
+        .expect("land on the map's south edge");
+    assert_eq!(
+        status(&c.step(&obs(3, a, [land.0, land.1]))),
+        ControllerStatus::NoRoute
+    );
 }
 
 #[test]

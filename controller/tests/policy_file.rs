@@ -237,6 +237,29 @@ fn mismatched_models_are_refused_with_what_differs() {
 }
 
 #[test]
+fn an_initializer_given_twice_is_refused() {
+    // The fixed-size kernel read the first `fc3.b` and tract the last: one accepted policy,
+    // two engines choosing different actions (q 99.6 against -0.35).
+    let e = Policy::from_onnx(edit(Family::Vvn, |m| {
+        let g = graph(m);
+        let mut twin = g
+            .initializer
+            .iter()
+            .find(|t| t.name == "fc3.b")
+            .unwrap()
+            .clone();
+        twin.float_data = vec![100.0; 8];
+        twin.raw_data.clear();
+        g.initializer.push(twin);
+    }))
+    .unwrap_err();
+    assert!(
+        matches!(&e, PolicyError::Unsupported(why) if why.contains("\"fc3.b\" is given twice")),
+        "{e}"
+    );
+}
+
+#[test]
 fn a_missing_file_says_which() {
     let e = load_policy("/nonexistent/policy.onnx").unwrap_err();
     assert!(e.to_string().contains("/nonexistent/policy.onnx"), "{e}");

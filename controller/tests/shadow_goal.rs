@@ -103,6 +103,30 @@ fn at_the_margin() {
 }
 
 #[test]
+fn a_hull_wider_than_the_view_marks_all_of_it() {
+    // The radius was capped at 102 cells: a contact 200 cells east with a hull of 230 cells,
+    // which covers the whole view, marked none of it.
+    let g = grid();
+    let mut o = Observation {
+        position: at([0.0, 0.0]),
+        ..Default::default()
+    };
+    o.contact_count = 1;
+    o.contacts[0] = Contact {
+        position: at([200.0, 0.0]),
+        radius: 230.0 * 20.0,
+        ..Default::default()
+    };
+    let mut bits = ViewBits::empty();
+    build_view_bits(g, &o, at([5.0, 0.0]), &mut bits).unwrap();
+    let marked = (0..VIEW_SIZE)
+        .flat_map(|i| (0..VIEW_SIZE).map(move |j| (i, j)))
+        .filter(|&(i, j)| bits.get(CHANNEL_OBSTACLES, i, j))
+        .count();
+    assert_eq!(marked, VIEW_SIZE * VIEW_SIZE);
+}
+
+#[test]
 fn the_view_copies_the_map_and_marks_goal_and_contacts() {
     let g = grid();
     // Near the west land and the south edge, so all three cases of the land copy run.

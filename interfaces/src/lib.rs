@@ -68,8 +68,8 @@ pub use heartbeat::{Heartbeat, HeartbeatError, NodeHealth, NodeRole};
 pub use land_grid::{Cell, LandGrid};
 pub use map_file::{MapDecodeError, MapEncodeError, MapHeader, MapHeaderError};
 pub use messages::{
-    ALL_STOP, Command, CommandError, Contact, ControllerStatus, MAX_CONTACTS, Observation,
-    ObservationError, Order,
+    ALL_STOP, Command, CommandError, Contact, ControllerStatus, MAX_CONTACTS, MAX_COORD_M,
+    MAX_RADIUS_M, MAX_SPEED_MPS, Observation, ObservationError, Order,
 };
 pub use mission_message::{MissionKind, MissionMessage, MissionMessageError};
 pub use outcome::{EpisodeEnd, InvalidOutcome, Outcome};

@@ -25,6 +25,12 @@
 //! A [`Contact`] is 24 bytes: `position: [f32; 2]`, `velocity: [f32; 2]`, `radius: f32`,
 //! `id: u32`.
 //!
+//! Every float is finite and within what a vessel can be: positions (own, origin,
+//! destination, contacts') within [`MAX_COORD_M`] of the map's reference on each axis, each
+//! velocity component within [`MAX_SPEED_MPS`], a hull radius in `0 ..=` [`MAX_RADIUS_M`].
+//! Past those, f32 arithmetic in the step overflows (a head-on contact at 1e20 m/s read as
+//! clear) instead of meaning anything.
+//!
 //! # `Command` (32 bytes, align 8)
 //!
 //! | offset | field | type | meaning |
@@ -54,6 +60,12 @@ use crate::{Action, InvalidAction};
 
 /// Most contacts an observation carries.
 pub const MAX_CONTACTS: usize = 16;
+/// Farthest a position may lie from the map's reference on either axis, metres (10,000 km).
+pub const MAX_COORD_M: f32 = 1.0e7;
+/// Fastest a velocity component may be, m/s (about 200 knots).
+pub const MAX_SPEED_MPS: f32 = 100.0;
+/// Largest hull radius of a contact, metres.
+pub const MAX_RADIUS_M: f32 = 10_000.0;
 /// The `action` byte of an all-stop command.
 pub const ALL_STOP: u8 = 0xFF;
 
@@ -115,9 +127,11 @@ pub struct Observation {
 pub enum ObservationError {
     /// A vessel field is NaN or infinite.
     NotFinite,
+    /// A vessel field is finite but beyond what a vessel can be (see the module's bounds).
+    OutOfRange,
     /// `contact_count` exceeds [`MAX_CONTACTS`].
     TooManyContacts(u32),
-    /// A contact within `contact_count` has a non-finite field or a negative radius.
+    /// A contact within `contact_count` has a field that is not finite or out of range.
     BadContact(u8),
     /// Reserved flags are set.
     ReservedFlags(u32),
@@ -127,10 +141,16 @@ impl core::fmt::Display for ObservationError {
     fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
         match self {
             Self::NotFinite => f.write_str("observation has a NaN or infinite field"),
+            Self::OutOfRange => f.write_str(
+                "observation has a position or speed beyond any vessel's (see MAX_COORD_M, MAX_SPEED_MPS)",
+            ),
             Self::TooManyContacts(n) => {
                 write!(f, "{n} contacts exceed the maximum of {MAX_CONTACTS}")
             }
-            Self::BadContact(i) => write!(f, "contact {i} is not finite or has a negative radius"),
+            Self::BadContact(i) => write!(
+                f,
+                "contact {i} has a field that is not finite or beyond any vessel's"
+            ),
             Self::ReservedFlags(v) => write!(f, "reserved observation flags {v:#x} are set"),
         }
     }
@@ -157,6 +177,15 @@ impl Observation {
         if !finite {
             return Err(ObservationError::NotFinite);
         }
+        let coord = |p: [f32; 2]| p.iter().all(|v| v.abs() <= MAX_COORD_M);
+        let speed = |v: [f32; 2]| v.iter().all(|v| v.abs() <= MAX_SPEED_MPS);
+        if !(coord(self.position)
+            && coord(self.origin)
+            && coord(self.destination)
+            && speed(self.velocity))
+        {
+            return Err(ObservationError::OutOfRange);
+        }
         if self.flags != 0 {
             return Err(ObservationError::ReservedFlags(self.flags));
         }
@@ -173,7 +202,9 @@ impl Observation {
             ]
             .iter()
             .all(|v| v.is_finite())
-                && c.radius >= 0.0;
+                && (0.0..=MAX_RADIUS_M).contains(&c.radius)
+                && coord(c.position)
+                && speed(c.velocity);
             if !ok {
                 return Err(ObservationError::BadContact(i as u8));
             }
@@ -395,6 +426,43 @@ mod tests {
         let mut tail = ok;
         tail.contacts[5].position = [f32::NAN; 2];
         assert_eq!(tail.validate(), Ok(()));
+        let fast = Observation {
+            velocity: [0.0, -1.0e20],
+            ..ok
+        };
+        assert_eq!(fast.validate(), Err(ObservationError::OutOfRange));
+        let far = Observation {
+            destination: [1.0e20, -1.0e20],
+            ..ok
+        };
+        assert_eq!(far.validate(), Err(ObservationError::OutOfRange));
+        for (i, c) in [
+            Contact {
+                velocity: [0.0, -1.0e20],
+                ..ok.contacts[0]
+            },
+            Contact {
+                radius: 1.0e6,
+                ..ok.contacts[0]
+            },
+            Contact {
+                position: [2.0e7, 0.0],
+                ..ok.contacts[0]
+            },
+        ]
+        .into_iter()
+        .enumerate()
+        {
+            let mut o = ok;
+            o.contacts[0] = c;
+            assert_eq!(o.validate(), Err(ObservationError::BadContact(0)), "{i}");
+        }
+        let limits = Observation {
+            position: [MAX_COORD_M, -MAX_COORD_M],
+            velocity: [MAX_SPEED_MPS, -MAX_SPEED_MPS],
+            ..ok
+        };
+        assert_eq!(limits.validate(), Ok(()));
         let flagged = Observation { flags: 4, ..ok };
         assert_eq!(flagged.validate(), Err(ObservationError::ReservedFlags(4)));
     }
