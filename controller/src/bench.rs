@@ -89,13 +89,19 @@ impl BenchReport {
     }
 }
 
-/// Runs `steps` (≥ 1) timed steps of each engine over `policy` on `planner`'s map.
+/// The most steps [`bench_controller`] times: each is an observation held in memory (440 B)
+/// and a tract step (tens of µs), so a million is half a GB and a minute or two.
+pub const MAX_BENCH_STEPS: usize = 1_000_000;
+
+/// Runs `steps` (1 ..= [`MAX_BENCH_STEPS`]; more are cut to it) timed steps of each engine
+/// over `policy` on `planner`'s map.
 pub fn bench_controller(
     planner: RoutePlanner<'_>,
     policy: &Policy,
     steps: usize,
     seed: u64,
 ) -> Result<BenchReport, PolicyError> {
+    let steps = steps.min(MAX_BENCH_STEPS);
     let walk = WalkConfig {
         seed,
         ..WalkConfig::default()

@@ -11,6 +11,10 @@ pub const DEFAULT_REPLAN_M: f32 = 300.0;
 pub const DECISION_S: f32 = 20.0;
 /// Default own hull radius for the traffic shield, metres.
 pub const DEFAULT_HULL_M: f32 = 10.0;
+/// Default own speed the traffic shield predicts the vessel's track with, m/s: the
+/// simulator's cruise (100 m a decision). Not the map's 0.001° a decision (≈ 4.7 m/s at
+/// Halifax): `vnplv-controller` then kept clear of traffic otherwise than `vnplv run`.
+pub const CRUISE_MPS: f32 = 5.0;
 /// Default shield horizon, in decisions: a move is usually held for the next ones too
 /// (measured like the margin: 1 decision left 28 collisions in 180 missions, 3 left 22).
 pub const SHIELD_HORIZON_DECISIONS: f32 = 3.0;
@@ -18,8 +22,9 @@ pub const SHIELD_HORIZON_DECISIONS: f32 = 3.0;
 /// greedy follower (`simulator/examples/collision_autopsy.rs`, 100 missions a bin, seed 7):
 /// with the turn model below, 20, 25, 30 and 35 m all arrive 581–586 of 600; 50 m, 564.
 pub const SHIELD_MARGIN_M: f32 = 30.0;
-/// Default turn rate the shield assumes, radians per second (the simulator's autopilot: 20°/s).
-pub const SHIELD_TURN_RATE: f32 = 0.349;
+/// Default turn rate the shield assumes, radians per second (the simulator's autopilot: 20°/s,
+/// to the bit).
+pub const SHIELD_TURN_RATE: f32 = 20f32.to_radians();
 /// Default look-ahead along a contact's course for land that will make it turn, in decisions.
 /// Measured as the margin (at 40 m): 1.5 decisions left 38 collisions in 600 missions, 2 left
 /// 6, 3 left 8 but 15 step limits (contacts kept at arm's length too often); no turn model, 68.
@@ -87,7 +92,7 @@ impl ControllerConfig {
             safety_mask: true,
             traffic_shield: Some(TrafficShield {
                 own_radius_m: DEFAULT_HULL_M,
-                speed_mps: step / DECISION_S,
+                speed_mps: CRUISE_MPS,
                 horizon_s: SHIELD_HORIZON_DECISIONS * DECISION_S,
                 margin_m: SHIELD_MARGIN_M,
                 turn_rate: SHIELD_TURN_RATE,

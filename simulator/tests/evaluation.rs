@@ -119,6 +119,17 @@ fn random_traffic_is_met_and_counted() {
 /// Regression: the shield trusted every contact to hold its course, and most collisions left
 /// with it were vessels turning away from the shore into the follower's path.
 #[test]
+fn the_onboard_controllers_own_shield_is_the_one_evaluated() {
+    // `vnplv-controller` takes its shield from `ControllerConfig::for_map`; eval and run give
+    // the controller the simulator's. The onboard one assumed the map's 0.001° a decision
+    // (4.7 m/s at Halifax) instead of the vessel's 5 m/s, and a rounded turn rate, so the
+    // controller users deploy kept clear of traffic otherwise than the one measured.
+    let scene = data().scene().unwrap();
+    let onboard = vnplv_controller::ControllerConfig::for_map(&scene.grid).traffic_shield;
+    assert_eq!(onboard, Some(SimConfig::default().traffic_shield()));
+}
+
+#[test]
 fn the_shield_keeps_clear_of_vessels_turning_at_the_shore() {
     let scene = data().scene().unwrap();
     let (missions, _) = sample_missions(&scene, &BINS_DEG[4..], 20, 7);

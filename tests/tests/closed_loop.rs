@@ -240,6 +240,57 @@ fn two_runs_at_once_do_not_meet() {
 }
 
 #[test]
+fn a_run_id_in_use_is_refused_not_shared() {
+    // Two runs of one id met on the same services and scratch folder: one sailed a wrong
+    // report (612 commands rejected) with a zero exit, the other failed with its logs deleted
+    // by the first one's clean-up.
+    let id = format!("in-use-{}", std::process::id());
+    let owner = std::env::temp_dir()
+        .join(format!("vnplv-run-{id}"))
+        .join("owner");
+    // Real time, so that it still sails (seconds) when the second one starts.
+    let slow = [
+        "run",
+        "--json",
+        "--mode",
+        "realtime",
+        "--period-ms",
+        "5",
+        "--run-id",
+        &id,
+    ];
+    let first = Command::new(workspace_bin("vnplv"))
+        .current_dir(workspace_root())
+        .args([&slow[..], &COMMON].concat())
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("start vnplv run");
+    let until = std::time::Instant::now() + std::time::Duration::from_secs(60);
+    while std::fs::read_to_string(&owner)
+        .unwrap_or_default()
+        .is_empty()
+    {
+        assert!(
+            std::time::Instant::now() < until,
+            "the first run never claimed {id}"
+        );
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    }
+    let second = vnplv(&[&["run", "--json", "--run-id", &id][..], &COMMON].concat());
+    let pid = first.id();
+    let first = first.wait_with_output().unwrap();
+    assert!(!second.status.success());
+    let err = String::from_utf8_lossy(&second.stderr);
+    assert!(
+        err.contains(&format!("run id {id}: in use by vnplv process {pid}")),
+        "{err}"
+    );
+    let r = json(&first);
+    assert_eq!(r["ipc"]["rejected"], 0, "{}", r["ipc"]);
+}
+
+#[test]
 fn bad_input_is_one_clear_line() {
     let o = vnplv(&["run", "--missions-per-bin", "0"]);
     assert!(!o.status.success());
@@ -327,7 +378,9 @@ fn bench_ipc_paces_and_pins_as_told_and_refuses_nothing_to_measure() {
 #[test]
 fn the_standalone_binaries_close_the_loop_and_the_controller_refuses_bad_input() {
     // `vnplv-sim` and `vnplv-controller`, as a user starts them by hand: the controller runs
-    // the shipped policy on the fixed-size kernel and exits when the simulator finishes.
+    // the shipped policy on the fixed-size kernel and exits when the simulator finishes, and
+    // among traffic they sail what `vnplv eval` measures (the onboard controller's shield
+    // assumed another speed than the evaluated one's).
     let run = format!("standalone-{}", std::process::id());
     let dir = std::env::temp_dir().join(format!("vnplv-{run}"));
     std::fs::create_dir_all(&dir).unwrap();
@@ -346,7 +399,7 @@ fn the_standalone_binaries_close_the_loop_and_the_controller_refuses_bad_input()
     let sim = Command::new(workspace_bin("vnplv-sim"))
         .current_dir(workspace_root())
         .args(["--run-id", &run, "--missions-per-bin", "1"])
-        .args(["--record", rec.to_str().unwrap()])
+        .args(["--obstacles", "moving", "--record", rec.to_str().unwrap()])
         .stdout(std::process::Stdio::piped())
         .stderr(std::process::Stdio::piped())
         .spawn()
@@ -366,6 +419,17 @@ fn the_standalone_binaries_close_the_loop_and_the_controller_refuses_bad_input()
     assert!(!r["missions"].as_array().unwrap().is_empty());
     assert_eq!(r["ipc"]["lost_ticks"], 0, "{}", r["ipc"]);
     assert_eq!(r["ipc"]["rejected"], 0, "{}", r["ipc"]);
+    let eval = json(&vnplv(&[
+        "eval",
+        "--policy",
+        "data/halifax/policies/vnplv.onnx",
+        "--missions-per-bin",
+        "1",
+        "--obstacles",
+        "moving",
+        "--json",
+    ]));
+    assert_same_report(&r["report"], &eval);
     let _ = std::fs::remove_dir_all(&dir);
     // A heartbeat due `now + u64::MAX ms` panicked; the cause of a missing policy was told twice.
     let ctl = |args: &[&str]| {

@@ -597,10 +597,17 @@ fn a_realtime_run_whose_controller_dies_gives_up_after_the_controller_wait() {
 /// `vnplv run --json` of greedy in lockstep without traffic under `run`, giving up 2 s after
 /// its controller is lost.
 fn lockstep_run(run: &str) -> Node {
+    lockstep_run_printing(run, "--json")
+}
+
+/// `lockstep_run` printing its report as `format` says (`--json`, or `--png FILE`: text).
+fn lockstep_run_printing(run: &str, format: &str) -> Node {
+    let format: Vec<&str> = format.split_whitespace().collect();
     Node(
         Command::new(workspace_bin("vnplv"))
             .current_dir(workspace_root())
-            .args(["run", "--json", "--run-id", run, "--policy", "greedy"])
+            .args(["run", "--run-id", run, "--policy", "greedy"])
+            .args(format)
             .args(["--obstacles", "none", "--missions-per-bin", "100"])
             .args(["--controller-wait-s", "2"])
             .stdout(Stdio::piped())
@@ -614,7 +621,10 @@ fn lockstep_run(run: &str) -> Node {
 fn a_lockstep_run_whose_controller_dies_names_it_not_the_simulator() {
     // In lockstep the simulator waits for another controller and gives up; the run blamed
     // the simulator.
-    let out = lockstep_run_blames_its_controller("ctl-dies-lockstep", "-KILL", "died");
+    let run = run_id("ctl-dies-lockstep");
+    let mut parent = lockstep_run(&run);
+    let (status, out, err) = signal_the_controller_mid_run(&run, &mut parent, "-KILL");
+    assert_blames_the_controller(status, &err, "died");
     // What was sailed until then is reported, not lost with the run.
     let report: Value = serde_json::from_str(&out).expect("the report is still printed");
     assert_eq!(report["ipc"]["controller_lost"], 1, "{report}");
@@ -847,17 +857,53 @@ fn a_controller_that_says_it_is_stopping_is_lost_at_once_not_three_ticks_later()
 fn a_run_whose_controller_is_stopped_alone_names_it_not_the_simulator() {
     // A controller sent SIGTERM by itself exits 0; the run blamed the simulator that then
     // gave up waiting for another.
-    lockstep_run_blames_its_controller("ctl-stopped", "-TERM", "stopped");
+    let run = run_id("ctl-stopped");
+    let png = std::env::temp_dir().join(format!("{run}.png"));
+    let mut parent = lockstep_run_printing(&run, &format!("--png {}", png.display()));
+    let (status, out, err) = signal_the_controller_mid_run(&run, &mut parent, "-TERM");
+    assert_blames_the_controller(status, &err, "stopped");
+    // The text report and the picture are still made. Bins left short by the stop were
+    // labelled as the map's ("map holds 15 of 20").
+    assert!(
+        out.contains("sailed)") && !out.contains("map holds"),
+        "{out}"
+    );
+    assert!(err.contains("drew"), "{err}");
+    let _ = std::fs::remove_file(png);
 }
 
-/// Sends `sig` to a lockstep run's controller mid-run; asserts that the run failed naming
-/// the controller's end (`how`) and the simulator's giving up; returns the run's stdout.
-fn lockstep_run_blames_its_controller(name: &str, sig: &str, how: &str) -> String {
-    let run = run_id(name);
-    let mut parent = lockstep_run(&run);
-    let (status, out, err) = signal_the_controller_mid_run(&run, &mut parent, sig);
-    assert_blames_the_controller(status, &err, how);
-    out
+#[test]
+fn a_bench_whose_loop_stopped_early_fails_instead_of_reporting() {
+    // `bench ipc` checked only for a controller crash: a controller stopped cleanly left the
+    // simulator to give up, and the bench printed figures paced by that wait (a 2.65 ms
+    // "tick") with a zero exit.
+    let run = run_id("bench-early");
+    let mut parent = Node(
+        Command::new(workspace_bin("vnplv"))
+            .current_dir(workspace_root())
+            .args([
+                "bench",
+                "ipc",
+                "--json",
+                "--run-id",
+                &run,
+                "--hiccup-ms",
+                "0",
+            ])
+            .args(["--round-trips", "100", "--missions-per-bin", "100"])
+            .args(["--controller-wait-s", "1"])
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .expect("start vnplv bench ipc"),
+    );
+    let (status, out, err) = signal_the_controller_mid_run(&run, &mut parent, "-TERM");
+    assert!(!status.success(), "{out}");
+    assert!(
+        err.contains("the loop stopped early") && err.contains("gave up waiting"),
+        "{err}"
+    );
+    assert!(out.is_empty(), "{out}");
 }
 
 /// That a run failed, naming its controller's end (`how`) and the simulator's giving up.
@@ -975,21 +1021,14 @@ fn children_with(parent: u32, arg: &[u8]) -> Vec<u32> {
     .collect()
 }
 
-#[test]
-fn a_soak_whose_controller_dies_reports_the_crash_with_its_figures() {
-    // The simulator gave up waiting for another controller, the soak failed with an error,
-    // and nothing of what it had sailed was reported: its crash count could not reach 1.
-    let mut soak = Node(
+/// `vnplv soak ARGS` once it sails (its simulator has found its controller, and half a
+/// second has passed), and its controller's pid.
+fn sailing_soak(args: &[&str]) -> (Node, u32) {
+    let soak = Node(
         Command::new(workspace_bin("vnplv"))
             .current_dir(workspace_root())
-            .args([
-                "soak",
-                "--missions",
-                "100000",
-                "--controller-wait-s",
-                "2",
-                "--json",
-            ])
+            .arg("soak")
+            .args(args)
             .stdout(Stdio::piped())
             .stderr(Stdio::piped())
             .spawn()
@@ -1028,6 +1067,15 @@ fn a_soak_whose_controller_dies_reports_the_crash_with_its_figures() {
         std::thread::sleep(Duration::from_millis(20));
     }
     std::thread::sleep(Duration::from_millis(500));
+    (soak, controller)
+}
+
+#[test]
+fn a_soak_whose_controller_dies_reports_the_crash_with_its_figures() {
+    // The simulator gave up waiting for another controller, the soak failed with an error,
+    // and nothing of what it had sailed was reported: its crash count could not reach 1.
+    let args = ["--missions", "100000", "--controller-wait-s", "2", "--json"];
+    let (mut soak, controller) = sailing_soak(&args);
     kill("-KILL", controller);
     let (status, out, err) = soak.output_within(Duration::from_secs(60));
     assert!(!status.success(), "{err}");
@@ -1043,6 +1091,24 @@ fn a_soak_whose_controller_dies_reports_the_crash_with_its_figures() {
     assert!(r["missions"].as_u64().unwrap() >= 1, "{r}");
     assert!(r["sim_rss"]["end_kib"].as_u64().unwrap() > 0, "{r}");
     assert!(err.contains("the soak stopped after"), "{err}");
+}
+
+#[test]
+fn a_soak_stopped_by_a_signal_still_reports_its_figures() {
+    // SIGINT or SIGTERM ended `vnplv` at once: a long soak stopped by hand printed nothing
+    // (exit 130), its figures lost. Sent to `vnplv` alone, it is passed on to the simulator.
+    for sig in ["-INT", "-TERM"] {
+        let (mut soak, _) = sailing_soak(&["--missions", "100000", "--json"]);
+        kill(sig, soak.0.id());
+        let (status, out, err) = soak.output_within(Duration::from_secs(60));
+        assert!(!status.success(), "{sig}: {err}");
+        let r: Value = serde_json::from_str(&out).expect("the soak's figures are printed");
+        assert_eq!(r["crashes"], 0, "{sig}: {r}");
+        let why = r["ended_early"].as_str().unwrap();
+        assert!(why.contains("stopped by a signal"), "{sig}: {r}");
+        assert!(r["missions"].as_u64().unwrap() >= 1, "{sig}: {r}");
+        assert!(err.contains("the soak stopped after"), "{sig}: {err}");
+    }
 }
 
 #[test]

@@ -137,13 +137,21 @@ const STOP_GRACE: Duration = Duration::from_secs(2);
 impl NodeChild {
     /// Sends SIGTERM; whether it was sent.
     fn terminate(&self) -> bool {
-        #[cfg(target_os = "linux")]
-        {
-            use rustix::process::{Pid, Signal, kill_process};
-            let pid = i32::try_from(self.child.id()).ok().and_then(Pid::from_raw);
-            pid.is_some_and(|p| kill_process(p, Signal::TERM).is_ok())
-        }
-        #[cfg(not(target_os = "linux"))]
+        terminate(self.child.id())
+    }
+}
+
+/// Sends SIGTERM to process `pid`; whether it was sent.
+pub fn terminate(pid: u32) -> bool {
+    #[cfg(target_os = "linux")]
+    {
+        use rustix::process::{Pid, Signal, kill_process};
+        let pid = i32::try_from(pid).ok().and_then(Pid::from_raw);
+        pid.is_some_and(|p| kill_process(p, Signal::TERM).is_ok())
+    }
+    #[cfg(not(target_os = "linux"))]
+    {
+        let _ = pid;
         false
     }
 }

@@ -330,7 +330,14 @@ fn chart(a: Chart) -> Result<()> {
 
 fn bench_controller(a: BenchController) -> Result<()> {
     use vnplv_interfaces::{LandGrid, RoutePlanner, WaypointTable};
-    anyhow::ensure!(a.steps >= 1, "--steps must be at least 1");
+    // The shared hint of eval and run names greedy too, which has no network to time.
+    anyhow::ensure!(
+        a.policy == "random" || Path::new(&a.policy).is_file(),
+        "--policy {}: no such file (bench controller takes an ONNX policy file, or random for random weights)",
+        a.policy
+    );
+    let most = vnplv_controller::bench::MAX_BENCH_STEPS;
+    anyhow::ensure!((1..=most).contains(&a.steps), "--steps must be 1..={most}");
     let map = std::fs::read(a.map.join("map.bin"))
         .with_context(|| format!("{}", a.map.join("map.bin").display()))?;
     let table = std::fs::read(a.map.join("waypoints.bin"))
@@ -376,7 +383,13 @@ fn bench_controller(a: BenchController) -> Result<()> {
 }
 
 fn bench_sim(a: BenchSim) -> Result<()> {
-    anyhow::ensure!(a.decisions >= 1, "--decisions must be at least 1");
+    // Traffic costs more than linearly in vessels: 10 decisions among 3,000 took 1.35 s, and
+    // among 100,000 ran past two minutes with nothing shown.
+    anyhow::ensure!(
+        (1..=1_000_000).contains(&a.decisions),
+        "--decisions must be 1..=1000000"
+    );
+    anyhow::ensure!(a.obstacles <= 1_000, "--obstacles must be 0..=1000");
     let data = vnplv_simulator::scene::MapData::load(&a.map)?;
     let scene = data.scene()?;
     eprintln!(
@@ -395,7 +408,30 @@ fn bench_sim(a: BenchSim) -> Result<()> {
     Ok(())
 }
 
+/// Fails unless `path` can be written as a file: checked before long work, whose results a
+/// bad output path threw away (an `eval --png` into a missing folder, after every mission).
+fn check_output_file(path: &Path, option: &str) -> Result<()> {
+    let parent = match path.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p,
+        _ => Path::new("."),
+    };
+    if !parent.is_dir() {
+        anyhow::bail!(
+            "{option} {}: no folder {}",
+            path.display(),
+            parent.display()
+        );
+    }
+    if path.is_dir() {
+        anyhow::bail!("{option} {}: is a folder", path.display());
+    }
+    Ok(())
+}
+
 fn eval(a: Eval) -> Result<()> {
+    if let Some(p) = &a.png {
+        check_output_file(p, "--png")?;
+    }
     let req = eval_cmd::EvalRequest {
         map: a.map,
         policy: a.policy,
@@ -436,8 +472,12 @@ fn print_report(report: &vnplv_simulator::eval::Report) {
     println!("bin_deg  missions  arrived  RATD%");
     for b in &report.ratd_by_bin {
         let ratd = b.ratd.map_or("-".to_string(), |r| format!("{r:.1}"));
-        let short = if b.missions < b.requested {
+        // A run that stopped early sailed fewer than the map holds: only a bin the map could
+        // not fill is the map's doing.
+        let short = if report.bins_short.contains(&b.bin_deg) {
             format!("  (map holds {} of {})", b.missions, b.requested)
+        } else if b.missions < b.requested {
+            format!("  ({} of {} sailed)", b.missions, b.requested)
         } else {
             String::new()
         };
@@ -498,12 +538,18 @@ fn bench_ipc(a: loop_cli::bench_ipc::BenchIpcArgs) -> Result<()> {
 
 fn soak(a: loop_cli::soak::SoakArgs) -> Result<()> {
     let json = a.json;
+    // A soak of so many minutes has no mission count to fill a bar: it counts up.
+    let template = match a.minutes {
+        Some(_) => "soak {spinner} {pos} missions, {per_sec}, {elapsed} of {msg}",
+        None => "soak [{bar:30}] {pos}/{len} missions, {per_sec}, {elapsed}",
+    };
     let bar = indicatif::ProgressBar::new(0).with_style(
-        indicatif::ProgressStyle::with_template(
-            "soak [{bar:30}] {pos}/{len} missions, {per_sec}, {elapsed}",
-        )
-        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+        indicatif::ProgressStyle::with_template(template)
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
     );
+    if let Some(m) = a.minutes {
+        bar.set_message(format!("{m} min"));
+    }
     let r = loop_cli::soak::soak(a, &mut |d, t| {
         bar.set_length(t as u64);
         bar.set_position(d as u64);
@@ -513,9 +559,13 @@ fn soak(a: loop_cli::soak::SoakArgs) -> Result<()> {
         println!("{}", serde_json::to_string(&r)?);
     } else {
         println!(
-            "{} missions in {:.0} s: {} crashes, {} lost ticks, {} deadline misses, controller lost {} times, {} simulator overruns; RSS growth sim {} KiB, controller {} KiB",
+            "{} missions ({} arrived, {} ticks) in {:.0} s: round trip p50 {} ns, p99 {} ns; {} crashes, {} lost ticks, {} deadline misses, controller lost {} times, {} simulator overruns; RSS growth sim {} KiB, controller {} KiB",
             r.missions,
+            r.arrived,
+            r.ipc.ticks,
             r.wall_s,
+            r.ipc.rtt_ns.p50,
+            r.ipc.rtt_ns.p99,
             r.crashes,
             r.ipc.lost_ticks,
             r.ipc.deadline_misses,

@@ -62,6 +62,19 @@ fn benches_refuse_to_time_nothing() {
     // They printed all-zero figures and "0.0x" with a zero exit.
     fails_with(&["bench", "controller", "--steps", "0"], "--steps");
     fails_with(&["bench", "sim", "--decisions", "0"], "--decisions");
+    // A huge step count aborted on its allocation (or panicked on capacity overflow).
+    fails_with(
+        &["bench", "controller", "--steps", "18446744073709551615"],
+        "--steps must be 1..=1000000",
+    );
+    fails_with(
+        &["bench", "sim", "--obstacles", "100000"],
+        "--obstacles must be",
+    );
+    fails_with(
+        &["bench", "controller", "--policy", "greedy"],
+        "an ONNX policy file, or random",
+    );
 }
 
 #[test]

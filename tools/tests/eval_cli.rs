@@ -99,6 +99,14 @@ fn bad_input_gives_one_line_and_a_nonzero_exit() {
         "from 1 to 100000",
     );
     fails(&["run", "--missions-per-bin", "0"], "from 1 to 100000");
+    // A picture that could not be written threw away every mission sailed, after them.
+    for cmd in ["eval", "run"] {
+        fails(
+            &[cmd, "--policy", "greedy", "--png", "/nonexistent/x.png"],
+            "--png /nonexistent/x.png: no folder /nonexistent",
+        );
+        fails(&[cmd, "--policy", "greedy", "--png", "/tmp"], "is a folder");
+    }
     fails(
         &["eval", "--map", "data/halifax/map.bin"],
         "give the folder that holds map.bin",

@@ -9,7 +9,8 @@ use anyhow::{Context, Result, anyhow};
 use clap::Parser;
 use vnplv_controller::interfaces::{LandGrid, RoutePlanner, WaypointTable};
 use vnplv_controller::ipc::{
-    ControllerExit, ControllerNodeOptions, RunId, SimLostPolicy, Waiting, run_controller_node,
+    ControllerExit, ControllerNodeOptions, RunId, SimLostPolicy, Waiting, millis_arg,
+    run_controller_node,
 };
 use vnplv_controller::{Controller, ControllerConfig};
 
@@ -33,23 +34,18 @@ struct Cli {
     #[arg(long, value_enum, default_value = "wait")]
     on_sim_lost: OnSimLost,
     /// Heartbeat interval, milliseconds (1 to an hour).
-    #[arg(long, default_value_t = 10, value_name = "MS", value_parser = millis())]
+    #[arg(long, default_value_t = 10, value_name = "MS", value_parser = millis_arg())]
     heartbeat_ms: u64,
     /// Silence after which the simulator is lost, milliseconds (1 to an hour).
-    #[arg(long, default_value_t = 500, value_name = "MS", value_parser = millis())]
+    #[arg(long, default_value_t = 500, value_name = "MS", value_parser = millis_arg())]
     sim_timeout_ms: u64,
     /// How long to wait for a first simulator before reporting it lost, milliseconds (1 to
     /// an hour).
-    #[arg(long, default_value_t = 30_000, value_name = "MS", value_parser = millis())]
+    #[arg(long, default_value_t = 30_000, value_name = "MS", value_parser = millis_arg())]
     startup_timeout_ms: u64,
     /// Spin instead of blocking on wake-ups (latency runs; burns a core).
     #[arg(long)]
     busy_poll: bool,
-}
-
-/// Milliseconds from 1 to an hour: a heartbeat due `now + u64::MAX ms` overflows `Instant`.
-fn millis() -> clap::builder::RangedU64ValueParser {
-    clap::value_parser!(u64).range(1..=3_600_000)
 }
 
 #[derive(Debug, Clone, Copy, clap::ValueEnum)]

@@ -23,6 +23,7 @@
 //! | [`link`] | the ports of one side, opened with the same settings on both |
 //! | [`liveness`] | a peer's heartbeats, and when it counts as lost |
 //! | [`latency`] | round-trip samples and their percentiles |
+//! | [`millis_arg`] | the bound on the nodes' millisecond options |
 //! | [`pilot`] | what turns observations into commands inside the node |
 //! | [`controller_node`] | the controller process's loop |
 
@@ -30,6 +31,7 @@ pub mod controller_node;
 pub mod latency;
 pub mod link;
 pub mod liveness;
+pub mod millis_arg;
 pub mod pilot;
 pub mod run_id;
 
@@ -39,5 +41,6 @@ pub use controller_node::{
 pub use latency::{Latencies, LatencySummary};
 pub use link::{CommandStamp, ControllerLink, LinkError, SimLink, Waiting, clean_dead_nodes};
 pub use liveness::Liveness;
+pub use millis_arg::{MAX_MS, millis_arg};
 pub use pilot::Pilot;
 pub use run_id::{RunId, RunIdError};

@@ -7,7 +7,7 @@ use std::time::Duration;
 
 use anyhow::{Context, Result};
 use clap::Parser;
-use vnplv_controller::ipc::{RunId, Waiting};
+use vnplv_controller::ipc::{RunId, Waiting, millis_arg};
 use vnplv_simulator::config::SimConfig;
 use vnplv_simulator::ipc::{LoopMode, SimNodeOptions, SimRunRequest, run_sim_process};
 use vnplv_simulator::mission::parse_missions_per_bin;
@@ -38,15 +38,20 @@ struct Cli {
     /// lockstep: each tick waits for its command; realtime: a tick every --period-ms.
     #[arg(long, value_enum, default_value = "lockstep")]
     mode: Mode,
-    /// Real-time period, milliseconds.
-    #[arg(long, default_value_t = 20, value_name = "MS")]
+    /// Real-time period, milliseconds (1 to an hour).
+    #[arg(long, default_value_t = 20, value_name = "MS", value_parser = millis_arg())]
     period_ms: u64,
-    /// Lockstep: how long a tick waits for its command before it is sent again, milliseconds.
-    #[arg(long, default_value_t = 200, value_name = "MS")]
+    /// Lockstep: how long a tick waits for its command before it is sent again, milliseconds
+    /// (1 to an hour).
+    #[arg(long, default_value_t = 200, value_name = "MS", value_parser = millis_arg())]
     lockstep_timeout_ms: u64,
-    /// Controller heartbeat silence after which it is lost, milliseconds.
-    #[arg(long, default_value_t = 500, value_name = "MS")]
+    /// Controller heartbeat silence after which it is lost, milliseconds (1 to an hour).
+    #[arg(long, default_value_t = 500, value_name = "MS", value_parser = millis_arg())]
     controller_timeout_ms: u64,
+    /// Each mission's destination as its only goal, with the direct step limit: how `vnplv
+    /// eval` and `vnplv run` judge a VVN policy, which has no planner.
+    #[arg(long)]
+    direct: bool,
     /// Spin instead of blocking on wake-ups (latency runs; burns a core).
     #[arg(long)]
     busy_poll: bool,
@@ -78,6 +83,16 @@ fn main() -> ExitCode {
 }
 
 fn run(cli: Cli) -> Result<()> {
+    if let Some(path) = &cli.record {
+        // Checked before the missions, whose report a bad path lost after them.
+        let folder = path.parent().filter(|p| !p.as_os_str().is_empty());
+        if folder.is_some_and(|f| !f.is_dir()) || path.is_dir() {
+            anyhow::bail!(
+                "--record {}: not a file that can be written",
+                path.display()
+            );
+        }
+    }
     let data = MapData::load(&cli.map)?;
     let scene = data.scene()?;
     let req = SimRunRequest {
@@ -91,12 +106,12 @@ fn run(cli: Cli) -> Result<()> {
         total_missions: None,
         keep_missions: cli.record.is_some(),
         record_obstacles: false,
-        direct: false,
+        direct: cli.direct,
     };
     let mode = match cli.mode {
         Mode::Lockstep => LoopMode::Lockstep,
         Mode::Realtime => LoopMode::Realtime {
-            period: Duration::from_millis(cli.period_ms.max(1)),
+            period: Duration::from_millis(cli.period_ms),
         },
     };
     let opts = SimNodeOptions {
@@ -105,8 +120,8 @@ fn run(cli: Cli) -> Result<()> {
         } else {
             Waiting::Blocking
         },
-        lockstep_timeout: Duration::from_millis(cli.lockstep_timeout_ms.max(1)),
-        controller_timeout: Duration::from_millis(cli.controller_timeout_ms.max(1)),
+        lockstep_timeout: Duration::from_millis(cli.lockstep_timeout_ms),
+        controller_timeout: Duration::from_millis(cli.controller_timeout_ms),
         ..SimNodeOptions::new(cli.run_id, mode)
     };
     let (record, ended_early) = run_sim_process(
@@ -121,14 +136,14 @@ fn run(cli: Cli) -> Result<()> {
             )
         },
     )?;
-    if let Some(path) = &cli.record {
-        let text = serde_json::to_string(&record)?;
-        std::fs::write(path, text).with_context(|| path.display().to_string())?;
-    }
     println!(
         "{}",
         serde_json::json!({ "report": record.report, "ipc": record.ipc })
     );
+    if let Some(path) = &cli.record {
+        let text = serde_json::to_string(&record)?;
+        std::fs::write(path, text).with_context(|| path.display().to_string())?;
+    }
     match ended_early {
         Some(e) => Err(e.into()),
         None => Ok(()),

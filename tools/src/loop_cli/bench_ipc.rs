@@ -47,6 +47,13 @@ pub struct BenchIpcArgs {
     /// the controller (and the pong) on B, as `vnplv run --cpus`.
     #[arg(long, value_name = "A[,B]")]
     pub cpus: Option<NodeCpus>,
+    /// Services of the loop under this prefix, as `vnplv run --run-id` [default: a fresh one].
+    /// The ping-pongs always take fresh ones.
+    #[arg(long, value_name = "RUN")]
+    pub run_id: Option<RunId>,
+    /// How long the loop's simulator waits for a controller before it gives up, seconds.
+    #[arg(long, default_value_t = 30, value_name = "S")]
+    pub controller_wait_s: u64,
     /// Print the result as JSON.
     #[arg(long)]
     pub json: bool,
@@ -180,7 +187,7 @@ pub fn bench_ipc(a: BenchIpcArgs) -> Result<BenchIpc> {
         png: None,
         busy_poll: a.busy_poll,
         cpus: a.cpus,
-        controller_wait_s: 30,
+        controller_wait_s: a.controller_wait_s,
     };
     check(&run_args, "greedy")?;
     let machine = (a.hiccup_ms > 0).then(|| {
@@ -205,7 +212,8 @@ pub fn bench_ipc(a: BenchIpcArgs) -> Result<BenchIpc> {
         pong_cpu,
     )?;
     let (sim_args, controller_args) = node_args(&run_args, "greedy");
-    let spec = LoopSpec::new(RunId::fresh(), sim_args, controller_args)?;
+    let run = a.run_id.clone().unwrap_or_else(RunId::fresh);
+    let spec = LoopSpec::new(run, sim_args, controller_args)?;
     let dir = spec.dir.clone();
     eprintln!(
         "the loop: greedy, {} missions per bin, lockstep",

@@ -7,6 +7,7 @@ pub mod node;
 pub mod rss_track;
 pub mod run;
 pub mod soak;
+pub mod stop_request;
 
 use std::path::PathBuf;
 

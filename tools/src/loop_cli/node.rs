@@ -206,10 +206,8 @@ pub fn node(cmd: NodeCommand) -> Result<u8> {
     }
 }
 
-/// The longest period, timeout or wait a node takes, milliseconds (an hour): `run` refuses
-/// more, and a node started by hand is held to it, since a deadline of `now + u64::MAX ms`
-/// overflows `Instant`.
-const MAX_MS: u64 = 3_600_000;
+// `run` refuses more than `MAX_MS`, and a node started by hand is held to it.
+use vnplv_controller::ipc::MAX_MS;
 
 fn sim(a: SimArgs) -> Result<()> {
     let data = MapData::load(&a.map)?;

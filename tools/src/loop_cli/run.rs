@@ -103,14 +103,14 @@ pub struct Loop {
 }
 
 impl LoopSpec {
-    /// The nodes of `run`, with a scratch folder for it under the system's temporary folder.
+    /// The nodes of `run`, with a scratch folder for it under the system's temporary folder;
+    /// refused while another `vnplv` runs `run`.
     pub fn new(run: RunId, sim_args: Vec<String>, controller_args: Vec<String>) -> Result<Self> {
         remove_stale_run_dirs();
         let dir = std::env::temp_dir().join(format!("vnplv-run-{run}"));
         std::fs::create_dir_all(&dir).with_context(|| dir.display().to_string())?;
         if let Some(stamp) = owner_stamp(std::process::id()) {
-            let owner = dir.join(OWNER_FILE);
-            std::fs::write(&owner, stamp).with_context(|| owner.display().to_string())?;
+            claim(&dir, &stamp).with_context(|| format!("run id {run}"))?;
         }
         Ok(Self {
             run,
@@ -120,8 +120,10 @@ impl LoopSpec {
         })
     }
 
-    /// Starts the controller, then the simulator (which waits for it).
+    /// Starts the controller, then the simulator (which waits for it). From here, SIGINT and
+    /// SIGTERM no longer end this process: [`Loop::finish`] passes them on.
     pub fn start(&self) -> Result<Loop> {
+        super::stop_request::capture();
         let exe = std::env::current_exe().context("this executable")?;
         let record = self.dir.join("record.json");
         let _ = std::fs::remove_file(&record);
@@ -171,6 +173,48 @@ fn owner_stamp(pid: u32) -> Option<String> {
     Some(format!("{pid} {start}"))
 }
 
+/// Makes this process, stamped `stamp`, the owner of the run folder `dir`, unless a live one
+/// is. Two runs of one id met on the same services and folder: one reported the other's
+/// commands as rejected and sailed a wrong result with a zero exit, the other lost its logs to
+/// the first one's clean-up.
+fn claim(dir: &Path, stamp: &str) -> Result<()> {
+    use std::io::Write;
+    let owner = dir.join(OWNER_FILE);
+    let created = std::fs::OpenOptions::new()
+        .write(true)
+        .create_new(true)
+        .open(&owner);
+    let mut file = match created {
+        Ok(f) => f,
+        Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {
+            // A dead owner's folder was swept just before; an empty stamp is a claim being
+            // written.
+            let other = std::fs::read_to_string(&owner).unwrap_or_default();
+            if other.trim() == stamp {
+                return Ok(());
+            }
+            if other.trim().is_empty() || is_alive(&other) {
+                let pid = other.split_whitespace().next().unwrap_or("?");
+                bail!(
+                    "in use by vnplv process {pid} (folder {}): give another --run-id, or none",
+                    dir.display()
+                );
+            }
+            std::fs::File::create(&owner).with_context(|| owner.display().to_string())?
+        }
+        Err(e) => return Err(e).with_context(|| owner.display().to_string()),
+    };
+    file.write_all(stamp.as_bytes())
+        .with_context(|| owner.display().to_string())
+}
+
+/// Whether the process an owner stamp names still runs (the same id and start time).
+fn is_alive(stamp: &str) -> bool {
+    let pid = stamp.split_whitespace().next().and_then(|p| p.parse().ok());
+    pid.and_then(owner_stamp)
+        .is_some_and(|now| now == stamp.trim())
+}
+
 /// Removes the scratch folders of runs whose `vnplv` is gone (killed, or failed: a failed
 /// run keeps its logs for the user to read, until the next run). Only folders with an owner
 /// stamp are judged, and one is gone when no process has its id and start time.
@@ -189,11 +233,7 @@ fn remove_stale_run_dirs() {
         let Ok(stamp) = std::fs::read_to_string(e.path().join(OWNER_FILE)) else {
             continue;
         };
-        let pid = stamp.split_whitespace().next().and_then(|p| p.parse().ok());
-        let alive = pid
-            .and_then(owner_stamp)
-            .is_some_and(|now| now == stamp.trim());
-        if !alive {
+        if !is_alive(&stamp) {
             let _ = std::fs::remove_dir_all(e.path());
         }
     }
@@ -226,6 +266,7 @@ impl Loop {
         dir: &Path,
         progress: &mut dyn FnMut(usize, usize),
     ) -> Result<Finished> {
+        let forward = super::stop_request::Forward::to(self.sim.id());
         if let Some(out) = self.sim.take_stdout() {
             for line in std::io::BufReader::new(out).lines().map_while(Result::ok) {
                 let mut w = line.split_whitespace();
@@ -235,6 +276,7 @@ impl Loop {
             }
         }
         let status = self.sim.wait()?;
+        drop(forward);
         let mut controller_crash = None;
         if !status.success() {
             // A simulator that stopped early on purpose has written what it sailed; one that
@@ -248,7 +290,12 @@ impl Loop {
             // which then exited cleanly: no cause.
             let blame_controller = record.as_ref().is_none_or(|r| r.gave_up_on_controller);
             let sim_log = log_tail(&dir.join("sim.log"));
+            let asked = super::stop_request::requested() && record.is_some();
             let why = match self.controller.wait_for(Duration::ZERO)? {
+                _ if asked => format!(
+                    "stopped by a signal; the simulator reported what it sailed (logs in {})",
+                    dir.display()
+                ),
                 Some(c) if blame_controller || !c.success() => {
                     let how = if c.success() { "stopped" } else { "died" };
                     let tail = log_tail(&dir.join("controller.log"));
@@ -392,6 +439,9 @@ pub fn check(a: &RunArgs, policy: &str) -> Result<()> {
     if a.ais.is_some() && a.obstacles != ObstacleMode::Ais {
         bail!("--ais is only read with --obstacles ais");
     }
+    if let Some(p) = &a.png {
+        crate::check_output_file(p, "--png")?;
+    }
     if a.obstacles == ObstacleMode::Ais && a.ais.is_none() {
         bail!("--obstacles ais needs --ais FILE");
     }
@@ -435,11 +485,6 @@ pub fn run(a: RunArgs) -> Result<()> {
         .cloned()
         .filter_map(|m| m.into_result())
         .collect();
-    if let Some(png) = &a.png {
-        let data = MapData::load(&a.map)?;
-        let scene = data.scene()?;
-        draw(&scene.grid, &a.map, &results, png)?;
-    }
     if a.json {
         let mut v = serde_json::to_value(&record.report)?;
         v["ipc"] = serde_json::to_value(record.ipc)?;
@@ -468,8 +513,12 @@ pub fn run(a: RunArgs) -> Result<()> {
             );
         }
     }
-    if let Some(p) = &a.png {
-        eprintln!("drew {}", p.display());
+    // Drawn after the report is out: a picture that fails loses nothing sailed.
+    if let Some(png) = &a.png {
+        let data = MapData::load(&a.map)?;
+        let scene = data.scene()?;
+        draw(&scene.grid, &a.map, &results, png)?;
+        eprintln!("drew {}", png.display());
     }
     // The report is printed either way: it counts the missions as they ended without the
     // controller, or up to where the simulator gave up.
