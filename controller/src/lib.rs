@@ -17,7 +17,7 @@
 //! | module | what it does |
 //! | --- | --- |
 //! | [`controller`] | [`Controller`]: the step and its failsafes |
-//! | [`config`] | [`ControllerConfig`]: target radius, replanning distance, safety mask |
+//! | [`config`] | [`ControllerConfig`]: target radius, replanning distance, decision length, safety mask, traffic shield |
 //! | [`rolling_plan`] | intermediary goals from the route query; advance and replan |
 //! | [`mod@shadow_goal`] | the goal, or its shadow 3 cells inside the view |
 //! | [`mod@local_view`] | the view builder the trainer and the evaluation reuse |

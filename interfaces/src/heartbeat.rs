@@ -8,8 +8,8 @@
 //! | ---: | --- | --- | --- |
 //! | 0 | `seq` | `u64` | counts up from 0 in each process's life |
 //! | 8 | `pid` | `u32` | the sender's process id (a restart shows as a new pid) |
-//! | 12 | `role` | `u8` | [`NodeRole`] |
-//! | 13 | `health` | `u8` | [`NodeHealth`] |
+//! | 12 | `role` | `u8` | [`NodeRole`]: 0 simulator, 1 controller |
+//! | 13 | `health` | `u8` | [`NodeHealth`]: 0 running, 1 its peer is lost, 2 stopping (its last) |
 //! | 14 | `reserved` | `[u8; 2]` | 0 |
 //!
 //! With the `ipc` feature it implements iceoryx2's `ZeroCopySend` as `vnplv.Heartbeat.v1`.

@@ -22,6 +22,8 @@
 //! | [`messages`] | the fixed-size `Observation` and `Command` exchanged with the controller |
 //! | [`mission_message`] | the mission order sent to the controller, at start and on resume |
 //! | [`heartbeat`] | what each process of the closed loop says about itself at an interval |
+//! | [`local_view`] | the network's input: the local view's channels, size and layout |
+//! | [`weights_file`] | the weights blob the fixed-size kernel loads on a target without `std` |
 //!
 //! The `ipc` feature derives iceoryx2's `ZeroCopySend` on those messages (and only there is
 //! `unsafe_code` allowed: the derive writes an `unsafe impl`, sound for `#[repr(C)]` plain data

@@ -37,8 +37,8 @@
 //! | ---: | --- | --- | --- |
 //! | 0 | `tick` | `u64` | the tick of the observation it answers |
 //! | 8 | `mission` | `u32` | that observation's mission |
-//! | 12 | `action` | `u8` | [`crate::Action`] index 0..=7, or [`ALL_STOP`] |
-//! | 13 | `status` | `u8` | [`ControllerStatus`] |
+//! | 12 | `action` | `u8` | [`crate::Action`] index 0..=7 (N, S, E, W, NE, NW, SE, SW), or [`ALL_STOP`] (0xFF) |
+//! | 13 | `status` | `u8` | [`ControllerStatus`] 0..=9: Ok, NoMission, InvalidObservation, StaleObservation, OffMap, NoRoute, NoSafeAction, Arrived, PeerLost, OrderRefused |
 //! | 14 | `reserved` | `[u8; 2]` | 0 |
 //! | 16 | `goal` | `[f32; 2]` | the intermediary goal steered for, metres (diagnostic) |
 //! | 24 | `q` | `f32` | the chosen action's Q-value, NaN for none (diagnostic) |
@@ -239,7 +239,8 @@ pub enum ControllerStatus {
     NoSafeAction = 6,
     /// The destination is reached.
     Arrived = 7,
-    /// The peer (simulator or sensors) has gone silent.
+    /// The peer (simulator or sensors) has gone silent. Reserved: this controller sends
+    /// nothing while its peer is silent (there is no observation to answer).
     PeerLost = 8,
     /// Steering toward the goal, planned from the observation alone: this mission's order was
     /// refused as malformed (see [`crate::MissionMessage::validate`]). A move, not a stop, as

@@ -14,6 +14,8 @@
 //! | 16 | `origin` | `[f32; 2]` | where to plan from, metres: the mission's origin on a start, the vessel on a resume |
 //! | 24 | `destination` | `[f32; 2]` | the mission's destination, metres |
 //!
+//! The coordinates are finite and within [`crate::MAX_COORD_M`], as an observation's.
+//!
 //! With the `ipc` feature it implements iceoryx2's `ZeroCopySend` as `vnplv.MissionMessage.v1`.
 
 #[cfg(feature = "ipc")]
@@ -70,6 +72,9 @@ pub enum MissionMessageError {
     Reserved,
     /// A coordinate is NaN or infinite.
     NotFinite,
+    /// A coordinate is farther than [`crate::MAX_COORD_M`] from the map's reference, as an
+    /// observation's may not be.
+    OutOfRange,
 }
 
 impl core::fmt::Display for MissionMessageError {
@@ -79,6 +84,9 @@ impl core::fmt::Display for MissionMessageError {
             Self::BadKind(k) => write!(f, "mission message: {k} is not a mission kind"),
             Self::Reserved => f.write_str("mission message: reserved bytes are set"),
             Self::NotFinite => f.write_str("mission message: a coordinate is not finite"),
+            Self::OutOfRange => {
+                f.write_str("mission message: a coordinate lies beyond any map (MAX_COORD_M)")
+            }
         }
     }
 }
@@ -133,6 +141,14 @@ impl MissionMessage {
         if !finite {
             return Err(MissionMessageError::NotFinite);
         }
+        let in_range = self
+            .origin
+            .iter()
+            .chain(&self.destination)
+            .all(|v| v.abs() <= crate::MAX_COORD_M);
+        if !in_range {
+            return Err(MissionMessageError::OutOfRange);
+        }
         Ok(kind)
     }
 }
@@ -181,6 +197,14 @@ mod tests {
             }
             .validate(),
             Err(MissionMessageError::NotFinite)
+        );
+        assert_eq!(
+            MissionMessage {
+                origin: [1.0e20, 0.0],
+                ..ok
+            }
+            .validate(),
+            Err(MissionMessageError::OutOfRange)
         );
     }
 }

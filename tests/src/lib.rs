@@ -1,9 +1,10 @@
 //! Cross-crate and cross-process tests of vnplv.
 //!
-//! The tests under `tests/` drive the built binaries as a user would: the `vnplv` command on
-//! the shipped Halifax data and on the paper's own land layer, and (as the closed loop lands)
-//! the simulator and controller processes over iceoryx2, with faults injected. This library
-//! holds the helpers they share.
+//! The tests under `tests/` drive the built binaries as a user would: `vnplv run`, `soak` and
+//! `bench ipc`, the standalone `vnplv-sim` and `vnplv-controller`, both nodes with faults
+//! injected (killed, stopped, signalled, sent malformed messages), and the onboard crates'
+//! `no_std` dependency trees. (The map and planner commands are tested in `tools/tests/`.)
+//! This library holds the helpers they share.
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
 
@@ -32,10 +33,17 @@ pub fn workspace_bin(name: &str) -> PathBuf {
         .map(PathBuf::from)
         .unwrap_or_default();
     let bin = dir.join(format!("{name}{}", std::env::consts::EXE_SUFFIX));
+    let build = match name {
+        "vnplv-sim" => "cargo build -p vnplv-simulator --features ipc --bin vnplv-sim",
+        "vnplv-controller" => {
+            "cargo build -p vnplv-controller --features ipc --bin vnplv-controller"
+        }
+        _ => "cargo build -p vnplv-tools --bin vnplv",
+    };
     assert!(
         bin.is_file(),
-        "{} is missing: build it first with `cargo build -p vnplv-tools --bin vnplv` (or run \
-         `cargo test --workspace`, which builds every binary)",
+        "{} is missing: build it first with `{build}` (or run `cargo test --workspace`, which \
+         builds every binary)",
         bin.display()
     );
     bin

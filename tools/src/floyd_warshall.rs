@@ -1,7 +1,7 @@
 //! All-pairs shortest path costs by Floyd–Warshall, blocked for the cache.
 //!
 //! The textbook triple loop streams the whole `n × n` matrix through memory once per pivot;
-//! at Halifax's ~1,100 nodes that is a 5 MB matrix, past the L2 cache, read 1,100 times. The
+//! at Halifax's 1,351 nodes that is a 7.3 MB matrix, past the L2 cache, read 1,351 times. The
 //! blocked form (Venkataraman, Sahni & Mukhopadhyaya, 2003) runs the same relaxations tile by
 //! tile: for each diagonal tile, (1) the tile itself, (2) the tiles of its row and column,
 //! (3) every other tile from one row tile and one column tile, so three 16 KB tiles are all

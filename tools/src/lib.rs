@@ -19,6 +19,7 @@
 //! | [`plan`] | `vnplv plan`: `waypoints.bin` |
 //! | [`route_query`] | `vnplv route`: one query, in lon/lat, with a picture |
 //! | [`eval_cmd`] | `vnplv eval`: RATD of a policy over missions per distance bin |
+//! | [`ratd_chart`] | `vnplv chart`: RATD per bin of eval reports as a bar chart |
 //! | [`controller_policy`] | the onboard controller as an evaluation policy |
 //! | [`child`] | a node process of the closed loop, killed on drop, its memory readable |
 //! | [`cpu_pin`] | the CPUs the loop's nodes run on |

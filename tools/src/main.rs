@@ -45,6 +45,27 @@ enum Command {
     Bench(BenchCommand),
     /// Draw RATD per bin of `vnplv eval --json` reports as a grouped bar chart (PNG).
     Chart(Chart),
+    /// Convert a policy for the vessel.
+    #[command(subcommand)]
+    Policy(PolicyCommand),
+}
+
+#[derive(Debug, Subcommand)]
+enum PolicyCommand {
+    /// Write a policy's weights blob, what the fixed-size kernel loads on a target without std
+    /// (`StaticQNet::from_blob`; spec: vnplv_interfaces::weights_file), after checking that
+    /// it loads in both engines.
+    Blob(PolicyBlob),
+}
+
+#[derive(Debug, Args)]
+struct PolicyBlob {
+    /// The policy (policy.onnx).
+    #[arg(long, value_name = "FILE")]
+    policy: PathBuf,
+    /// The blob to write.
+    #[arg(long, value_name = "FILE")]
+    out: PathBuf,
 }
 
 #[derive(Debug, Args)]
@@ -313,7 +334,22 @@ fn run(cli: Cli) -> Result<()> {
         Command::Soak(a) => soak(a),
         Command::Node(_) => Ok(()),
         Command::Chart(a) => chart(a),
+        Command::Policy(PolicyCommand::Blob(a)) => policy_blob(a),
     }
+}
+
+fn policy_blob(a: PolicyBlob) -> Result<()> {
+    check_output_file(&a.out, "--out")?;
+    let policy = vnplv_tools::controller_policy::load_policy_file(&a.policy)?;
+    let blob = policy.weights_blob();
+    std::fs::write(&a.out, blob).with_context(|| a.out.display().to_string())?;
+    eprintln!(
+        "wrote {}: {} bytes, {:?} weights",
+        a.out.display(),
+        blob.len(),
+        policy.family()
+    );
+    Ok(())
 }
 
 fn chart(a: Chart) -> Result<()> {

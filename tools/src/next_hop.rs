@@ -3,8 +3,8 @@
 //! Floyd–Warshall's usual bookkeeping keeps an `n × n` matrix of node indices beside the costs,
 //! doubling the hot loop's memory traffic, and then still needs converting to the table's
 //! 4-bit neighbour codes. Instead, once the costs are exact, the first step of a best path from
-//! `i` to `j` is the edge `i → m` minimising `cost(i, m) + D[m][j]`: `8 n²` additions, a few
-//! milliseconds, and the codes come out directly. Every edge costs at least a lattice step,
+//! `i` to `j` is the edge `i → m` minimising `cost(i, m) + D[m][j]`: `8 n²` additions (13 ms
+//! for Halifax's 1,351 nodes), and the codes come out directly. Every edge costs at least a lattice step,
 //! so `D[m][j] < D[i][j]` along the way and following the codes always ends at `j`.
 
 use vnplv_interfaces::waypoint_file::{CODE_HERE, CODE_NONE, NO_LENGTH};

@@ -1,4 +1,5 @@
-//! `vnplv eval --policy FILE.onnx` and `vnplv bench controller` with the onboard controller.
+//! `vnplv eval --policy FILE.onnx`, `vnplv bench controller` and `vnplv policy blob` with the
+//! onboard controller.
 
 mod common;
 
@@ -75,6 +76,47 @@ fn benches_refuse_to_time_nothing() {
         &["bench", "controller", "--policy", "greedy"],
         "an ONNX policy file, or random",
     );
+}
+
+#[test]
+fn the_weights_blob_written_for_the_vessel_steers_as_the_onnx_does() {
+    // DESIGN converts a policy offline into a weights blob for a target without std; no
+    // command wrote one.
+    use vnplv_controller::{QEngine, StaticQNet};
+    let dir = scratch("blob");
+    let onnx = random_policy(&dir, 4);
+    let out = dir.join("policy.weights");
+    let o = vnplv(&[
+        "policy",
+        "blob",
+        "--policy",
+        onnx.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let mut from_blob = StaticQNet::from_blob(&std::fs::read(&out).unwrap()).unwrap();
+    let policy = vnplv_controller::load_policy(&onnx).unwrap();
+    let mut from_onnx = policy.static_engine().unwrap();
+    let x: Vec<f32> = (0..Family::Vnplv.input_len())
+        .map(|i| ((i * 7) % 2) as f32)
+        .collect();
+    let (mut a, mut b) = ([0.0; 8], [0.0; 8]);
+    from_blob.q_values(&x, &mut a).unwrap();
+    from_onnx.q_values(&x, &mut b).unwrap();
+    assert_eq!(a, b);
+    fails_with(
+        &[
+            "policy",
+            "blob",
+            "--policy",
+            "/nonexistent.onnx",
+            "--out",
+            out.to_str().unwrap(),
+        ],
+        "nonexistent.onnx",
+    );
+    std::fs::remove_dir_all(dir).unwrap();
 }
 
 #[test]

@@ -309,6 +309,18 @@ fn every_command_has_help() {
         &["map", "import-gshhs", "--help"],
         &["map", "build", "--help"],
         &["map", "compare", "--help"],
+        &["plan", "--help"],
+        &["route", "--help"],
+        &["eval", "--help"],
+        &["run", "--help"],
+        &["soak", "--help"],
+        &["chart", "--help"],
+        &["bench", "--help"],
+        &["bench", "sim", "--help"],
+        &["bench", "controller", "--help"],
+        &["bench", "ipc", "--help"],
+        &["policy", "--help"],
+        &["policy", "blob", "--help"],
     ] {
         let o = vnplv(args);
         assert!(o.status.success(), "{args:?}");

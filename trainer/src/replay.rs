@@ -1,7 +1,7 @@
 //! The replay buffer: the last transitions, kept compactly and sampled uniformly.
 //!
 //! A VNPLV state is a local view of three binary channels, so it is stored as its bits (7,803
-//! bits, 123 words: 1 KB instead of 31 KB of `f32`), which lets the paper's 100,000
+//! bits, 122 words: 1 KB instead of 31 KB of `f32`), which lets the paper's 100,000
 //! transitions fit in 200 MB. A VVN state (four coordinates) is stored as the bits of its
 //! floats. Decoding is exact either way.
 

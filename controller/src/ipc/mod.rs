@@ -14,8 +14,9 @@
 //!
 //! Nobody spins: a process blocks on its wake-up listener with a timeout no longer than its
 //! heartbeat interval, then drains its subscribers ([`Waiting::BusyPoll`] exists for latency
-//! runs). Every message is validated on receipt; a bad one is counted and answered with a
-//! status, never trusted.
+//! runs). Every message is validated on receipt and never trusted: a bad observation or mission
+//! order is answered with a status on the command (`InvalidObservation`, `OrderRefused`), a
+//! bad command or heartbeat is counted and dropped.
 //!
 //! | module | what it holds |
 //! | --- | --- |
