@@ -24,7 +24,7 @@
 //! | [`link`] | the ports of one side, opened with the same settings on both |
 //! | [`liveness`] | a peer's heartbeats, and when it counts as lost |
 //! | [`latency`] | round-trip samples and their percentiles |
-//! | [`millis_arg`] | the bound on the nodes' millisecond options |
+//! | [`mod@millis_arg`] | the bound on the nodes' millisecond options |
 //! | [`pilot`] | what turns observations into commands inside the node |
 //! | [`controller_node`] | the controller process's loop |
 
