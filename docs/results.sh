@@ -1,6 +1,6 @@
 #!/bin/sh
 # Reproduces the README's results table (one `vnplv eval --json` report per row) and
-# docs/ratd.png. Run from the repository root; the paper-preset policy is trained first (45 s),
+# docs/ratd.png. Run from the repository root; the paper-preset policy is trained first (about 46 s),
 # as it is not shipped.
 set -eu
 cargo build --release -p vnplv-trainer -p vnplv-tools
