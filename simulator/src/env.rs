@@ -377,11 +377,19 @@ impl<'s> Env<'s> {
             self.world.step();
             let p = self.position();
             self.track.push(p);
-            if self.touching(self.hull) {
+            // rapier finds contacts at the start of a step, before it moves the bodies: the
+            // contacts read here are of the positions before it, and a hit was told one
+            // physics step late (in 47 of 420 collisions the hulls overlapped at the end of
+            // a decision told Normal, its −5 put on the next action). So the new positions
+            // are tested too.
+            if self.touching(self.hull) || self.overlaps_traffic(p) {
                 (outcome, end) = (Outcome::HitObstacle, Some(EpisodeEnd::HitObstacle));
                 break;
             }
-            if self.touching(self.probe) || self.scene.grid.cell_at(p[0], p[1]).is_none() {
+            if self.touching(self.probe)
+                || self.probe_on_land(p)
+                || self.scene.grid.cell_at(p[0], p[1]).is_none()
+            {
                 (outcome, end) = (Outcome::HitLand, Some(EpisodeEnd::HitLand));
                 break;
             }
@@ -464,6 +472,30 @@ impl<'s> Env<'s> {
         body.reset_torques(true);
         body.add_force(Vector::new(f[0], f[1]), true);
         body.add_torque(t, true);
+    }
+
+    /// Whether our hull at `p` overlaps an active vessel where it now is.
+    fn overlaps_traffic(&self, p: [f32; 2]) -> bool {
+        let r = self.cfg.vessel_radius_m;
+        self.traffic
+            .vessels
+            .iter()
+            .any(|v| v.active && dist(p, v.position) < r + v.radius)
+    }
+
+    /// Whether the land probe at `p` touches the land shape.
+    fn probe_on_land(&self, p: [f32; 2]) -> bool {
+        let Some(land) = &self.scene.land else {
+            return false;
+        };
+        let probe = Ball::new(self.cfg.land_probe_radius_m);
+        rapier2d::parry::query::intersection_test(
+            &Pose::IDENTITY,
+            &**land,
+            &Pose::translation(p[0], p[1]),
+            &probe,
+        )
+        .is_ok_and(|i| i.intersecting)
     }
 
     fn touching(&self, c: ColliderHandle) -> bool {

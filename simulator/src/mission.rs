@@ -7,6 +7,12 @@
 //! length lies within ±25% of `b` — wide enough to fill the short bins quickly, narrow enough
 //! that neighbouring bins (a factor of 2 apart) never overlap. A bin the map cannot fill is
 //! reported with the missions it did get, never silently left empty.
+//!
+//! A bin holds each pair of nodes once, either way round, and evaluation and training draw
+//! from disjoint halves of the pairs ([`Split`], by a hash of the pair): drawn with
+//! replacement from one pool, the 0.32° bin (whose few long paths all lie near its lower
+//! edge) sailed one mission twice and three reversed in 100, and 13 of its 100 evaluation
+//! missions were among the trainer's.
 
 use rand::{RngExt, SeedableRng};
 use rand_pcg::Pcg64Mcg;
@@ -101,13 +107,59 @@ pub fn path_length_m(table: &WaypointTable<'_>, from: NodeIndex, to: NodeIndex) 
     None
 }
 
-/// `requested` missions for each of `bins`, deterministically from `seed`; at most
-/// [`MAX_MISSIONS_PER_BIN`] each, the shortfall of a larger request shown in its [`BinFill`].
+/// Which half of the node pairs a mission may be drawn from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Split {
+    /// `vnplv eval`, `run`, `soak`, the benches.
+    Evaluation,
+    /// The trainer's missions.
+    Training,
+}
+
+impl Split {
+    /// The half the unordered pair `{i, j}` belongs to: a fixed hash of it (splitmix64), so
+    /// that the two never share a pair, whatever the seeds.
+    pub fn of(i: u16, j: u16) -> Split {
+        let (a, b) = (u64::from(i.min(j)), u64::from(i.max(j)));
+        let mut z = (a << 32 | b).wrapping_add(0x9E37_79B9_7F4A_7C15);
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        if (z ^ (z >> 31)) & 1 == 0 {
+            Split::Evaluation
+        } else {
+            Split::Training
+        }
+    }
+}
+
+/// `requested` evaluation missions for each of `bins`, deterministically from `seed`; at most
+/// [`MAX_MISSIONS_PER_BIN`] each, the shortfall of a larger request (or of a bin with fewer
+/// pairs) shown in its [`BinFill`].
 pub fn sample_missions(
     scene: &Scene<'_>,
     bins: &[f64],
     requested: usize,
     seed: u64,
+) -> (Vec<Mission>, Vec<BinFill>) {
+    sample_split(scene, bins, requested, seed, Split::Evaluation)
+}
+
+/// [`sample_missions`] from the training half of the pairs.
+pub fn sample_training_missions(
+    scene: &Scene<'_>,
+    bins: &[f64],
+    requested: usize,
+    seed: u64,
+) -> (Vec<Mission>, Vec<BinFill>) {
+    sample_split(scene, bins, requested, seed, Split::Training)
+}
+
+fn sample_split(
+    scene: &Scene<'_>,
+    bins: &[f64],
+    requested: usize,
+    seed: u64,
+    split: Split,
 ) -> (Vec<Mission>, Vec<BinFill>) {
     let per_bin = requested.min(MAX_MISSIONS_PER_BIN);
     let table = scene.planner.table();
@@ -123,17 +175,24 @@ pub fn sample_missions(
             bin * (1.0 + BIN_TOLERANCE) * m_per_deg,
         );
         let mut found = 0;
+        // Pairs drawn in this bin, either way round (membership only: the order of the
+        // missions is the draw's).
+        let mut drawn = std::collections::HashSet::new();
         for _ in 0..per_bin.saturating_mul(TRIES_PER_MISSION) {
             if found == per_bin || n < 2 {
                 break;
             }
             let (i, j) = (rng.random_range(0..n), rng.random_range(0..n));
+            if Split::of(i, j) != split || drawn.contains(&(i.min(j), i.max(j))) {
+                continue;
+            }
             let Some(len) = path_length_m(table, i, j) else {
                 continue;
             };
             if !(f64::from(len) >= lo && f64::from(len) <= hi) {
                 continue;
             }
+            drawn.insert((i.min(j), i.max(j)));
             let (a, z) = (table.node(i), table.node(j));
             missions.push(Mission {
                 id: missions.len() as u32 + 1,

@@ -173,9 +173,8 @@ impl Traffic {
         rng: &mut impl Rng,
     ) -> TrafficVessel {
         let id = self.take_id();
-        let length: f32 = ctx.route_ahead.windows(2).map(|w| dist(w[0], w[1])).sum();
         for _ in 0..24 {
-            let s = rng.random_range(cfg.ahead_m[0]..cfg.ahead_m[1]).min(length);
+            let s = rng.random_range(cfg.ahead_m[0]..cfg.ahead_m[1]);
             let Some((p, dir)) = point_along(ctx.route_ahead, s) else {
                 break;
             };
@@ -228,7 +227,9 @@ fn clear_ahead(grid: &LandGrid<'_>, p: [f32; 2], v: [f32; 2], lookahead_s: f32) 
     )
 }
 
-/// The point at arc length `s` along a polyline and the unit direction there.
+/// The point at arc length `s` along a polyline and the unit direction there; past its end,
+/// along its last leg carried on. (Clamped to the end, every draw past it put a vessel on the
+/// destination: 78 % of the traffic of the 0.01° bin started within 300 m of it.)
 fn point_along(line: &[[f32; 2]], mut s: f32) -> Option<([f32; 2], [f32; 2])> {
     for w in line.windows(2) {
         let l = dist(w[0], w[1]);
@@ -243,10 +244,8 @@ fn point_along(line: &[[f32; 2]], mut s: f32) -> Option<([f32; 2], [f32; 2])> {
     }
     let last = line.windows(2).rev().find(|w| dist(w[0], w[1]) > 0.0)?;
     let l = dist(last[0], last[1]);
-    Some((
-        last[1],
-        [(last[1][0] - last[0][0]) / l, (last[1][1] - last[0][1]) / l],
-    ))
+    let dir = [(last[1][0] - last[0][0]) / l, (last[1][1] - last[0][1]) / l];
+    Some(([last[1][0] + dir[0] * s, last[1][1] + dir[1] * s], dir))
 }
 
 /// Euclidean distance.

@@ -119,6 +119,68 @@ fn random_traffic_is_met_and_counted() {
 /// Regression: the shield trusted every contact to hold its course, and most collisions left
 /// with it were vessels turning away from the shore into the follower's path.
 #[test]
+fn a_bin_holds_each_pair_once_and_none_the_trainer_sails() {
+    // Drawn with replacement from one pool, the 0.32° bin sailed one mission twice and three
+    // reversed in 100, and 13 of its missions were among the trainer's 200.
+    use std::collections::HashSet;
+    use vnplv_simulator::mission::sample_training_missions;
+    let scene = data().scene().unwrap();
+    let key = |m: &Mission| {
+        let (a, b) = (m.origin.map(f32::to_bits), m.destination.map(f32::to_bits));
+        (a.min(b), a.max(b))
+    };
+    let (train, _) = sample_training_missions(&scene, &BINS_DEG, 200, 1 ^ 0x7EA1_7EA1_0000_0000);
+    let trained: HashSet<_> = train.iter().map(key).collect();
+    for seed in [1, 7] {
+        let (missions, fills) = sample_missions(&scene, &BINS_DEG, 100, seed);
+        assert!(fills.iter().all(|f| f.missions == 100), "{fills:?}");
+        let mut seen = HashSet::new();
+        for m in &missions {
+            assert!(
+                seen.insert((m.bin_deg.to_bits(), key(m))),
+                "mission {} twice",
+                m.id
+            );
+            assert!(!trained.contains(&key(m)), "mission {} is trained on", m.id);
+        }
+    }
+}
+
+#[test]
+fn random_traffic_of_a_short_mission_does_not_start_on_its_destination() {
+    // A place along the route was clamped to its end: on a route shorter than the 2.5 km the
+    // traffic is spread over, 78 % of the 0.01° bin's vessels started within 300 m of the
+    // destination.
+    use rand::SeedableRng;
+    use vnplv_simulator::traffic::{Traffic, TrafficContext, dist};
+    let scene = data().scene().unwrap();
+    let cfg = SimConfig::default().traffic;
+    let (missions, _) = sample_missions(&scene, &BINS_DEG[..1], 30, 1);
+    let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(1);
+    let (mut near, mut placed) = (0, 0);
+    for m in &missions {
+        let route = [m.origin, m.destination];
+        let ctx = TrafficContext {
+            grid: &scene.grid,
+            route_ahead: &route,
+            vessel: m.origin,
+        };
+        let mut traffic = Traffic::default();
+        traffic.reset(&TrafficSource::Random, &cfg, ctx, &mut rng);
+        for v in traffic.vessels.iter().filter(|v| v.active) {
+            placed += 1;
+            near += usize::from(dist(v.position, m.destination) < 300.0);
+        }
+    }
+    assert!(placed > 100, "{placed} vessels placed");
+    // Spread evenly along 2.5 km of the route and its last leg carried on, about a quarter.
+    assert!(
+        near * 2 < placed,
+        "{near} of {placed} within 300 m of the destination"
+    );
+}
+
+#[test]
 fn the_onboard_controllers_own_shield_is_the_one_evaluated() {
     // `vnplv-controller` takes its shield from `ControllerConfig::for_map`; eval and run give
     // the controller the simulator's. The onboard one assumed the map's 0.001° a decision
@@ -148,8 +210,9 @@ fn the_shield_keeps_clear_of_vessels_turning_at_the_shore() {
 }
 
 /// Digest of `trajectories_are_deterministic_across_runs_and_threads`' evaluation (last changed
-/// on purpose when the safety mask first asked for a whole cell of room).
-const GOLDEN: &str = "f8d6caf922e28036";
+/// on purpose when hits were told on the step that makes them, traffic was spread past a
+/// short route's end and missions were drawn once each from the evaluation half).
+const GOLDEN: &str = "3267d6711ec1b678";
 
 /// Golden: the digest of a fixed evaluation, the same in two runs and on one or two workers.
 #[test]

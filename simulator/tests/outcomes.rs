@@ -142,6 +142,46 @@ fn sailing_into_a_vessel_hits_the_obstacle() {
 }
 
 #[test]
+fn a_hit_is_told_on_the_decision_whose_move_makes_it() {
+    // rapier finds contacts at the start of a step, so those read after it are of the
+    // positions before it: in 47 of 420 collisions the hulls overlapped at the end of a
+    // decision told Normal, the hit (and its reward) put on the next one.
+    use vnplv_simulator::mission::{BINS_DEG, sample_missions};
+    use vnplv_simulator::policy::{Greedy, Policy};
+    let scene = data().scene().unwrap();
+    let cfg = SimConfig::default();
+    let step_m = cfg.cruise_mps * cfg.decision_s;
+    let target_m = (cfg.target_radius_deg * f64::from(scene.metres_per_degree)) as f32;
+    let (missions, _) = sample_missions(&scene, &BINS_DEG[..3], 20, 1);
+    let (mut hits, mut overlaps) = (0, 0);
+    for m in &missions {
+        let mut env = Env::new(&scene, cfg, TrafficSource::Random);
+        let mut obs = env.reset(m, u64::from(m.id)).unwrap();
+        let mut greedy = Greedy::new(&scene, step_m, target_m);
+        greedy.begin(m, &obs);
+        loop {
+            let r = env.step(greedy.act(&obs)).unwrap();
+            obs = r.observation;
+            let p = obs.position;
+            let touching = obs.contacts().iter().any(|c| {
+                let d = (p[0] - c.position[0]).hypot(p[1] - c.position[1]);
+                d < cfg.vessel_radius_m + c.radius
+            });
+            hits += usize::from(r.outcome == Outcome::HitObstacle);
+            overlaps += usize::from(touching && r.outcome == Outcome::Normal);
+            if r.end.is_some() {
+                break;
+            }
+        }
+    }
+    assert!(hits >= 10, "{hits} collisions: too few to judge");
+    assert_eq!(
+        overlaps, 0,
+        "{overlaps} decisions told Normal with hulls overlapping"
+    );
+}
+
+#[test]
 fn a_mission_arrives_through_its_goals() {
     let scene = data().scene().unwrap();
     let (o, n) = basin(&scene);

@@ -84,18 +84,26 @@ pub struct CsvLog {
 }
 
 impl CsvLog {
-    /// Opens (or continues) the log at `path`.
-    pub fn open(path: &Path, resume: bool) -> std::io::Result<Self> {
-        let fresh = !resume || !path.exists();
-        let mut file = std::fs::OpenOptions::new()
-            .create(true)
-            .append(!fresh)
-            .write(true)
-            .truncate(fresh)
-            .open(path)?;
-        if fresh {
-            writeln!(file, "{}", header())?;
+    /// Opens the log at `path`: a new one, or, for a run resumed from its checkpoint at step
+    /// `resumed_at`, the old one less its rows past that step. Those steps are sailed again:
+    /// appended to as it was, the log held them twice, and the curves went back on themselves.
+    pub fn open(path: &Path, resumed_at: Option<u64>) -> std::io::Result<Self> {
+        let kept = match resumed_at {
+            Some(at) if path.exists() => read(path)?.into_iter().filter(|r| r.step <= at).collect(),
+            _ => Vec::new(),
+        };
+        // Written whole, then renamed: a crash here leaves the old log, never half of one.
+        let tmp = path.with_extension("csv.tmp");
+        {
+            let mut f = std::fs::File::create(&tmp)?;
+            writeln!(f, "{}", header())?;
+            for r in &kept {
+                writeln!(f, "{}", r.csv())?;
+            }
+            f.sync_all()?;
         }
+        std::fs::rename(&tmp, path)?;
+        let file = std::fs::OpenOptions::new().append(true).open(path)?;
         Ok(Self { file })
     }
 
@@ -232,5 +240,32 @@ mod tests {
         assert_eq!(back.ratd[1], 0.5);
         assert!(back.ratd[2].is_nan());
         assert_eq!(header().split(',').count(), row.csv().split(',').count());
+    }
+
+    #[test]
+    fn a_resumed_log_drops_the_rows_past_its_checkpoint() {
+        let dir = std::env::temp_dir().join(format!("vnplv-csv-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("train.csv");
+        let row = |step| Row {
+            step,
+            updates: step / 4,
+            epsilon: 0.5,
+            loss: 0.1,
+            mission_return: 0.0,
+            ratd: [0.0; BINS_DEG.len()],
+            steps_per_s: 1.0,
+            elapsed_s: 1.0,
+        };
+        let mut log = CsvLog::open(&path, None).unwrap();
+        for step in [1000, 2000, 3000, 4000] {
+            log.write(&row(step)).unwrap();
+        }
+        // Killed at 4000 with its checkpoint at 2000: resumed there, 3000 is sailed again.
+        let mut log = CsvLog::open(&path, Some(2000)).unwrap();
+        log.write(&row(3000)).unwrap();
+        let steps: Vec<u64> = read(&path).unwrap().iter().map(|r| r.step).collect();
+        assert_eq!(steps, [1000, 2000, 3000]);
+        std::fs::remove_dir_all(dir).unwrap();
     }
 }

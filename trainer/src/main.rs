@@ -137,9 +137,23 @@ fn run(a: Args) -> Result<()> {
         hyper.batch = b;
     }
     if let Some(lr) = a.lr {
-        anyhow::ensure!(lr.is_finite() && lr > 0.0, "--lr must be positive");
+        anyhow::ensure!(
+            lr.is_finite() && lr > 0.0 && lr <= 1.0,
+            "--lr must be in (0, 1]"
+        );
         hyper.lr = lr;
     }
+    // Fewer steps than the warm-up exported an untrained policy with a zero exit.
+    let first_update = (hyper.warmup.min(hyper.replay) as u64).max(hyper.train_every as u64);
+    anyhow::ensure!(
+        a.steps > first_update,
+        "--steps must exceed {first_update}: the first update comes after the preset's warm-up"
+    );
+    anyhow::ensure!(hyper.batch <= 4_096, "--batch must be 1..=4096");
+    anyhow::ensure!(
+        a.check_inputs <= 100_000,
+        "--check-inputs must be 1..=100000 (each holds a whole view)"
+    );
     let data = MapData::load(&a.map).with_context(|| format!("loading {}", a.map.display()))?;
     let scene = data.scene()?;
     let req = TrainRequest {
@@ -162,9 +176,15 @@ fn run(a: Args) -> Result<()> {
         )
         .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
     );
-    let summary = train(&scene, &req, &|step, _, msg| {
+    // Without a terminal the bar draws nothing (under nohup, CI or tee a 20-minute run said
+    // nothing until its end): each report goes out as a line instead.
+    let lines = bar.is_hidden();
+    let summary = train(&scene, &req, &|step, total, msg| {
         bar.set_position(step);
         bar.set_message(msg.to_string());
+        if lines {
+            eprintln!("step {step}/{total}: {msg}");
+        }
     })?;
     bar.finish_and_clear();
     println!("{}", serde_json::to_string_pretty(&summary)?);

@@ -81,7 +81,10 @@ impl<'s> Actor<'s> {
         let (gamma, n_step, masked) = (hyper.gamma, hyper.n_step, hyper.masked);
         let cfg = env.config();
         let shield = masked.then(|| cfg.traffic_shield());
-        let decision_m = cfg.cruise_mps * cfg.decision_s;
+        // The controller's own move length for its mask (0.001° in the map's metres), not
+        // the simulator's 100 m: the two masks differed at 1.5 % of Halifax's water cells,
+        // those near land, and the policy learnt a rule the vessel does not sail by.
+        let decision_m = vnplv_controller::ControllerConfig::for_map(&scene.grid).decision_m;
         Self {
             scene,
             env,

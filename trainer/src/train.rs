@@ -15,7 +15,7 @@ use vnplv_controller::onnx_reader::read_onnx;
 use vnplv_controller::onnx_writer::{random_tensors, write_onnx};
 use vnplv_simulator::config::SimConfig;
 use vnplv_simulator::env::Env;
-use vnplv_simulator::mission::{BINS_DEG, Mission, direct, sample_missions};
+use vnplv_simulator::mission::{BINS_DEG, Mission, direct, sample_training_missions};
 use vnplv_simulator::scene::Scene;
 use vnplv_simulator::traffic::TrafficSource;
 
@@ -105,6 +105,16 @@ pub enum TrainError {
     /// The map has no missions to train on.
     #[error("the map yields no training missions")]
     NoMissions,
+    /// An update's loss is not finite: the network diverged.
+    #[error(
+        "training diverged at step {step}: an update's loss is {loss} (a lower --lr, or another seed)"
+    )]
+    Diverged {
+        /// The environment step.
+        step: u64,
+        /// The loss.
+        loss: f32,
+    },
     /// A new run would overwrite the one already in the folder.
     #[error(
         "{0} already holds a run (checkpoint/state.json): pass --resume to continue it, or another --out"
@@ -148,8 +158,9 @@ pub fn family_name(f: Family) -> &'static str {
     }
 }
 
-/// The training missions: every bin of the map, from a seed the evaluation never uses, in a
-/// seeded shuffled order. VVN has no planner: it sails straight for the destination.
+/// The training missions: every bin of the map, from the training half of the node pairs
+/// (none is ever evaluated) and a seed of its own, in a seeded shuffled order. VVN has no
+/// planner: it sails straight for the destination.
 pub fn training_missions(
     scene: &Scene<'_>,
     family: Family,
@@ -157,7 +168,7 @@ pub fn training_missions(
     seed: u64,
 ) -> Vec<Mission> {
     let (mut missions, _) =
-        sample_missions(scene, &BINS_DEG, per_bin, seed ^ 0x7EA1_7EA1_0000_0000);
+        sample_training_missions(scene, &BINS_DEG, per_bin, seed ^ 0x7EA1_7EA1_0000_0000);
     if family == Family::Vvn {
         missions = direct(&missions);
     }
@@ -266,7 +277,7 @@ fn run<M: QNetwork>(
     let mut rng = Pcg64Mcg::seed_from_u64(stream ^ 0x5EED);
     let mut engine = export::static_engine(family, &learner.online().tensors())?;
     let csv_path = out.join("train.csv");
-    let mut log = CsvLog::open(&csv_path, req.resume).map_err(io(&csv_path))?;
+    let mut log = CsvLog::open(&csv_path, req.resume.then_some(start)).map_err(io(&csv_path))?;
     let mut window = Window {
         per_bin: vec![VecDeque::new(); BINS_DEG.len()],
         returns: Vec::new(),
@@ -295,9 +306,13 @@ fn run<M: QNetwork>(
         if replay.len() >= hyper.warmup.min(hyper.replay)
             && step.is_multiple_of(hyper.train_every.max(1) as u64)
         {
-            window
-                .losses
-                .push(f64::from(learner.update(&replay, &mut rng)?));
+            let loss = learner.update(&replay, &mut rng)?;
+            // A NaN ran on to the next engine refresh, which failed with a writer's refusal,
+            // or to the end, which failed as an export mismatch: neither said why.
+            if !loss.is_finite() {
+                return Err(TrainError::Diverged { step, loss });
+            }
+            window.losses.push(f64::from(loss));
         }
         if step.is_multiple_of(hyper.sync_every.max(1) as u64) {
             engine = export::static_engine(family, &learner.online().tensors())?;
