@@ -66,8 +66,8 @@ impl Default for TrafficConfig {
 /// The whole simulation.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SimConfig {
-    /// Seconds between decisions. With `cruise_mps` it sets the paper's step: 20 s at 5 m/s is
-    /// 100 m, the paper's 0.001°.
+    /// Seconds between decisions. With `cruise_mps` it sets the move: 20 s at 5 m/s is 100 m,
+    /// about the paper's 0.001° (93.9 m at Halifax, the controller's move for its mask).
     pub decision_s: f32,
     /// Physics steps per decision. Ten 2 s steps keep the autopilot's loops (time constants
     /// ≥ 4 s) stable and move the vessel 10 m a step, its own radius, while leaving the

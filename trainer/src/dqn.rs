@@ -28,6 +28,17 @@ pub struct Learner<M: QNetwork> {
     updates: u64,
 }
 
+/// Why a checkpoint could not be restored into a learner.
+#[derive(Debug, thiserror::Error)]
+pub enum RestoreError {
+    /// The weights do not make an engine.
+    #[error(transparent)]
+    Weights(#[from] ExportError),
+    /// The optimiser's saved state does not decode.
+    #[error("the optimiser's state does not decode: {0}")]
+    Optimizer(String),
+}
+
 /// A batch decoded from the replay buffer, augmented, as flat arrays.
 struct Batch {
     states: Vec<f32>,
@@ -52,6 +63,9 @@ impl<M: QNetwork> Learner<M> {
         };
         let target = engine_of(&online)?;
         let train_device = device.autodiff();
+        // The same weights under fixed ids (see `QNetwork::with_tensors`).
+        let weights = online.tensors();
+        let online = online.with_tensors(&weights, &train_device);
         Ok(Self {
             online,
             target,
@@ -73,31 +87,34 @@ impl<M: QNetwork> Learner<M> {
     }
 
     /// The optimiser's state, for a checkpoint.
-    pub fn optimizer_bytes(&self) -> Option<Vec<u8>> {
-        self.optim.into_bytes().ok().map(|b| b.to_vec())
+    pub fn optimizer_bytes(&self) -> Result<Vec<u8>, String> {
+        self.optim
+            .into_bytes()
+            .map(|b| b.to_vec())
+            .map_err(|e| format!("{e:?}"))
     }
 
-    /// Restores a checkpoint: weights, the optimiser's state and the update count.
+    /// Restores a checkpoint: weights, the optimiser's state and the update count. A state
+    /// that does not decode is an error: ignored, the run went on with fresh moments and
+    /// said nothing.
     pub fn restore(
         &mut self,
         tensors: &[Vec<f32>],
-        optim: Option<&[u8]>,
+        optim: &[u8],
         updates: u64,
-    ) -> Result<(), ExportError> {
+    ) -> Result<(), RestoreError> {
         self.online = self
             .online
             .clone()
             .with_tensors(tensors, &self.train_device);
         self.target = engine_of(&self.online)?;
-        if let Some(bytes) = optim {
-            let fresh = match self.hyper.optimizer {
-                OptimizerKind::RmsProp => RmsPropConfig::new().with_momentum(0.0).init(),
-                OptimizerKind::Adam => AdamConfig::new().init(),
-            };
-            if let Ok(o) = fresh.from_bytes(burn::tensor::Bytes::from_bytes_vec(bytes.to_vec())) {
-                self.optim = o;
-            }
-        }
+        let fresh = match self.hyper.optimizer {
+            OptimizerKind::RmsProp => RmsPropConfig::new().with_momentum(0.0).init(),
+            OptimizerKind::Adam => AdamConfig::new().init(),
+        };
+        self.optim = fresh
+            .from_bytes(burn::tensor::Bytes::from_bytes_vec(optim.to_vec()))
+            .map_err(|e| RestoreError::Optimizer(format!("{e:?}")))?;
         self.updates = updates;
         Ok(())
     }

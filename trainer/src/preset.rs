@@ -3,7 +3,7 @@
 use vnplv_controller::network::Family;
 
 /// Which gradient method.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub enum OptimizerKind {
     /// RMSprop (the paper's).
     RmsProp,
@@ -12,7 +12,7 @@ pub enum OptimizerKind {
 }
 
 /// Which symmetries augment a sampled batch.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub enum Augment {
     /// None (VVN: its inputs are map coordinates, not a view).
     None,
@@ -23,7 +23,7 @@ pub enum Augment {
 }
 
 /// Every setting of a run.
-#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Hyper {
     /// Discount.
     pub gamma: f32,

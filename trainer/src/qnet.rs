@@ -1,7 +1,7 @@
 //! The two Q-networks in burn, laid out exactly as the controller's ONNX contract
 //! ([`vnplv_controller::network`]), so that their weights export tensor for tensor.
 
-use burn::module::Param;
+use burn::module::{Param, ParamId};
 use burn::nn::conv::{Conv2d, Conv2dConfig};
 use burn::nn::{Linear, LinearConfig, Relu};
 use burn::prelude::*;
@@ -19,7 +19,8 @@ pub trait QNetwork: Module + Clone + core::fmt::Debug + Send + 'static {
     /// The weights in the order and layout of [`Family::tensors`] (ONNX layout: Gemm weights
     /// `[out, in]`).
     fn tensors(&self) -> Vec<Vec<f32>>;
-    /// Replaces the weights with `tensors` (the layout [`QNetwork::tensors`] gives).
+    /// Replaces the weights with `tensors` (the layout [`QNetwork::tensors`] gives), each
+    /// parameter under a fixed id (its slot), so that an optimiser's saved state finds it.
     fn with_tensors(self, tensors: &[Vec<f32>], device: &Device) -> Self;
 }
 
@@ -100,7 +101,18 @@ fn gemm_weights(l: &Linear) -> Vec<f32> {
     t
 }
 
-fn set_linear(l: &mut Linear, w: &[f32], b: &[f32], device: &Device) {
+/// A parameter of `value` with the fixed id `id`. burn gives each new parameter a random id and
+/// keys the optimiser's state by it: with random ids, the state a checkpoint saved matched no
+/// parameter of the resumed run, and `--resume` restarted every Adam moment from zero.
+fn param<const D: usize>(id: u64, value: Tensor<D>) -> Param<Tensor<D>> {
+    let mut p = Param::from_tensor(value);
+    p.id = ParamId::from(id);
+    p
+}
+
+/// Layer `layer`'s weight and bias (ids `2·layer` and `2·layer + 1`) from `w` (Gemm layout)
+/// and `b`.
+fn set_linear(l: &mut Linear, layer: u64, w: &[f32], b: &[f32], device: &Device) {
     let [d_in, d_out] = l.weight.val().dims();
     let mut burn_w = vec![0.0; d_in * d_out];
     for i in 0..d_in {
@@ -108,23 +120,27 @@ fn set_linear(l: &mut Linear, w: &[f32], b: &[f32], device: &Device) {
             burn_w[i * d_out + o] = w[o * d_in + i];
         }
     }
-    l.weight = Param::from_tensor(Tensor::from_data(
-        TensorData::new(burn_w, [d_in, d_out]),
-        device,
+    l.weight = param(
+        2 * layer,
+        Tensor::from_data(TensorData::new(burn_w, [d_in, d_out]), device),
+    );
+    l.bias = Some(param(
+        2 * layer + 1,
+        Tensor::from_data(TensorData::new(b.to_vec(), [d_out]), device),
     ));
-    l.bias = Some(Param::from_tensor(Tensor::from_data(
-        TensorData::new(b.to_vec(), [d_out]),
-        device,
-    )));
 }
 
-fn set_conv(c: &mut Conv2d, w: &[f32], b: &[f32], device: &Device) {
+/// As [`set_linear`], for a convolution (OIHW weights).
+fn set_conv(c: &mut Conv2d, layer: u64, w: &[f32], b: &[f32], device: &Device) {
     let dims = c.weight.val().dims();
-    c.weight = Param::from_tensor(Tensor::from_data(TensorData::new(w.to_vec(), dims), device));
-    c.bias = Some(Param::from_tensor(Tensor::from_data(
-        TensorData::new(b.to_vec(), [dims[0]]),
-        device,
-    )));
+    c.weight = param(
+        2 * layer,
+        Tensor::from_data(TensorData::new(w.to_vec(), dims), device),
+    );
+    c.bias = Some(param(
+        2 * layer + 1,
+        Tensor::from_data(TensorData::new(b.to_vec(), [dims[0]]), device),
+    ));
 }
 
 impl QNetwork for VnplvNet {
@@ -159,11 +175,11 @@ impl QNetwork for VnplvNet {
     }
 
     fn with_tensors(mut self, t: &[Vec<f32>], device: &Device) -> Self {
-        set_conv(&mut self.conv1, &t[0], &t[1], device);
-        set_conv(&mut self.conv2, &t[2], &t[3], device);
-        set_conv(&mut self.conv3, &t[4], &t[5], device);
-        set_linear(&mut self.fc1, &t[6], &t[7], device);
-        set_linear(&mut self.fc2, &t[8], &t[9], device);
+        set_conv(&mut self.conv1, 0, &t[0], &t[1], device);
+        set_conv(&mut self.conv2, 1, &t[2], &t[3], device);
+        set_conv(&mut self.conv3, 2, &t[4], &t[5], device);
+        set_linear(&mut self.fc1, 3, &t[6], &t[7], device);
+        set_linear(&mut self.fc2, 4, &t[8], &t[9], device);
         self
     }
 }
@@ -191,9 +207,9 @@ impl QNetwork for VvnNet {
     }
 
     fn with_tensors(mut self, t: &[Vec<f32>], device: &Device) -> Self {
-        set_linear(&mut self.fc1, &t[0], &t[1], device);
-        set_linear(&mut self.fc2, &t[2], &t[3], device);
-        set_linear(&mut self.fc3, &t[4], &t[5], device);
+        set_linear(&mut self.fc1, 0, &t[0], &t[1], device);
+        set_linear(&mut self.fc2, 1, &t[2], &t[3], device);
+        set_linear(&mut self.fc3, 2, &t[4], &t[5], device);
         self
     }
 }

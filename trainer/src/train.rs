@@ -148,6 +148,33 @@ struct CheckpointState {
     /// Absent in checkpoints written before it was recorded.
     #[serde(default)]
     preset: Option<String>,
+    /// Absent in checkpoints written before they were recorded.
+    #[serde(default)]
+    run: Option<RunSettings>,
+}
+
+/// What a resumed run must share with the run it continues, beyond family, seed and preset:
+/// changed in the middle, they made another run under this one's name (its summary showing the
+/// last invocation's settings as the whole run's).
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+struct RunSettings {
+    hyper: Hyper,
+    traffic: bool,
+    missions_per_bin: usize,
+    /// The steps ε decays over: the first invocation's `--steps`, kept by every resume (a
+    /// later, longer `--steps` raised ε again: 0.05 to 0.12 at a 10k run extended to 30k).
+    epsilon_steps: u64,
+}
+
+impl RunSettings {
+    fn of(req: &TrainRequest, epsilon_steps: u64) -> Self {
+        Self {
+            hyper: req.hyper.clone(),
+            traffic: req.traffic,
+            missions_per_bin: req.missions_per_bin,
+            epsilon_steps,
+        }
+    }
 }
 
 /// Family name as on the command line.
@@ -220,6 +247,25 @@ impl Window {
     }
 }
 
+/// The paths of the leaves where two JSON values differ (`hyper.batch`, `traffic`).
+fn changed_settings(a: &serde_json::Value, b: &serde_json::Value, at: &str) -> Vec<String> {
+    match (a, b) {
+        (serde_json::Value::Object(x), serde_json::Value::Object(y)) => x
+            .iter()
+            .flat_map(|(k, v)| {
+                let path = if at.is_empty() {
+                    k.clone()
+                } else {
+                    format!("{at}.{k}")
+                };
+                changed_settings(v, y.get(k).unwrap_or(&serde_json::Value::Null), &path)
+            })
+            .collect(),
+        _ if a == b => Vec::new(),
+        _ => vec![at.to_string()],
+    }
+}
+
 fn mean(v: &[f64]) -> f64 {
     if v.is_empty() {
         f64::NAN
@@ -250,10 +296,10 @@ fn run<M: QNetwork>(
     let family = req.family;
     let hyper = &req.hyper;
     let mut learner = Learner::new(net, hyper.clone(), device.clone())?;
-    let start = if req.resume {
+    let (start, epsilon_steps) = if req.resume {
         restore(&ckpt, req, &mut learner)?
     } else {
-        0
+        (0, req.steps)
     };
     let missions = training_missions(scene, family, req.missions_per_bin, req.seed);
     if missions.is_empty() {
@@ -287,7 +333,7 @@ fn run<M: QNetwork>(
     let mut last_report = (Instant::now(), start);
     let mut step = start;
     while step < req.steps {
-        let epsilon = hyper.epsilon_at(step, req.steps);
+        let epsilon = hyper.epsilon_at(step, epsilon_steps);
         let result = actor.step(&mut engine, epsilon);
         for t in &result.transitions {
             replay.push(t);
@@ -357,10 +403,10 @@ fn run<M: QNetwork>(
             last_report = (Instant::now(), step);
         }
         if step.is_multiple_of(req.checkpoint_every.max(1)) && step < req.steps {
-            save_checkpoint(&ckpt, req, step, &learner)?;
+            save_checkpoint(&ckpt, req, step, epsilon_steps, &learner)?;
         }
     }
-    save_checkpoint(&ckpt, req, step, &learner)?;
+    save_checkpoint(&ckpt, req, step, epsilon_steps, &learner)?;
     let real: Vec<Vec<f32>> = {
         let mut t = Transition::default();
         replay
@@ -403,6 +449,7 @@ fn save_checkpoint<M: QNetwork>(
     dir: &Path,
     req: &TrainRequest,
     step: u64,
+    epsilon_steps: u64,
     learner: &Learner<M>,
 ) -> Result<(), TrainError> {
     let family = req.family;
@@ -410,15 +457,21 @@ fn save_checkpoint<M: QNetwork>(
     let onnx = write_onnx(family, &learner.online().tensors())
         .map_err(|e| ExportError::Write(e.to_string()))?;
     export::write_atomically(&dir.join("weights.onnx"), &onnx)?;
-    if let Some(bytes) = learner.optimizer_bytes() {
-        export::write_atomically(&dir.join("optimizer.bin"), &bytes)?;
-    }
+    // Skipped on failure, an older optimizer.bin was left beside newer weights.
+    let bytes = learner
+        .optimizer_bytes()
+        .map_err(|why| TrainError::Checkpoint {
+            path: dir.to_path_buf(),
+            why: format!("the optimiser's state: {why}"),
+        })?;
+    export::write_atomically(&dir.join("optimizer.bin"), &bytes)?;
     let state = CheckpointState {
         family: family_name(family).into(),
         step,
         updates: learner.updates(),
         seed: req.seed,
         preset: Some(req.preset.clone()),
+        run: Some(RunSettings::of(req, epsilon_steps)),
     };
     let json = serde_json::to_string(&state).unwrap_or_default();
     export::write_atomically(&dir.join("state.json"), json.as_bytes())?;
@@ -429,7 +482,7 @@ fn restore<M: QNetwork>(
     dir: &Path,
     req: &TrainRequest,
     learner: &mut Learner<M>,
-) -> Result<u64, TrainError> {
+) -> Result<(u64, u64), TrainError> {
     let family = req.family;
     let bad = |why: String| TrainError::Checkpoint {
         path: dir.to_path_buf(),
@@ -454,13 +507,35 @@ fn restore<M: QNetwork>(
             req.preset
         )));
     }
+    let epsilon_steps = match &state.run {
+        Some(run) => {
+            let now = RunSettings::of(req, run.epsilon_steps);
+            if *run != now {
+                let (a, b) = (
+                    serde_json::to_value(run).unwrap_or_default(),
+                    serde_json::to_value(&now).unwrap_or_default(),
+                );
+                let changed = changed_settings(&a, &b, "");
+                return Err(bad(format!(
+                    "it was trained with other settings ({}): resume with the same options",
+                    changed.join(", ")
+                )));
+            }
+            run.epsilon_steps
+        }
+        None => req.steps,
+    };
     let path = dir.join("weights.onnx");
     let onnx = std::fs::read(&path).map_err(io(&path))?;
     let w = read_onnx(&onnx).map_err(|e| bad(e.to_string()))?;
     if w.family != family {
         return Err(bad("its weights are of the other family".into()));
     }
-    let optim = std::fs::read(dir.join("optimizer.bin")).ok();
-    learner.restore(&w.tensors, optim.as_deref(), state.updates)?;
-    Ok(state.step)
+    // Missing, the run went on with fresh moments and said nothing.
+    let path = dir.join("optimizer.bin");
+    let optim = std::fs::read(&path).map_err(io(&path))?;
+    learner
+        .restore(&w.tensors, &optim, state.updates)
+        .map_err(|e| bad(e.to_string()))?;
+    Ok((state.step, epsilon_steps))
 }

@@ -68,3 +68,57 @@ fn the_loss_falls_on_a_tiny_fixed_task() {
         assert_eq!(best, s, "state {s}: {q:?}");
     }
 }
+
+#[test]
+fn a_resumed_learner_continues_as_the_one_it_was_saved_from() {
+    // burn keys the optimiser's state by each parameter's id, which it drew at random: the
+    // state a checkpoint saved matched nothing in the resumed run, whose Adam moments all
+    // started again from zero (restored with or without optimizer.bin, bit for bit the same).
+    let device = Device::flex();
+    device.seed(3);
+    let mut hyper = Hyper::improved(Family::Vvn);
+    hyper.batch = 64;
+    hyper.lr = 3e-3;
+    // The target copied every update, so that only the optimiser's state can differ.
+    hyper.target_every = 1;
+    let buf = task();
+    let learner = || {
+        let net = VvnNet::new(&device.clone().autodiff());
+        Learner::new(net, hyper.clone(), device.clone()).unwrap()
+    };
+    let mut saved = learner();
+    let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(1);
+    for _ in 0..50 {
+        saved.update(&buf, &mut rng).unwrap();
+    }
+    let weights = saved.online().tensors();
+    let state = saved.optimizer_bytes().unwrap();
+    let fresh_state = learner().optimizer_bytes().unwrap();
+    let mut resumed = learner();
+    resumed.restore(&weights, &state, saved.updates()).unwrap();
+    let mut forgetful = learner();
+    forgetful
+        .restore(&weights, &fresh_state, saved.updates())
+        .unwrap();
+    let mut after = |l: &mut Learner<VvnNet>| {
+        let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(2);
+        for _ in 0..5 {
+            l.update(&buf, &mut rng).unwrap();
+        }
+        l.online().tensors()
+    };
+    let (a, b, c) = (
+        after(&mut saved),
+        after(&mut resumed),
+        after(&mut forgetful),
+    );
+    assert_eq!(a, b, "the resumed learner went its own way");
+    assert_ne!(
+        a, c,
+        "the optimiser's state made no difference: the test shows nothing"
+    );
+    assert!(
+        resumed.restore(&weights, b"not a state", 0).is_err(),
+        "a state that does not decode was ignored"
+    );
+}

@@ -107,6 +107,16 @@ fn a_short_vnplv_training_exports_a_policy_both_engines_run() {
     assert!(matches!(e, TrainError::NothingToResume(_)), "{e}");
     let _ = std::fs::remove_dir_all(&nothing.out);
 
+    // Nor with other settings: a resume with --batch 7 and no traffic exited 0, its summary
+    // giving the last invocation's settings as the whole run's.
+    let mut other = request(Family::Vnplv, out.clone(), 600);
+    (other.resume, other.hyper.batch, other.traffic) = (true, 7, false);
+    let e = train(&scene, &other, &|_, _, _| {}).unwrap_err();
+    assert!(
+        e.to_string().contains("hyper.batch") && e.to_string().contains("traffic"),
+        "{e}"
+    );
+
     // Resuming continues from the checkpoint's step up to the new total.
     let mut more = request(Family::Vnplv, out.clone(), 600);
     more.resume = true;
