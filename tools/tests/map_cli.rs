@@ -159,33 +159,26 @@ fn a_covered_box_without_land_is_open_water() {
     )
     .unwrap();
     let out = dir.join("map");
-    let o = vnplv(&[
-        "map",
-        "build",
-        "--coastline",
-        sea.to_str().unwrap(),
-        "--bbox",
-        "-62.95,44.0,-62.9,44.04",
-        "--out",
-        out.to_str().unwrap(),
-        "--json",
-    ]);
+    let build = || {
+        vnplv(&[
+            "map",
+            "build",
+            "--coastline",
+            sea.to_str().unwrap(),
+            "--bbox",
+            "-62.95,44.0,-62.9,44.04",
+            "--out",
+            out.to_str().unwrap(),
+            "--json",
+        ])
+    };
+    let o = build();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let summary: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     assert_eq!(summary["water_fraction"], 1.0);
     // Without a coverage, an empty layer is more likely a wrong file.
     std::fs::write(&sea, r#"{"type":"FeatureCollection","features":[]}"#).unwrap();
-    let o = vnplv(&[
-        "map",
-        "build",
-        "--coastline",
-        sea.to_str().unwrap(),
-        "--bbox",
-        "-62.95,44.0,-62.9,44.04",
-        "--out",
-        out.to_str().unwrap(),
-    ]);
-    assert_clean_failure(&o, "holds no polygon");
+    assert_clean_failure(&build(), "holds no polygon");
     std::fs::remove_dir_all(dir).unwrap();
 }
 

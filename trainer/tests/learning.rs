@@ -100,7 +100,7 @@ fn a_resumed_learner_continues_as_the_one_it_was_saved_from() {
     forgetful
         .restore(&weights, &fresh_state, saved.updates())
         .unwrap();
-    let mut after = |l: &mut Learner<VvnNet>| {
+    let after = |l: &mut Learner<VvnNet>| {
         let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(2);
         for _ in 0..5 {
             l.update(&buf, &mut rng).unwrap();

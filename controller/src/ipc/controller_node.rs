@@ -282,6 +282,27 @@ mod tests {
 
     const LAST: u32 = 3;
 
+    /// A controller that exits when the test's simulator stops, or within seconds without one.
+    fn test_options(run: &RunId) -> ControllerNodeOptions {
+        ControllerNodeOptions {
+            sim_timeout: Duration::from_secs(5),
+            startup_timeout: Some(Duration::from_secs(5)),
+            on_sim_lost: SimLostPolicy::Exit,
+            ..ControllerNodeOptions::new(run.clone())
+        }
+    }
+
+    /// The simulator's ports of `run`, once the controller's are open (its first heartbeat).
+    fn sim_once_the_controller_is_up(run: &RunId) -> SimLink {
+        let sim = SimLink::open(run, Waiting::Blocking).unwrap();
+        let until = Instant::now() + Duration::from_secs(30);
+        while sim.receive_heartbeat().unwrap().is_none() {
+            assert!(Instant::now() < until, "no controller heartbeat");
+            std::thread::sleep(Duration::from_millis(1));
+        }
+        sim
+    }
+
     fn order(mission: u32, tick: u64) -> (MissionMessage, Observation) {
         let destination = [mission as f32, 0.0];
         let m = MissionMessage::new(mission, MissionKind::Start, tick, [0.0; 2], destination);
@@ -324,12 +345,7 @@ mod tests {
         // the previous mission (greedy steered for the old destination, and a lockstep soak
         // on a busy machine left the in-process trajectories).
         let run = RunId::fresh();
-        let opts = ControllerNodeOptions {
-            sim_timeout: Duration::from_secs(5),
-            startup_timeout: Some(Duration::from_secs(5)),
-            on_sim_lost: SimLostPolicy::Exit,
-            ..ControllerNodeOptions::new(run.clone())
-        };
+        let opts = test_options(&run);
         let mut pilot = RacingPilot {
             sim: SimLink::open(&run, Waiting::Blocking).unwrap(),
             log: Vec::new(),
@@ -339,12 +355,7 @@ mod tests {
             std::thread::spawn(move || {
                 // Once the controller's ports are open (its first heartbeat), the first
                 // mission.
-                let sim = SimLink::open(&run, Waiting::Blocking).unwrap();
-                let until = Instant::now() + Duration::from_secs(30);
-                while sim.receive_heartbeat().unwrap().is_none() {
-                    assert!(Instant::now() < until, "no controller heartbeat");
-                    std::thread::sleep(Duration::from_millis(1));
-                }
+                let sim = sim_once_the_controller_is_up(&run);
                 let (m, obs) = order(1, 0);
                 sim.send_mission(&m).unwrap();
                 sim.send_observation(&obs).unwrap();
@@ -381,19 +392,10 @@ mod tests {
         // A malformed order was refused with a log line and a counter only: its sender never
         // learnt, as every command of the mission said `Ok`.
         let run = RunId::fresh();
-        let opts = ControllerNodeOptions {
-            sim_timeout: Duration::from_secs(5),
-            startup_timeout: Some(Duration::from_secs(5)),
-            on_sim_lost: SimLostPolicy::Exit,
-            ..ControllerNodeOptions::new(run.clone())
-        };
+        let opts = test_options(&run);
         let sim = std::thread::spawn(move || {
-            let sim = SimLink::open(&run, Waiting::Blocking).unwrap();
+            let sim = sim_once_the_controller_is_up(&run);
             let until = Instant::now() + Duration::from_secs(30);
-            while sim.receive_heartbeat().unwrap().is_none() {
-                assert!(Instant::now() < until, "no controller heartbeat");
-                std::thread::sleep(Duration::from_millis(1));
-            }
             let mut statuses = Vec::new();
             let (good, _) = order(2, 1);
             let not_finite = MissionMessage {
