@@ -25,6 +25,10 @@ use crate::scene::Scene;
 pub const BINS_DEG: [f64; 6] = [0.01, 0.02, 0.04, 0.08, 0.16, 0.32];
 /// A mission is in bin `b` when its water-path length is within `b × (1 ± BIN_TOLERANCE)`.
 pub const BIN_TOLERANCE: f64 = 0.25;
+/// Draws in a row without a new pair after which a bin is taken as exhausted: each pair is
+/// drawn once, so a request larger than a bin holds (546 pairs at 0.32° in Halifax's
+/// evaluation half) would otherwise spend its whole budget of tries (minutes at 100,000 a bin).
+pub const MAX_DRY_TRIES: usize = 100_000;
 /// Random pairs tried per requested mission before a bin is declared short.
 pub const TRIES_PER_MISSION: usize = 4_000;
 /// Most missions a bin is drawn: every drawn mission is held at once (with its track, in an
@@ -178,10 +182,12 @@ fn sample_split(
         // Pairs drawn in this bin, either way round (membership only: the order of the
         // missions is the draw's).
         let mut drawn = std::collections::HashSet::new();
+        let mut dry = 0;
         for _ in 0..per_bin.saturating_mul(TRIES_PER_MISSION) {
-            if found == per_bin || n < 2 {
+            if found == per_bin || n < 2 || dry > MAX_DRY_TRIES {
                 break;
             }
+            dry += 1;
             let (i, j) = (rng.random_range(0..n), rng.random_range(0..n));
             if Split::of(i, j) != split || drawn.contains(&(i.min(j), i.max(j))) {
                 continue;
@@ -193,6 +199,7 @@ fn sample_split(
                 continue;
             }
             drawn.insert((i.min(j), i.max(j)));
+            dry = 0;
             let (a, z) = (table.node(i), table.node(j));
             missions.push(Mission {
                 id: missions.len() as u32 + 1,

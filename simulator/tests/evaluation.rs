@@ -339,3 +339,16 @@ fn bad_traffic_files_are_refused_with_the_line() {
         let _ = std::fs::remove_file(p);
     }
 }
+
+#[test]
+fn a_bin_asked_for_more_than_it_holds_stops_when_it_runs_dry() {
+    // Each pair is drawn once, so a request past a bin's pairs spent its whole budget of
+    // tries (4,000 a mission asked) before it was told short.
+    let scene = data().scene().unwrap();
+    let (missions, fills) = sample_missions(&scene, &BINS_DEG[5..], 5_000, 1);
+    assert!(
+        fills[0].missions < 5_000 && fills[0].missions > 400,
+        "{fills:?}"
+    );
+    assert_eq!(missions.len(), fills[0].missions);
+}
