@@ -341,9 +341,11 @@ fn bad_traffic_files_are_refused_with_the_line() {
 }
 
 #[test]
-fn a_bin_asked_for_more_than_it_holds_stops_when_it_runs_dry() {
-    // Each pair is drawn once, so a request past a bin's pairs spent its whole budget of
-    // tries (4,000 a mission asked) before it was told short.
+fn a_bin_asked_for_more_than_it_holds_is_reported_short_with_what_it_holds() {
+    // Each pair is drawn once, so a bin cannot give more missions than it has pairs; it is
+    // told short instead. (Its draw stops after `MAX_DRY_TRIES` draws without a new pair:
+    // without that, this request spent its whole budget of 4,000 tries a mission, about 20
+    // times this test's time; a timing is no test, so only the report is asserted.)
     let scene = data().scene().unwrap();
     let (missions, fills) = sample_missions(&scene, &BINS_DEG[5..], 5_000, 1);
     assert!(
