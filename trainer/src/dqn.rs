@@ -22,6 +22,10 @@ pub struct Learner<M: QNetwork> {
     // The target network runs in the controller's fixed-size engine: batch targets cost a
     // millisecond there instead of two burn forward passes (most of an update's time).
     target: Box<StaticQNet>,
+    // The target's weights as the engine was made from them, for a checkpoint: a resume that
+    // copied the online network instead bootstrapped from other targets than the run it
+    // continued until the next copy.
+    target_weights: Vec<Vec<f32>>,
     optim: ModuleOptimizer,
     hyper: Hyper,
     train_device: Device,
@@ -61,14 +65,15 @@ impl<M: QNetwork> Learner<M> {
             OptimizerKind::RmsProp => RmsPropConfig::new().with_momentum(0.0).init(),
             OptimizerKind::Adam => AdamConfig::new().init(),
         };
-        let target = engine_of(&online)?;
         let train_device = device.autodiff();
         // The same weights under fixed ids (see `QNetwork::with_tensors`).
         let weights = online.tensors();
+        let target = export::static_engine(online.family(), &weights)?;
         let online = online.with_tensors(&weights, &train_device);
         Ok(Self {
             online,
             target,
+            target_weights: weights,
             optim,
             hyper,
             train_device,
@@ -86,6 +91,11 @@ impl<M: QNetwork> Learner<M> {
         &self.online
     }
 
+    /// The target network's weights, for a checkpoint.
+    pub fn target_tensors(&self) -> &[Vec<f32>] {
+        &self.target_weights
+    }
+
     /// The optimiser's state, for a checkpoint.
     pub fn optimizer_bytes(&self) -> Result<Vec<u8>, String> {
         self.optim
@@ -94,12 +104,13 @@ impl<M: QNetwork> Learner<M> {
             .map_err(|e| format!("{e:?}"))
     }
 
-    /// Restores a checkpoint: weights, the optimiser's state and the update count. A state
-    /// that does not decode is an error: ignored, the run went on with fresh moments and
-    /// said nothing.
+    /// Restores a checkpoint: the online and target networks' weights, the optimiser's state
+    /// and the update count. A state that does not decode is an error: ignored, the run went
+    /// on with fresh moments and said nothing.
     pub fn restore(
         &mut self,
         tensors: &[Vec<f32>],
+        target: &[Vec<f32>],
         optim: &[u8],
         updates: u64,
     ) -> Result<(), RestoreError> {
@@ -107,7 +118,8 @@ impl<M: QNetwork> Learner<M> {
             .online
             .clone()
             .with_tensors(tensors, &self.train_device);
-        self.target = engine_of(&self.online)?;
+        self.target = export::static_engine(self.online.family(), target)?;
+        self.target_weights = target.to_vec();
         let fresh = match self.hyper.optimizer {
             OptimizerKind::RmsProp => RmsPropConfig::new().with_momentum(0.0).init(),
             OptimizerKind::Adam => AdamConfig::new().init(),
@@ -156,7 +168,8 @@ impl<M: QNetwork> Learner<M> {
             .updates
             .is_multiple_of(self.hyper.target_every.max(1) as u64)
         {
-            self.target = engine_of(&self.online)?;
+            self.target_weights = self.online.tensors();
+            self.target = export::static_engine(self.online.family(), &self.target_weights)?;
         }
         Ok(value)
     }

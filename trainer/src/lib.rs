@@ -17,10 +17,12 @@
 //! | [`rollout`] | the actor: ε-greedy missions in the simulator, n-step transitions |
 //! | [`export`] | ONNX export checked by both controller engines |
 //! | [`curves`] | `train.csv` and `curves.png` |
+//! | [`checkpoint`] | a run's checkpoint, replaced as one set; resume checks |
 //! | [`train`] | one run: log, checkpoints, resume, export |
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
 
+pub mod checkpoint;
 pub mod curves;
 pub mod dqn;
 pub mod export;

@@ -11,14 +11,14 @@ use rand::seq::SliceRandom;
 use rand_pcg::Pcg64Mcg;
 use vnplv_controller::interfaces::EpisodeEnd;
 use vnplv_controller::network::Family;
-use vnplv_controller::onnx_reader::read_onnx;
-use vnplv_controller::onnx_writer::{random_tensors, write_onnx};
+use vnplv_controller::onnx_writer::random_tensors;
 use vnplv_simulator::config::SimConfig;
 use vnplv_simulator::env::Env;
 use vnplv_simulator::mission::{BINS_DEG, Mission, direct, sample_training_missions};
 use vnplv_simulator::scene::Scene;
 use vnplv_simulator::traffic::TrafficSource;
 
+use crate::checkpoint;
 use crate::curves::{self, CsvLog, Row};
 use crate::dqn::Learner;
 use crate::export::{self, Agreement, ExportError};
@@ -50,7 +50,7 @@ pub struct TrainRequest {
     pub log_every: u64,
     /// Steps between checkpoints.
     pub checkpoint_every: u64,
-    /// Continue from `out/checkpoint`.
+    /// Continue from the checkpoint in `out` (see [`checkpoint`](crate::checkpoint)).
     pub resume: bool,
     /// Inputs on which the export is checked.
     pub check_inputs: usize,
@@ -138,45 +138,6 @@ fn io(path: &Path) -> impl FnOnce(std::io::Error) -> TrainError + '_ {
     }
 }
 
-/// The checkpoint's counters.
-#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
-struct CheckpointState {
-    family: String,
-    step: u64,
-    updates: u64,
-    seed: u64,
-    /// Absent in checkpoints written before it was recorded.
-    #[serde(default)]
-    preset: Option<String>,
-    /// Absent in checkpoints written before they were recorded.
-    #[serde(default)]
-    run: Option<RunSettings>,
-}
-
-/// What a resumed run must share with the run it continues, beyond family, seed and preset:
-/// changed in the middle, they made another run under this one's name (its summary showing the
-/// last invocation's settings as the whole run's).
-#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
-struct RunSettings {
-    hyper: Hyper,
-    traffic: bool,
-    missions_per_bin: usize,
-    /// The steps ε decays over: the first invocation's `--steps`, kept by every resume (a
-    /// later, longer `--steps` raised ε again: 0.05 to 0.12 at a 10k run extended to 30k).
-    epsilon_steps: u64,
-}
-
-impl RunSettings {
-    fn of(req: &TrainRequest, epsilon_steps: u64) -> Self {
-        Self {
-            hyper: req.hyper.clone(),
-            traffic: req.traffic,
-            missions_per_bin: req.missions_per_bin,
-            epsilon_steps,
-        }
-    }
-}
-
 /// Family name as on the command line.
 pub fn family_name(f: Family) -> &'static str {
     match f {
@@ -247,25 +208,6 @@ impl Window {
     }
 }
 
-/// The paths of the leaves where two JSON values differ (`hyper.batch`, `traffic`).
-fn changed_settings(a: &serde_json::Value, b: &serde_json::Value, at: &str) -> Vec<String> {
-    match (a, b) {
-        (serde_json::Value::Object(x), serde_json::Value::Object(y)) => x
-            .iter()
-            .flat_map(|(k, v)| {
-                let path = if at.is_empty() {
-                    k.clone()
-                } else {
-                    format!("{at}.{k}")
-                };
-                changed_settings(v, y.get(k).unwrap_or(&serde_json::Value::Null), &path)
-            })
-            .collect(),
-        _ if a == b => Vec::new(),
-        _ => vec![at.to_string()],
-    }
-}
-
 fn mean(v: &[f64]) -> f64 {
     if v.is_empty() {
         f64::NAN
@@ -282,24 +224,23 @@ fn run<M: QNetwork>(
     progress: &dyn Fn(u64, u64, &str),
 ) -> Result<TrainSummary, TrainError> {
     let out = &req.out;
-    let ckpt = out.join("checkpoint");
-    let state = ckpt.join("state.json");
-    let resumable = state.exists();
-    if req.resume != resumable {
-        return Err(if resumable {
-            TrainError::WouldOverwrite(out.clone())
-        } else {
-            TrainError::NothingToResume(state)
-        });
-    }
+    let found = checkpoint::find(out);
+    let dir = match (&found, req.resume) {
+        (Some(dir), true) => Some(dir),
+        (None, false) => None,
+        (Some(_), false) => return Err(TrainError::WouldOverwrite(out.clone())),
+        (None, true) => return Err(TrainError::NothingToResume(checkpoint::state_path(out))),
+    };
     std::fs::create_dir_all(out).map_err(io(out))?;
     let family = req.family;
     let hyper = &req.hyper;
     let mut learner = Learner::new(net, hyper.clone(), device.clone())?;
-    let (start, epsilon_steps) = if req.resume {
-        restore(&ckpt, req, &mut learner)?
-    } else {
-        (0, req.steps)
+    let (start, epsilon_steps) = match dir {
+        Some(dir) => {
+            let r = checkpoint::restore(dir, req, &mut learner)?;
+            (r.step, r.epsilon_steps)
+        }
+        None => (0, req.steps),
     };
     let missions = training_missions(scene, family, req.missions_per_bin, req.seed);
     if missions.is_empty() {
@@ -403,10 +344,10 @@ fn run<M: QNetwork>(
             last_report = (Instant::now(), step);
         }
         if step.is_multiple_of(req.checkpoint_every.max(1)) && step < req.steps {
-            save_checkpoint(&ckpt, req, step, epsilon_steps, &learner)?;
+            checkpoint::save(out, req, step, epsilon_steps, &learner)?;
         }
     }
-    save_checkpoint(&ckpt, req, step, epsilon_steps, &learner)?;
+    checkpoint::save(out, req, step, epsilon_steps, &learner)?;
     let real: Vec<Vec<f32>> = {
         let mut t = Transition::default();
         replay
@@ -443,99 +384,4 @@ fn run<M: QNetwork>(
     let path = out.join("summary.json");
     std::fs::write(&path, json).map_err(io(&path))?;
     Ok(summary)
-}
-
-fn save_checkpoint<M: QNetwork>(
-    dir: &Path,
-    req: &TrainRequest,
-    step: u64,
-    epsilon_steps: u64,
-    learner: &Learner<M>,
-) -> Result<(), TrainError> {
-    let family = req.family;
-    std::fs::create_dir_all(dir).map_err(io(dir))?;
-    let onnx = write_onnx(family, &learner.online().tensors())
-        .map_err(|e| ExportError::Write(e.to_string()))?;
-    export::write_atomically(&dir.join("weights.onnx"), &onnx)?;
-    // Skipped on failure, an older optimizer.bin was left beside newer weights.
-    let bytes = learner
-        .optimizer_bytes()
-        .map_err(|why| TrainError::Checkpoint {
-            path: dir.to_path_buf(),
-            why: format!("the optimiser's state: {why}"),
-        })?;
-    export::write_atomically(&dir.join("optimizer.bin"), &bytes)?;
-    let state = CheckpointState {
-        family: family_name(family).into(),
-        step,
-        updates: learner.updates(),
-        seed: req.seed,
-        preset: Some(req.preset.clone()),
-        run: Some(RunSettings::of(req, epsilon_steps)),
-    };
-    let json = serde_json::to_string(&state).unwrap_or_default();
-    export::write_atomically(&dir.join("state.json"), json.as_bytes())?;
-    Ok(())
-}
-
-fn restore<M: QNetwork>(
-    dir: &Path,
-    req: &TrainRequest,
-    learner: &mut Learner<M>,
-) -> Result<(u64, u64), TrainError> {
-    let family = req.family;
-    let bad = |why: String| TrainError::Checkpoint {
-        path: dir.to_path_buf(),
-        why,
-    };
-    let path = dir.join("state.json");
-    let text = std::fs::read_to_string(&path).map_err(io(&path))?;
-    let state: CheckpointState = serde_json::from_str(&text).map_err(|e| bad(e.to_string()))?;
-    if state.family != family_name(family) {
-        return Err(bad(format!("it is a {} run", state.family)));
-    }
-    // Another seed or preset would continue a different run under this one's name.
-    if state.seed != req.seed {
-        return Err(bad(format!(
-            "it was trained with --seed {}, not {}",
-            state.seed, req.seed
-        )));
-    }
-    if let Some(p) = state.preset.filter(|p| *p != req.preset) {
-        return Err(bad(format!(
-            "it was trained with --preset {p}, not {}",
-            req.preset
-        )));
-    }
-    let epsilon_steps = match &state.run {
-        Some(run) => {
-            let now = RunSettings::of(req, run.epsilon_steps);
-            if *run != now {
-                let (a, b) = (
-                    serde_json::to_value(run).unwrap_or_default(),
-                    serde_json::to_value(&now).unwrap_or_default(),
-                );
-                let changed = changed_settings(&a, &b, "");
-                return Err(bad(format!(
-                    "it was trained with other settings ({}): resume with the same options",
-                    changed.join(", ")
-                )));
-            }
-            run.epsilon_steps
-        }
-        None => req.steps,
-    };
-    let path = dir.join("weights.onnx");
-    let onnx = std::fs::read(&path).map_err(io(&path))?;
-    let w = read_onnx(&onnx).map_err(|e| bad(e.to_string()))?;
-    if w.family != family {
-        return Err(bad("its weights are of the other family".into()));
-    }
-    // Missing, the run went on with fresh moments and said nothing.
-    let path = dir.join("optimizer.bin");
-    let optim = std::fs::read(&path).map_err(io(&path))?;
-    learner
-        .restore(&w.tensors, &optim, state.updates)
-        .map_err(|e| bad(e.to_string()))?;
-    Ok((state.step, epsilon_steps))
 }

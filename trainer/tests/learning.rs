@@ -12,6 +12,12 @@ use vnplv_trainer::replay::{ReplayBuffer, StateCodec, Transition};
 /// One-step episodes: in state `s` (four coordinates), action `a` earns 1 if `a` is the
 /// state's own best action `s` mod 8, else −1; nothing to bootstrap.
 fn task() -> ReplayBuffer {
+    task_discounted(0.0)
+}
+
+/// The same task, each step followed by the next state at `discount`: the targets depend on the
+/// target network.
+fn task_discounted(discount: f32) -> ReplayBuffer {
     let mut buf = ReplayBuffer::new(StateCodec::new(Family::Vvn), 4_096);
     for k in 0..4_096u32 {
         let s = (k / 8) % 8;
@@ -21,9 +27,9 @@ fn task() -> ReplayBuffer {
             state: vec![x, -x, 0.5, 0.25],
             action: a,
             reward: if u32::from(a) == s { 1.0 } else { -1.0 },
-            next: vec![0.0; 4],
+            next: vec![-x, x, 0.25, 0.5],
             next_allowed: 0xFF,
-            discount: 0.0,
+            discount,
         });
     }
     buf
@@ -95,10 +101,12 @@ fn a_resumed_learner_continues_as_the_one_it_was_saved_from() {
     let state = saved.optimizer_bytes().unwrap();
     let fresh_state = learner().optimizer_bytes().unwrap();
     let mut resumed = learner();
-    resumed.restore(&weights, &state, saved.updates()).unwrap();
+    resumed
+        .restore(&weights, &weights, &state, saved.updates())
+        .unwrap();
     let mut forgetful = learner();
     forgetful
-        .restore(&weights, &fresh_state, saved.updates())
+        .restore(&weights, &weights, &fresh_state, saved.updates())
         .unwrap();
     let after = |l: &mut Learner<VvnNet>| {
         let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(2);
@@ -118,7 +126,56 @@ fn a_resumed_learner_continues_as_the_one_it_was_saved_from() {
         "the optimiser's state made no difference: the test shows nothing"
     );
     assert!(
-        resumed.restore(&weights, b"not a state", 0).is_err(),
+        resumed
+            .restore(&weights, &weights, b"not a state", 0)
+            .is_err(),
         "a state that does not decode was ignored"
     );
+}
+
+#[test]
+fn a_resumed_learner_bootstraps_from_the_saved_target_network() {
+    // A resume copied the online network into the target: until the next copy it bootstrapped
+    // from other targets than the run it continued.
+    let device = Device::flex();
+    device.seed(3);
+    let mut hyper = Hyper::improved(Family::Vvn);
+    hyper.batch = 64;
+    hyper.lr = 3e-3;
+    hyper.target_every = 1_000;
+    let buf = task_discounted(0.9);
+    let learner = || {
+        let net = VvnNet::new(&device.clone().autodiff());
+        Learner::new(net, hyper.clone(), device.clone()).unwrap()
+    };
+    let mut saved = learner();
+    let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(1);
+    for _ in 0..50 {
+        saved.update(&buf, &mut rng).unwrap();
+    }
+    let (weights, target) = (saved.online().tensors(), saved.target_tensors().to_vec());
+    assert_ne!(
+        weights, target,
+        "the target was copied: the test shows nothing"
+    );
+    let state = saved.optimizer_bytes().unwrap();
+    let mut resumed = learner();
+    resumed
+        .restore(&weights, &target, &state, saved.updates())
+        .unwrap();
+    assert_eq!(resumed.target_tensors(), target.as_slice());
+    let mut copied = learner();
+    copied
+        .restore(&weights, &weights, &state, saved.updates())
+        .unwrap();
+    let after = |l: &mut Learner<VvnNet>| {
+        let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(2);
+        for _ in 0..5 {
+            l.update(&buf, &mut rng).unwrap();
+        }
+        l.online().tensors()
+    };
+    let (a, b, c) = (after(&mut saved), after(&mut resumed), after(&mut copied));
+    assert_eq!(a, b, "the resumed learner went its own way");
+    assert_ne!(a, c, "the target network made no difference");
 }

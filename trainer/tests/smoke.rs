@@ -117,6 +117,16 @@ fn a_short_vnplv_training_exports_a_policy_both_engines_run() {
         "{e}"
     );
 
+    // A run killed while its checkpoint was being replaced leaves the one before it aside,
+    // beside a set half written: the resume takes the complete one.
+    let ckpt = out.join("checkpoint");
+    for f in ["weights.onnx", "target.onnx", "optimizer.bin", "state.json"] {
+        assert!(ckpt.join(f).is_file(), "the checkpoint holds no {f}");
+    }
+    std::fs::rename(&ckpt, out.join("checkpoint.prev")).unwrap();
+    std::fs::create_dir_all(out.join("checkpoint.partial")).unwrap();
+    std::fs::write(out.join("checkpoint.partial/weights.onnx"), b"half a file").unwrap();
+
     // Resuming continues from the checkpoint's step up to the new total.
     let mut more = request(Family::Vnplv, out.clone(), 600);
     more.resume = true;
@@ -124,6 +134,8 @@ fn a_short_vnplv_training_exports_a_policy_both_engines_run() {
     assert_eq!(resumed.steps, 600);
     assert!(resumed.updates > summary.updates);
     assert_eq!(curves::read(&out.join("train.csv")).unwrap().len(), 6);
+    assert!(ckpt.join("state.json").is_file());
+    assert!(!out.join("checkpoint.prev").exists() && !out.join("checkpoint.partial").exists());
     let _ = std::fs::remove_dir_all(&out);
 }
 
