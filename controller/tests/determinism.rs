@@ -56,14 +56,18 @@ fn two_runs_give_identical_bytes() {
 
 #[test]
 fn a_walk_with_nowhere_to_go_ends_instead_of_looping() {
-    // On a map of land alone the search for water never ended, nor did a walk whose steps
-    // do not move.
+    // On a map of land alone the search for water never ended; such a map no longer makes a
+    // planner (its table's nodes lie on land), which is the walk's only way to a map. Nor did
+    // a walk whose steps do not move.
+    use vnplv_controller::interfaces::{LandGrid, RoutePlanner, RouteSetupError, WaypointTable};
     let land = common::map(40, 40, |_, _| true);
     let table = common::one_node_table(&land, [10.0, 10.0]);
-    let grid = vnplv_controller::interfaces::LandGrid::from_bytes(&land).unwrap();
-    let table = vnplv_controller::interfaces::WaypointTable::from_bytes(&table).unwrap();
-    let planner = vnplv_controller::interfaces::RoutePlanner::new(table, grid).unwrap();
-    assert!(synthetic_missions(&planner, 100, &WalkConfig::default()).is_empty());
+    let grid = LandGrid::from_bytes(&land).unwrap();
+    let table = WaypointTable::from_bytes(&table).unwrap();
+    assert_eq!(
+        RoutePlanner::new(table, grid).unwrap_err(),
+        RouteSetupError::NodeOnLand { node: 0 }
+    );
     for step_m in [0.0, -1.0, f32::NAN] {
         let cfg = WalkConfig {
             step_m,

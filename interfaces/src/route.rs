@@ -16,7 +16,7 @@ use heapless::Vec;
 
 use crate::rdp::{SimplifyError, simplify_in_water};
 use crate::waypoint_file::{NextHop, WaypointTable};
-use crate::{LandGrid, NodeIndex};
+use crate::{Action, LandGrid, NodeIndex};
 
 /// Lattice cells searched around an end point for a node to snap to, in each direction.
 pub const SNAP_RADIUS_CELLS: i32 = 3;
@@ -33,6 +33,20 @@ pub enum RouteSetupError {
         /// The map's own checksum.
         map: u32,
     },
+    /// A node of the table lies on the map's land.
+    NodeOnLand {
+        /// The node.
+        node: NodeIndex,
+    },
+    /// A next hop of the table crosses the map's land: a table with a valid checksum but not
+    /// made by `vnplv plan` for this map (crafted, or from another planner), which would be
+    /// followed onto the shore.
+    HopOverLand {
+        /// The node the hop leaves.
+        from: NodeIndex,
+        /// The neighbour it steps to.
+        to: NodeIndex,
+    },
 }
 
 impl core::fmt::Display for RouteSetupError {
@@ -41,6 +55,14 @@ impl core::fmt::Display for RouteSetupError {
             RouteSetupError::MapMismatch { table, map } => write!(
                 f,
                 "waypoint table was planned on map {table:#010x}, not on this map ({map:#010x}); run vnplv plan again"
+            ),
+            RouteSetupError::NodeOnLand { node } => write!(
+                f,
+                "waypoint table node {node} lies on the map's land; run vnplv plan again"
+            ),
+            RouteSetupError::HopOverLand { from, to } => write!(
+                f,
+                "waypoint table steps from node {from} to node {to} across the map's land; run vnplv plan again"
             ),
         }
     }
@@ -161,12 +183,17 @@ pub struct RoutePlanner<'a> {
 }
 
 impl<'a> RoutePlanner<'a> {
-    /// Pairs a table with the map it was planned on.
+    /// Pairs a table with the map it was planned on, after checking that its nodes lie in
+    /// water and that every next hop it holds sails a straight line of water.
+    ///
+    /// The checksums only say that the table names this map. The check reads every next-hop
+    /// code once and walks each lattice step used.
     pub fn new(table: WaypointTable<'a>, grid: LandGrid<'a>) -> Result<Self, RouteSetupError> {
         let (t, m) = (table.header().map_checksum, grid.checksum());
         if t != m {
             return Err(RouteSetupError::MapMismatch { table: t, map: m });
         }
+        hops_stay_in_water(&table, &grid)?;
         Ok(Self { table, grid })
     }
 
@@ -295,6 +322,39 @@ impl<'a> RoutePlanner<'a> {
     }
 }
 
+/// Checks that every node of `table` is water in `grid` and that every lattice step a next hop
+/// takes is a segment of water.
+fn hops_stay_in_water(
+    table: &WaypointTable<'_>,
+    grid: &LandGrid<'_>,
+) -> Result<(), RouteSetupError> {
+    // Nodes first: a node on land is the fault, not the hops into it.
+    for node in 0..table.node_count() {
+        let a = table.node(node);
+        if grid.is_land(a.x, a.y) {
+            return Err(RouteSetupError::NodeOnLand { node });
+        }
+    }
+    for from in 0..table.node_count() {
+        let a = table.node(from);
+        // The directions this node's row steps in, each walked once.
+        let used = table.steps_from(from);
+        for step in Action::ALL {
+            if used & (1 << step as u8) == 0 {
+                continue;
+            }
+            let Some(to) = table.neighbour(from, step) else {
+                continue;
+            };
+            let b = table.node(to);
+            if !grid.segment_is_water((a.x, a.y), (b.x, b.y)) {
+                return Err(RouteSetupError::HopOverLand { from, to });
+            }
+        }
+    }
+    Ok(())
+}
+
 /// Length of a polyline, metres.
 pub fn polyline_length(points: &[[f32; 2]]) -> f32 {
     points
@@ -315,6 +375,49 @@ mod tests {
         let map = fixtures::map(10, 10, |c, r| (4..6).contains(&c) && r < 8);
         let table = fixtures::table(&map, 5, 5, |c, r| c != 2 || r == 4);
         (map, table)
+    }
+
+    /// `table`, relabelled as planned on `map` (its checksums made to agree): what a table
+    /// made for another map, or crafted, looks like to the reader.
+    fn relabelled(mut table: Vec<u8>, map: &[u8]) -> Vec<u8> {
+        table[24..28].copy_from_slice(&map[92..96]);
+        let crc = crate::checksum::crc32(&[&table[..60], &table[64..]]);
+        table[60..64].copy_from_slice(&crc.to_le_bytes());
+        table
+    }
+
+    #[test]
+    fn a_table_whose_next_hop_crosses_land_is_refused() {
+        // Its checksums were all the planner checked: the controller followed such a table
+        // onto the shore, and only the safety mask refused the moves.
+        let open = fixtures::map(10, 10, |_, _| false);
+        // Land in map column 2 (x 20..30), between the nodes at x 10 and x 30.
+        let walled = fixtures::map(10, 10, |c, _| c == 2);
+        let table = relabelled(fixtures::table(&open, 5, 5, |_, _| true), &walled);
+        let grid = LandGrid::from_bytes(&walled).unwrap();
+        let e = RoutePlanner::new(WaypointTable::from_bytes(&table).unwrap(), grid).unwrap_err();
+        assert!(matches!(e, RouteSetupError::HopOverLand { .. }), "{e:?}");
+        let RouteSetupError::HopOverLand { from, to } = e else {
+            return;
+        };
+        let t = WaypointTable::from_bytes(&table).unwrap();
+        let (a, b) = (t.node(from), t.node(to));
+        assert!(!grid.segment_is_water((a.x, a.y), (b.x, b.y)));
+    }
+
+    #[test]
+    fn a_table_with_a_node_on_land_is_refused() {
+        let open = fixtures::map(10, 10, |_, _| false);
+        // Land under the node of lattice cell (2, 3), at (50, 70).
+        let walled = fixtures::map(10, 10, |c, r| (c, r) == (5, 7));
+        let table = relabelled(fixtures::table(&open, 5, 5, |_, _| true), &walled);
+        let t = WaypointTable::from_bytes(&table).unwrap();
+        let grid = LandGrid::from_bytes(&walled).unwrap();
+        let node = t.node_at(2, 3).unwrap();
+        assert_eq!(
+            RoutePlanner::new(t, grid).unwrap_err(),
+            RouteSetupError::NodeOnLand { node }
+        );
     }
 
     #[test]

@@ -40,7 +40,8 @@
 //!
 //! The file is exactly header + sections; anything shorter is truncated, longer oversized.
 //! A table refers to one map: a reader compares the map checksum with its `map.bin` before
-//! trusting any coordinate.
+//! trusting any coordinate, and [`crate::RoutePlanner::new`] also checks that every node lies
+//! in the map's water and every next hop sails a straight line of water.
 
 use crate::Action;
 use crate::checksum::crc32;
@@ -541,6 +542,31 @@ impl<'a> WaypointTable<'a> {
         }
     }
 
+    /// The directions row `from`'s next hops step in, one bit per [`Action`] (bit `a as u8`);
+    /// 0 past the last node.
+    pub fn steps_from(&self, from: u16) -> u8 {
+        let n = self.header.nodes as usize;
+        let stride = n.div_ceil(2);
+        let at = usize::from(from) * stride;
+        let Some(row) = self
+            .next
+            .get(at..at + stride)
+            .filter(|_| usize::from(from) < n)
+        else {
+            return 0;
+        };
+        // Codes are 4 bits: each sets one of 16 bits, of which the low 8 are the actions.
+        let mut codes = 0u16;
+        for (k, b) in row.iter().enumerate() {
+            codes |= 1 << (b & 0x0F);
+            // An odd node count leaves the last byte's high nibble unused.
+            if 2 * k + 1 < n {
+                codes |= 1 << (b >> 4);
+            }
+        }
+        (codes & 0xFF) as u8
+    }
+
     /// The next hop from `from` toward `to`.
     pub fn next_hop(&self, from: u16, to: u16) -> NextHop {
         match self.code(from, to) {
@@ -616,6 +642,20 @@ mod tests {
         assert_eq!(t.path_length_m(0, 1), None);
         assert_eq!(t.approx_cell(51.0, -400.0), Some((2, 0)));
         assert_eq!(t.approx_cell(f32::NAN, 0.0), None);
+    }
+
+    #[test]
+    fn steps_from_names_the_directions_of_a_row_and_not_its_padding() {
+        let f = file();
+        let t = WaypointTable::from_bytes(&f).unwrap();
+        for from in 0..7 {
+            let slow = (0..t.node_count())
+                .map(|to| t.code(from, to))
+                .filter(|&c| c < 8)
+                .fold(0u8, |m, c| m | 1 << c);
+            assert_eq!(t.steps_from(from), slow, "row {from}");
+        }
+        assert_eq!(t.steps_from(0), 1 << Action::E as u8 | 1 << Action::N as u8);
     }
 
     #[test]

@@ -45,7 +45,7 @@ pub enum SceneError {
         /// Why.
         err: WaypointDecodeError,
     },
-    /// The table was planned on another map.
+    /// The table was planned on another map, or does not keep to its water.
     #[error("{0}")]
     Mismatch(RouteSetupError),
     /// `land.geojson` was built with another `map.bin`.

@@ -1,5 +1,6 @@
 //! The planner's hot paths on Halifax: Floyd–Warshall blocked against naive in the same run,
-//! and one route query. `cargo bench -p vnplv-tools --bench planner`.
+//! one route query, and the table's check against its map when a planner is made (the
+//! controller's init). `cargo bench -p vnplv-tools --bench planner`.
 
 use std::hint::black_box;
 use std::path::PathBuf;
@@ -54,5 +55,15 @@ fn route(c: &mut Criterion) {
     });
 }
 
-criterion_group!(benches, floyd, route);
+fn setup(c: &mut Criterion) {
+    let map = MapFile::open(&halifax()).expect("data/halifax/map.bin");
+    let grid = map.grid().expect("grid");
+    let bytes = std::fs::read(halifax().join("waypoints.bin")).expect("waypoints.bin");
+    let table = WaypointTable::from_bytes(&bytes).expect("table");
+    c.bench_function("planner_setup_halifax", |bench| {
+        bench.iter(|| RoutePlanner::new(black_box(table), black_box(grid)))
+    });
+}
+
+criterion_group!(benches, floyd, route, setup);
 criterion_main!(benches);
