@@ -17,7 +17,8 @@ use crate::traffic::TrafficSource;
 pub struct SimBench {
     /// Decisions per second, one thread.
     pub decisions_per_s: f64,
-    /// Physics steps per second, one thread.
+    /// Physics steps per second, one thread (those run: a decision that ends its mission runs
+    /// fewer than `substeps`).
     pub physics_steps_per_s: f64,
     /// Decisions timed.
     pub decisions: u64,
@@ -44,6 +45,7 @@ pub fn bench_sim(
     let mut policy = Greedy::new(scene, step, target);
     let mut env = Env::new(scene, cfg, TrafficSource::Random);
     let mut done = 0u64;
+    let mut physics = 0u64;
     let mut busy = std::time::Duration::ZERO;
     for (k, m) in missions.iter().cycle().enumerate() {
         if done >= decisions || missions.is_empty() {
@@ -53,10 +55,13 @@ pub fn bench_sim(
         policy.begin(m, &obs);
         loop {
             let order = policy.act(&obs);
+            let before = env.track().len();
             let t = Instant::now();
             let Ok(r) = env.step(order) else { break };
             busy += t.elapsed();
             done += 1;
+            // A decision that ends the mission stops at the physics step that ended it.
+            physics += (env.track().len() - before) as u64;
             obs = r.observation;
             if r.end.is_some() || done >= decisions {
                 break;
@@ -66,7 +71,7 @@ pub fn bench_sim(
     let s = busy.as_secs_f64().max(1e-9);
     Ok(SimBench {
         decisions_per_s: done as f64 / s,
-        physics_steps_per_s: (done * u64::from(cfg.substeps)) as f64 / s,
+        physics_steps_per_s: physics as f64 / s,
         decisions: done,
         obstacles,
         substeps: cfg.substeps,

@@ -354,3 +354,17 @@ fn a_bin_asked_for_more_than_it_holds_is_reported_short_with_what_it_holds() {
     );
     assert_eq!(missions.len(), fills[0].missions);
 }
+
+#[test]
+fn bench_sim_counts_only_the_physics_steps_a_mission_ending_decision_ran() {
+    // Physics steps/s was decisions/s × substeps, though the decision that ends a mission stops
+    // at the step that ended it.
+    let scene = data().scene().unwrap();
+    let b = vnplv_simulator::bench::bench_sim(&scene, 0, 500, 1).unwrap();
+    let per_decision = b.physics_steps_per_s / b.decisions_per_s;
+    let substeps = f64::from(b.substeps);
+    assert!(
+        per_decision < substeps - 1e-9 && per_decision > substeps - 1.0,
+        "{per_decision} physics steps a decision, of {substeps}"
+    );
+}

@@ -30,7 +30,9 @@ struct Cli {
     /// Policy file (policy.onnx), run by the fixed-size kernel.
     #[arg(long, value_name = "FILE")]
     policy: PathBuf,
-    /// When the simulator falls silent: keep waiting for it, or exit with status 3.
+    /// When the simulator falls silent: keep waiting for it, or exit with status 3. A
+    /// simulator that says it is stopping (its missions sailed, or Ctrl-C) ends the controller
+    /// with status 0 either way: it is done, not lost.
     #[arg(long, value_enum, default_value = "wait")]
     on_sim_lost: OnSimLost,
     /// Heartbeat interval, milliseconds (1 to an hour).
