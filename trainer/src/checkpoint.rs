@@ -21,7 +21,7 @@ use crate::dqn::Learner;
 use crate::export::ExportError;
 use crate::preset::Hyper;
 use crate::qnet::QNetwork;
-use crate::train::{TrainError, TrainRequest, family_name};
+use crate::train::{TrainError, TrainRequest, family_name, io};
 
 /// The folder of the checkpoint in use.
 const CURRENT: &str = "checkpoint";
@@ -94,13 +94,6 @@ pub fn find(out: &Path) -> Option<PathBuf> {
 /// The path a checkpoint's counters would be found at, for a message saying there are none.
 pub fn state_path(out: &Path) -> PathBuf {
     out.join(CURRENT).join(STATE)
-}
-
-fn io(path: &Path) -> impl FnOnce(std::io::Error) -> TrainError + '_ {
-    move |source| TrainError::Io {
-        path: path.to_path_buf(),
-        source,
-    }
 }
 
 /// Writes `bytes` to `path` and waits until they are on disk.
