@@ -75,6 +75,29 @@ fn the_loss_falls_on_a_tiny_fixed_task() {
     }
 }
 
+/// The resume tests' settings: the target copied every `target_every` updates.
+fn resume_settings(target_every: usize) -> Hyper {
+    let mut hyper = Hyper::improved(Family::Vvn);
+    hyper.batch = 64;
+    hyper.lr = 3e-3;
+    hyper.target_every = target_every;
+    hyper
+}
+
+fn new_learner(device: &Device, hyper: &Hyper) -> Learner<VvnNet> {
+    let net = VvnNet::new(&device.clone().autodiff());
+    Learner::new(net, hyper.clone(), device.clone()).unwrap()
+}
+
+/// `l`'s online weights after `n` updates on `buf`, batches drawn from `seed`.
+fn updated(l: &mut Learner<VvnNet>, buf: &ReplayBuffer, n: usize, seed: u64) -> Vec<Vec<f32>> {
+    let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(seed);
+    for _ in 0..n {
+        l.update(buf, &mut rng).unwrap();
+    }
+    l.online().tensors()
+}
+
 #[test]
 fn a_resumed_learner_continues_as_the_one_it_was_saved_from() {
     // burn keys the optimiser's state by each parameter's id, which it drew at random: the
@@ -82,47 +105,30 @@ fn a_resumed_learner_continues_as_the_one_it_was_saved_from() {
     // started again from zero (restored with or without optimizer.bin, bit for bit the same).
     let device = Device::flex();
     device.seed(3);
-    let mut hyper = Hyper::improved(Family::Vvn);
-    hyper.batch = 64;
-    hyper.lr = 3e-3;
     // The target copied every update, so that only the optimiser's state can differ.
-    hyper.target_every = 1;
+    let hyper = resume_settings(1);
     let buf = task();
-    let learner = || {
-        let net = VvnNet::new(&device.clone().autodiff());
-        Learner::new(net, hyper.clone(), device.clone()).unwrap()
-    };
-    let mut saved = learner();
-    let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(1);
-    for _ in 0..50 {
-        saved.update(&buf, &mut rng).unwrap();
-    }
-    let weights = saved.online().tensors();
+    let mut saved = new_learner(&device, &hyper);
+    let weights = updated(&mut saved, &buf, 50, 1);
     let state = saved.optimizer_bytes().unwrap();
-    let fresh_state = learner().optimizer_bytes().unwrap();
-    let mut resumed = learner();
+    let fresh_state = new_learner(&device, &hyper).optimizer_bytes().unwrap();
+    let mut resumed = new_learner(&device, &hyper);
     resumed
         .restore(&weights, &weights, &state, saved.updates())
         .unwrap();
-    let mut forgetful = learner();
+    let mut forgetful = new_learner(&device, &hyper);
     forgetful
         .restore(&weights, &weights, &fresh_state, saved.updates())
         .unwrap();
-    let after = |l: &mut Learner<VvnNet>| {
-        let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(2);
-        for _ in 0..5 {
-            l.update(&buf, &mut rng).unwrap();
-        }
-        l.online().tensors()
-    };
-    let (a, b, c) = (
-        after(&mut saved),
-        after(&mut resumed),
-        after(&mut forgetful),
+    let a = updated(&mut saved, &buf, 5, 2);
+    assert_eq!(
+        a,
+        updated(&mut resumed, &buf, 5, 2),
+        "the resumed learner went its own way"
     );
-    assert_eq!(a, b, "the resumed learner went its own way");
     assert_ne!(
-        a, c,
+        a,
+        updated(&mut forgetful, &buf, 5, 2),
         "the optimiser's state made no difference: the test shows nothing"
     );
     assert!(
@@ -139,43 +145,34 @@ fn a_resumed_learner_bootstraps_from_the_saved_target_network() {
     // from other targets than the run it continued.
     let device = Device::flex();
     device.seed(3);
-    let mut hyper = Hyper::improved(Family::Vvn);
-    hyper.batch = 64;
-    hyper.lr = 3e-3;
-    hyper.target_every = 1_000;
+    let hyper = resume_settings(1_000);
     let buf = task_discounted(0.9);
-    let learner = || {
-        let net = VvnNet::new(&device.clone().autodiff());
-        Learner::new(net, hyper.clone(), device.clone()).unwrap()
-    };
-    let mut saved = learner();
-    let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(1);
-    for _ in 0..50 {
-        saved.update(&buf, &mut rng).unwrap();
-    }
-    let (weights, target) = (saved.online().tensors(), saved.target_tensors().to_vec());
+    let mut saved = new_learner(&device, &hyper);
+    let weights = updated(&mut saved, &buf, 50, 1);
+    let target = saved.target_tensors().to_vec();
     assert_ne!(
         weights, target,
         "the target was copied: the test shows nothing"
     );
     let state = saved.optimizer_bytes().unwrap();
-    let mut resumed = learner();
+    let mut resumed = new_learner(&device, &hyper);
     resumed
         .restore(&weights, &target, &state, saved.updates())
         .unwrap();
     assert_eq!(resumed.target_tensors(), target.as_slice());
-    let mut copied = learner();
+    let mut copied = new_learner(&device, &hyper);
     copied
         .restore(&weights, &weights, &state, saved.updates())
         .unwrap();
-    let after = |l: &mut Learner<VvnNet>| {
-        let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(2);
-        for _ in 0..5 {
-            l.update(&buf, &mut rng).unwrap();
-        }
-        l.online().tensors()
-    };
-    let (a, b, c) = (after(&mut saved), after(&mut resumed), after(&mut copied));
-    assert_eq!(a, b, "the resumed learner went its own way");
-    assert_ne!(a, c, "the target network made no difference");
+    let a = updated(&mut saved, &buf, 5, 2);
+    assert_eq!(
+        a,
+        updated(&mut resumed, &buf, 5, 2),
+        "the resumed learner went its own way"
+    );
+    assert_ne!(
+        a,
+        updated(&mut copied, &buf, 5, 2),
+        "the target network made no difference"
+    );
 }
