@@ -75,27 +75,63 @@ fn the_loss_falls_on_a_tiny_fixed_task() {
     }
 }
 
-/// The resume tests' settings: the target copied every `target_every` updates.
-fn resume_settings(target_every: usize) -> Hyper {
+/// What a checkpoint keeps of a learner.
+#[derive(Clone)]
+struct Saved {
+    online: Vec<Vec<f32>>,
+    target: Vec<Vec<f32>>,
+    state: Vec<u8>,
+    updates: u64,
+}
+
+/// Trains a VVN learner (target copied every `target_every` updates) for 50 updates on
+/// `buf`, then restores one learner from its checkpoint and one from `altered(checkpoint)`.
+/// Returns the checkpoint and the three learners' weights five updates later: the one saved,
+/// the restored, the altered.
+fn resumed_two_ways(
+    target_every: usize,
+    buf: &ReplayBuffer,
+    altered: impl Fn(Saved, &Learner<VvnNet>) -> Saved,
+) -> (Saved, [Vec<Vec<f32>>; 3]) {
+    let device = Device::flex();
+    device.seed(3);
     let mut hyper = Hyper::improved(Family::Vvn);
     hyper.batch = 64;
     hyper.lr = 3e-3;
     hyper.target_every = target_every;
-    hyper
-}
-
-fn new_learner(device: &Device, hyper: &Hyper) -> Learner<VvnNet> {
-    let net = VvnNet::new(&device.clone().autodiff());
-    Learner::new(net, hyper.clone(), device.clone()).unwrap()
-}
-
-/// `l`'s online weights after `n` updates on `buf`, batches drawn from `seed`.
-fn updated(l: &mut Learner<VvnNet>, buf: &ReplayBuffer, n: usize, seed: u64) -> Vec<Vec<f32>> {
-    let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(seed);
-    for _ in 0..n {
-        l.update(buf, &mut rng).unwrap();
-    }
-    l.online().tensors()
+    let learner = || {
+        let net = VvnNet::new(&device.clone().autodiff());
+        Learner::new(net, hyper.clone(), device.clone()).unwrap()
+    };
+    // `n` updates, batches drawn from `seed`; the weights after.
+    let train = |l: &mut Learner<VvnNet>, n, seed| {
+        let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(seed);
+        for _ in 0..n {
+            l.update(buf, &mut rng).unwrap();
+        }
+        l.online().tensors()
+    };
+    let mut saved = learner();
+    train(&mut saved, 50, 1);
+    let ckpt = Saved {
+        online: saved.online().tensors(),
+        target: saved.target_tensors().to_vec(),
+        state: saved.optimizer_bytes().unwrap(),
+        updates: saved.updates(),
+    };
+    let restore = |c: &Saved| {
+        let mut l = learner();
+        l.restore(&c.online, &c.target, &c.state, c.updates)
+            .unwrap();
+        l
+    };
+    let (mut resumed, mut other) = (restore(&ckpt), restore(&altered(ckpt.clone(), &learner())));
+    let after = [
+        train(&mut saved, 5, 2),
+        train(&mut resumed, 5, 2),
+        train(&mut other, 5, 2),
+    ];
+    (ckpt, after)
 }
 
 #[test]
@@ -103,37 +139,21 @@ fn a_resumed_learner_continues_as_the_one_it_was_saved_from() {
     // burn keys the optimiser's state by each parameter's id, which it drew at random: the
     // state a checkpoint saved matched nothing in the resumed run, whose Adam moments all
     // started again from zero (restored with or without optimizer.bin, bit for bit the same).
-    let device = Device::flex();
-    device.seed(3);
-    // The target copied every update, so that only the optimiser's state can differ.
-    let hyper = resume_settings(1);
-    let buf = task();
-    let mut saved = new_learner(&device, &hyper);
-    let weights = updated(&mut saved, &buf, 50, 1);
-    let state = saved.optimizer_bytes().unwrap();
-    let fresh_state = new_learner(&device, &hyper).optimizer_bytes().unwrap();
-    let mut resumed = new_learner(&device, &hyper);
-    resumed
-        .restore(&weights, &weights, &state, saved.updates())
-        .unwrap();
-    let mut forgetful = new_learner(&device, &hyper);
-    forgetful
-        .restore(&weights, &weights, &fresh_state, saved.updates())
-        .unwrap();
-    let a = updated(&mut saved, &buf, 5, 2);
-    assert_eq!(
-        a,
-        updated(&mut resumed, &buf, 5, 2),
-        "the resumed learner went its own way"
-    );
+    // The target is copied every update, so that only the optimiser's state can differ.
+    let fresh_state = |c: Saved, fresh: &Learner<VvnNet>| Saved {
+        state: fresh.optimizer_bytes().unwrap(),
+        ..c
+    };
+    let (ckpt, [saved, resumed, forgetful]) = resumed_two_ways(1, &task(), fresh_state);
+    assert_eq!(saved, resumed, "the resumed learner went its own way");
     assert_ne!(
-        a,
-        updated(&mut forgetful, &buf, 5, 2),
+        saved, forgetful,
         "the optimiser's state made no difference: the test shows nothing"
     );
+    let net = VvnNet::new(&Device::flex().autodiff());
+    let mut l = Learner::new(net, Hyper::improved(Family::Vvn), Device::flex()).unwrap();
     assert!(
-        resumed
-            .restore(&weights, &weights, b"not a state", 0)
+        l.restore(&ckpt.online, &ckpt.target, b"not a state", 0)
             .is_err(),
         "a state that does not decode was ignored"
     );
@@ -143,36 +163,16 @@ fn a_resumed_learner_continues_as_the_one_it_was_saved_from() {
 fn a_resumed_learner_bootstraps_from_the_saved_target_network() {
     // A resume copied the online network into the target: until the next copy it bootstrapped
     // from other targets than the run it continued.
-    let device = Device::flex();
-    device.seed(3);
-    let hyper = resume_settings(1_000);
-    let buf = task_discounted(0.9);
-    let mut saved = new_learner(&device, &hyper);
-    let weights = updated(&mut saved, &buf, 50, 1);
-    let target = saved.target_tensors().to_vec();
+    let copied_target = |c: Saved, _: &Learner<VvnNet>| Saved {
+        target: c.online.clone(),
+        ..c
+    };
+    let (ckpt, [saved, resumed, copied]) =
+        resumed_two_ways(1_000, &task_discounted(0.9), copied_target);
     assert_ne!(
-        weights, target,
+        ckpt.online, ckpt.target,
         "the target was copied: the test shows nothing"
     );
-    let state = saved.optimizer_bytes().unwrap();
-    let mut resumed = new_learner(&device, &hyper);
-    resumed
-        .restore(&weights, &target, &state, saved.updates())
-        .unwrap();
-    assert_eq!(resumed.target_tensors(), target.as_slice());
-    let mut copied = new_learner(&device, &hyper);
-    copied
-        .restore(&weights, &weights, &state, saved.updates())
-        .unwrap();
-    let a = updated(&mut saved, &buf, 5, 2);
-    assert_eq!(
-        a,
-        updated(&mut resumed, &buf, 5, 2),
-        "the resumed learner went its own way"
-    );
-    assert_ne!(
-        a,
-        updated(&mut copied, &buf, 5, 2),
-        "the target network made no difference"
-    );
+    assert_eq!(saved, resumed, "the resumed learner went its own way");
+    assert_ne!(saved, copied, "the target network made no difference");
 }
