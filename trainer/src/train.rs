@@ -50,7 +50,7 @@ pub struct TrainRequest {
     pub log_every: u64,
     /// Steps between checkpoints.
     pub checkpoint_every: u64,
-    /// Continue from the checkpoint in `out` (see [`checkpoint`](crate::checkpoint)).
+    /// Continue from the checkpoint in `out` (see [`checkpoint`]).
     pub resume: bool,
     /// Inputs on which the export is checked.
     pub check_inputs: usize,
