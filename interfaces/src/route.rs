@@ -18,8 +18,12 @@ use crate::rdp::{SimplifyError, simplify_in_water};
 use crate::waypoint_file::{NextHop, WaypointTable};
 use crate::{Action, LandGrid, NodeIndex};
 
-/// Lattice cells searched around an end point for a node to snap to, in each direction.
+/// Lattice cells searched around an end point for a node to snap to, in each direction, past
+/// the error of the table's cell estimate ([`WaypointTable::approx_cell`]).
 pub const SNAP_RADIUS_CELLS: i32 = 3;
+/// The most lattice cells the cell estimate may be off by at a node of a usable table: the
+/// snap search grows by that error, and its cost with its square.
+pub const MAX_CELL_ERROR: i32 = 16;
 /// Water either side of a simplified leg, in map cells.
 pub const CLEARANCE_CELLS: f32 = 0.5;
 
@@ -37,6 +41,14 @@ pub enum RouteSetupError {
     NodeOnLand {
         /// The node.
         node: NodeIndex,
+    },
+    /// The header's cell estimate misses a node's own lattice cell by more than
+    /// [`MAX_CELL_ERROR`] cells: end points could not be snapped to the nodes around them.
+    CellEstimateOff {
+        /// A node it misses most.
+        node: NodeIndex,
+        /// By how many cells.
+        cells: u32,
     },
     /// A next hop of the table crosses the map's land: a table with a valid checksum but not
     /// made by `vnplv plan` for this map (crafted, or from another planner), which would be
@@ -59,6 +71,10 @@ impl core::fmt::Display for RouteSetupError {
             RouteSetupError::NodeOnLand { node } => write!(
                 f,
                 "waypoint table node {node} lies on the map's land; run vnplv plan again"
+            ),
+            RouteSetupError::CellEstimateOff { node, cells } => write!(
+                f,
+                "waypoint table's lattice fit misses node {node}'s cell by {cells} cells (at most {MAX_CELL_ERROR}); run vnplv plan again"
             ),
             RouteSetupError::HopOverLand { from, to } => write!(
                 f,
@@ -180,6 +196,8 @@ impl<const N: usize> RouteBuffers<N> {
 pub struct RoutePlanner<'a> {
     table: WaypointTable<'a>,
     grid: LandGrid<'a>,
+    /// Lattice cells searched around an end point's estimated cell, in each direction.
+    snap_radius: i32,
 }
 
 impl<'a> RoutePlanner<'a> {
@@ -194,7 +212,12 @@ impl<'a> RoutePlanner<'a> {
             return Err(RouteSetupError::MapMismatch { table: t, map: m });
         }
         hops_stay_in_water(&table, &grid)?;
-        Ok(Self { table, grid })
+        let snap_radius = SNAP_RADIUS_CELLS + cell_estimate_error(&table)?;
+        Ok(Self {
+            table,
+            grid,
+            snap_radius,
+        })
     }
 
     /// The table.
@@ -301,8 +324,9 @@ impl<'a> RoutePlanner<'a> {
     pub fn snap(&self, p: [f32; 2], reach: Option<NodeIndex>) -> Option<NodeIndex> {
         let (c0, r0) = self.table.approx_cell(p[0], p[1])?;
         let mut best: Option<(f32, NodeIndex)> = None;
-        for dr in -SNAP_RADIUS_CELLS..=SNAP_RADIUS_CELLS {
-            for dc in -SNAP_RADIUS_CELLS..=SNAP_RADIUS_CELLS {
+        let k = self.snap_radius;
+        for dr in -k..=k {
+            for dc in -k..=k {
                 let Some(i) = self.table.node_at(c0 + dc, r0 + dr) else {
                     continue;
                 };
@@ -319,6 +343,30 @@ impl<'a> RoutePlanner<'a> {
             }
         }
         best.map(|(_, i)| i)
+    }
+}
+
+/// How many lattice cells the header's affine cell estimate misses a node's own cell by, at
+/// most: one straight fit of column and row to metres cannot follow meridians converging in a
+/// tall box far north or south (4,620 nodes at 84–85.5° N: up to 6 cells), and a search of a
+/// fixed ±3 cells around it missed nodes joined to the point by water.
+fn cell_estimate_error(table: &WaypointTable<'_>) -> Result<i32, RouteSetupError> {
+    let mut worst = (0u32, 0);
+    for node in 0..table.node_count() {
+        let n = table.node(node);
+        let off = table.approx_cell(n.x, n.y).map_or(u32::MAX, |(c, r)| {
+            c.abs_diff(i32::from(n.col))
+                .max(r.abs_diff(i32::from(n.row)))
+        });
+        if off > worst.0 {
+            worst = (off, node);
+        }
+    }
+    match worst {
+        (cells, node) if cells > MAX_CELL_ERROR as u32 => {
+            Err(RouteSetupError::CellEstimateOff { node, cells })
+        }
+        (cells, _) => Ok(cells as i32),
     }
 }
 
@@ -381,9 +429,43 @@ mod tests {
     /// made for another map, or crafted, looks like to the reader.
     fn relabelled(mut table: Vec<u8>, map: &[u8]) -> Vec<u8> {
         table[24..28].copy_from_slice(&map[92..96]);
+        resealed(table)
+    }
+
+    /// `table` with its checksum made right again after an edit.
+    fn resealed(mut table: Vec<u8>) -> Vec<u8> {
         let crc = crate::checksum::crc32(&[&table[..60], &table[64..]]);
         table[60..64].copy_from_slice(&crc.to_le_bytes());
         table
+    }
+
+    #[test]
+    fn an_end_snaps_to_its_node_though_the_cell_estimate_is_cells_off() {
+        // The header's one affine fit of lattice to metres misses cells far north (up to 6 at
+        // 84-85.5° N); a search of a fixed ±3 cells around its estimate missed the nodes there.
+        let map = fixtures::map(20, 6, |_, _| false);
+        let mut table = fixtures::table(&map, 10, 3, |_, _| true);
+        // 10 m a column where the nodes are 20 m apart: node column c is estimated at 2c.
+        table[36..40].copy_from_slice(&10.0f32.to_le_bytes());
+        let table = resealed(table);
+        let t = WaypointTable::from_bytes(&table).unwrap();
+        let node = t.node_at(4, 0).unwrap();
+        assert_eq!(t.approx_cell(90.0, 10.0), Some((8, 0)));
+        let planner = RoutePlanner::new(t, LandGrid::from_bytes(&map).unwrap()).unwrap();
+        assert_eq!(planner.snap([90.0, 10.0], None), Some(node));
+        // A fit that misses by more than the search may grow is refused.
+        let mut table = fixtures::table(&fixtures::map(200, 6, |_, _| false), 100, 3, |_, _| true);
+        table[36..40].copy_from_slice(&10.0f32.to_le_bytes());
+        let table = resealed(table);
+        let e = RoutePlanner::new(
+            WaypointTable::from_bytes(&table).unwrap(),
+            LandGrid::from_bytes(&fixtures::map(200, 6, |_, _| false)).unwrap(),
+        )
+        .unwrap_err();
+        assert!(
+            matches!(e, RouteSetupError::CellEstimateOff { .. }),
+            "{e:?}"
+        );
     }
 
     #[test]

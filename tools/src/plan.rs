@@ -133,7 +133,10 @@ pub fn plan(map: &MapFile, opts: PlanOptions) -> Result<(Vec<u8>, PlanSummary), 
         .iter()
         .flat_map(|v| v.to_le_bytes())
         .collect();
-    let (origin, step) = lattice_affine(&graph);
+    // A degree of longitude and one of latitude in metres, near enough for a fallback.
+    let lat = frame.reference().lat.to_radians();
+    let degree_m = [111_413.0 * lat.cos(), 111_133.0];
+    let (origin, step) = lattice_affine(&graph, degree_m.map(|m| m * graph.grid_deg));
     let header = WaypointHeader {
         nodes: n as u32,
         lattice: graph.lattice,
@@ -185,9 +188,11 @@ pub fn plan(map: &MapFile, opts: PlanOptions) -> Result<(Vec<u8>, PlanSummary), 
 }
 
 /// A least-squares affine fit of lattice cell → metres, for the table's header: the snap
-/// search starts from it and then measures true distances.
-fn lattice_affine(graph: &NavGraph) -> ([f32; 2], [f32; 2]) {
-    let fit = |pairs: &mut dyn Iterator<Item = (f64, f64)>| {
+/// search starts from it and then measures true distances. An axis the nodes do not spread
+/// along (all in one column, or one row) takes the lattice's own step there, `fallback`:
+/// 1 m a column put a point 5 m across a one-column channel five columns away.
+fn lattice_affine(graph: &NavGraph, fallback: [f64; 2]) -> ([f32; 2], [f32; 2]) {
+    let fit = |pairs: &mut dyn Iterator<Item = (f64, f64)>, fallback: f64| {
         let (mut n, mut sx, mut sy, mut sxx, mut sxy) = (0.0, 0.0, 0.0, 0.0, 0.0);
         for (x, y) in pairs {
             n += 1.0;
@@ -200,12 +205,18 @@ fn lattice_affine(graph: &NavGraph) -> ([f32; 2], [f32; 2]) {
         let slope = if den.abs() > 0.0 {
             (n * sxy - sx * sy) / den
         } else {
-            1.0
+            fallback
         };
-        let slope = if slope > 0.0 { slope } else { 1.0 };
+        let slope = if slope > 0.0 { slope } else { fallback };
         (((sy - slope * sx) / n.max(1.0)) as f32, slope as f32)
     };
-    let (ox, sx) = fit(&mut graph.nodes.iter().map(|n| (f64::from(n.col), n.x)));
-    let (oy, sy) = fit(&mut graph.nodes.iter().map(|n| (f64::from(n.row), n.y)));
+    let (ox, sx) = fit(
+        &mut graph.nodes.iter().map(|n| (f64::from(n.col), n.x)),
+        fallback[0],
+    );
+    let (oy, sy) = fit(
+        &mut graph.nodes.iter().map(|n| (f64::from(n.row), n.y)),
+        fallback[1],
+    );
     ([ox, oy], [sx, sy])
 }

@@ -140,3 +140,63 @@ fn plan_and_route_have_help() {
         assert!(o.status.success() && String::from_utf8_lossy(&o.stdout).contains("Usage"));
     }
 }
+
+#[test]
+fn a_point_across_a_one_column_channel_snaps_to_its_nodes() {
+    // With every node in one lattice column the cell estimate had nothing to fit and took
+    // 1 m a column: a point 5 m east of the nodes was estimated five columns away, and route
+    // said no node was in reach.
+    let dir = scratch("channel");
+    let land = dir.join("land.geojson");
+    let rect = |w: f64, e: f64| {
+        format!(
+            r#"{{"type":"Feature","properties":{{}},"geometry":{{"type":"Polygon","coordinates":[[[{w},0],[{e},0],[{e},0.01],[{w},0.01],[{w},0]]]}}}}"#
+        )
+    };
+    std::fs::write(
+        &land,
+        format!(
+            r#"{{"type":"FeatureCollection","features":[{},{}],"coverage":[0,0,0.04,0.01]}}"#,
+            rect(0.0, 0.0202),
+            rect(0.0218, 0.04)
+        ),
+    )
+    .unwrap();
+    let map = dir.join("map");
+    let d = map.to_str().unwrap();
+    let steps: [&[&str]; 2] = [
+        &[
+            "map",
+            "build",
+            "--coastline",
+            land.to_str().unwrap(),
+            "--bbox",
+            "0,0,0.04,0.01",
+            "--cell-m",
+            "10",
+            "--buffer-m",
+            "0",
+            "--out",
+            d,
+        ],
+        &["plan", "--map", d, "--grid-deg", "0.002", "--json"],
+    ];
+    for args in steps {
+        let o = vnplv(args);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    }
+    for from in [
+        "0.021,0.001",
+        "0.02105,0.001",
+        "0.0205,0.001",
+        "0.0215,0.001",
+    ] {
+        let o = vnplv(&["route", "--map", d, "--from", from, "--to", "0.021,0.009"]);
+        assert!(
+            o.status.success(),
+            "from {from}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+    }
+    std::fs::remove_dir_all(dir).unwrap();
+}
