@@ -172,27 +172,28 @@ impl MapData {
 }
 
 /// The rings of every polygon of a GeoJSON land layer, closing vertex dropped, and the
-/// `map_checksum` its features name (`vnplv map build` writes it; a layer from elsewhere may
-/// have none). Features that disagree on it are refused.
+/// `map_checksum` the collection and its features name (`vnplv map build` writes it on both; a
+/// layer from elsewhere may have none). Names that disagree are refused.
 fn land_rings(text: &str) -> Result<LandLayer, String> {
     let gj: geojson::GeoJson = text.parse().map_err(|e: geojson::Error| e.to_string())?;
-    let features: Vec<geojson::Feature> = match gj {
-        geojson::GeoJson::FeatureCollection(fc) => fc.features,
-        geojson::GeoJson::Feature(f) => vec![f],
-        geojson::GeoJson::Geometry(g) => vec![geojson::Feature::from(g)],
+    let (features, members) = match gj {
+        geojson::GeoJson::FeatureCollection(fc) => (fc.features, fc.foreign_members),
+        geojson::GeoJson::Feature(f) => (vec![f], None),
+        geojson::GeoJson::Geometry(g) => (vec![geojson::Feature::from(g)], None),
     };
+    let on_collection = members.as_ref().and_then(|m| m.get("map_checksum"));
     let mut checksum = None;
-    for f in &features {
-        let Some(v) = f.property("map_checksum") else {
-            continue;
-        };
+    for v in on_collection
+        .into_iter()
+        .chain(features.iter().filter_map(|f| f.property("map_checksum")))
+    {
         let c = v
             .as_str()
             .and_then(|s| s.strip_prefix("0x"))
             .and_then(|h| u32::from_str_radix(h, 16).ok())
             .ok_or_else(|| format!("map_checksum {v} is not a 0x-prefixed hex u32"))?;
         if checksum.is_some_and(|k| k != c) {
-            return Err("its features name different map checksums".into());
+            return Err("it names different map checksums".into());
         }
         checksum = Some(c);
     }

@@ -6,6 +6,9 @@
 //! member `"coverage": [west, south, east, north]` (degrees): inside it, what is not land is
 //! water; outside it, nothing is known. A map is only built inside it (see
 //! [`crate::map_build`]), and a covered box with no land at all is a layer of open water.
+//! `land.geojson` also names the `map.bin` it was built with, as the member
+//! `"map_checksum": "0x…"` (hex of that file's checksum field) and as the same property on
+//! each feature; the simulator refuses a layer that names another map.
 
 use std::path::{Path, PathBuf};
 
@@ -229,12 +232,14 @@ fn read_shapefile(path: &Path) -> Result<Vec<Polygon<f64>>, CoastlineError> {
 }
 
 /// Writes lon/lat polygons as a GeoJSON FeatureCollection, one Feature a polygon, each with
-/// `properties`, and the box the data cover.
+/// `properties`; the collection carries the box the data cover and `members`, which say what
+/// the file is even when it holds no polygon.
 pub fn write_geojson(
     path: &Path,
     land: &MultiPolygon<f64>,
     properties: JsonObject,
     coverage: BBox,
+    mut members: JsonObject,
 ) -> Result<(), CoastlineError> {
     let features = land
         .0
@@ -245,7 +250,6 @@ pub fn write_geojson(
             ..Default::default()
         })
         .collect();
-    let mut members = JsonObject::new();
     members.insert(COVERAGE.into(), coverage.to_array().to_vec().into());
     let fc = FeatureCollection {
         bbox: None,

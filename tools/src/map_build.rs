@@ -250,8 +250,19 @@ pub fn build(
     let mut props = geojson::JsonObject::new();
     props.insert("kind".into(), "land+buffer".into());
     props.insert("buffer_m".into(), opts.buffer_m.into());
-    props.insert("map_checksum".into(), format!("{checksum:#010x}").into());
-    write_geojson(&opts.out.join("land.geojson"), &buffered_geo, props, bbox)?;
+    let named = format!("{checksum:#010x}");
+    props.insert("map_checksum".into(), named.clone().into());
+    // On the collection too: a layer of open water has no feature to carry it, and was
+    // accepted beside any map.bin.
+    let mut members = geojson::JsonObject::new();
+    members.insert("map_checksum".into(), named.into());
+    write_geojson(
+        &opts.out.join("land.geojson"),
+        &buffered_geo,
+        props,
+        bbox,
+        members,
+    )?;
 
     save_png(
         &map_picture(&land_bits, &buffered_bits)?,

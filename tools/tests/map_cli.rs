@@ -176,6 +176,24 @@ fn a_covered_box_without_land_is_open_water() {
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let summary: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     assert_eq!(summary["water_fraction"], 1.0);
+    // With no feature to carry the map's checksum, the layer named no map, and was sailed
+    // beside Halifax's map.bin with no land at all.
+    let beside = dir.join("beside-halifax");
+    std::fs::create_dir_all(&beside).unwrap();
+    for f in ["map.bin", "waypoints.bin"] {
+        std::fs::copy(halifax().join(f), beside.join(f)).unwrap();
+    }
+    std::fs::copy(out.join("land.geojson"), beside.join("land.geojson")).unwrap();
+    let o = vnplv(&[
+        "eval",
+        "--map",
+        beside.to_str().unwrap(),
+        "--policy",
+        "greedy",
+        "--missions-per-bin",
+        "1",
+    ]);
+    assert_clean_failure(&o, "belongs to the map with checksum");
     // Without a coverage, an empty layer is more likely a wrong file.
     std::fs::write(&sea, r#"{"type":"FeatureCollection","features":[]}"#).unwrap();
     assert_clean_failure(&build(), "holds no polygon");
