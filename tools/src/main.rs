@@ -216,6 +216,9 @@ fn parse_lon_lat(s: &str) -> Result<LonLat, String> {
         .map_err(|_| format!("expected LON,LAT in degrees, got {s:?}"))?;
     match v[..] {
         [lon, lat] if lon.abs() <= 180.0 && lat.abs() <= 90.0 => Ok(LonLat { lon, lat }),
+        [lon, lat] if !(lon.is_finite() && lat.is_finite()) => {
+            Err(format!("{s:?} is not a number of degrees"))
+        }
         [_, _] => Err(format!("{s:?} is outside lon -180..180, lat -90..90")),
         _ => Err(format!("expected LON,LAT in degrees, got {s:?}")),
     }

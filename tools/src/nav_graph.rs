@@ -63,7 +63,7 @@ pub enum GraphError {
     TooManyNodes(usize),
     /// Fewer than two lattice cells are water: no route could ever be planned.
     #[error(
-        "{nodes} lattice cell centre(s) are water at {spacing} degrees, and a route needs two; use a finer --grid-deg"
+        "{nodes} lattice cell(s) hold water at {spacing} degrees, and a route needs two; use a finer --grid-deg"
     )]
     NoWater {
         /// The spacing, degrees.

@@ -129,6 +129,9 @@ fn bad_input_gives_one_line_and_a_nonzero_exit() {
     assert!(mismatch.contains("planned on map"), "{mismatch}");
     let o = vnplv(&["route", "--map", h, "--from", "1,2,3", "--to", "0,0"]);
     assert!(!o.status.success() && !String::from_utf8_lossy(&o.stderr).contains("panicked"));
+    // NaN was refused as "outside lon -180..180".
+    let nan = one_error_line(&route(h, "NaN,44.6", "-63.515,44.592"));
+    assert!(nan.contains("not a number"), "{nan}");
     std::fs::remove_dir_all(dir).unwrap();
     std::fs::remove_dir_all(other).unwrap();
 }
