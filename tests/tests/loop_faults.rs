@@ -1105,7 +1105,10 @@ fn a_soak_stopped_by_a_signal_still_reports_its_figures() {
         let r: Value = serde_json::from_str(&out).expect("the soak's figures are printed");
         assert_eq!(r["crashes"], 0, "{sig}: {r}");
         let why = r["ended_early"].as_str().unwrap();
-        assert!(why.contains("stopped by a signal"), "{sig}: {r}");
+        // The signal read by the thread that passed it on was gone when the cause was named:
+        // "the simulator process failed", quoting the node's own "stopped by a signal".
+        assert!(why.starts_with("stopped by a signal"), "{sig}: {r}");
+        assert!(!why.contains("process failed"), "{sig}: {r}");
         assert!(r["missions"].as_u64().unwrap() >= 1, "{sig}: {r}");
         assert!(err.contains("the soak stopped after"), "{sig}: {err}");
     }

@@ -20,9 +20,17 @@ pub fn capture() {
     let _ = SignalHandler::termination_requested();
 }
 
-/// Whether SIGINT or SIGTERM came since [`capture`].
+/// A stop request once seen: iceoryx2's `termination_requested` clears the signal it reads,
+/// so the [`Forward`] thread that saw it first left the caller told that none came, and a run
+/// stopped by hand was reported as a failed simulator.
+static REQUESTED: AtomicBool = AtomicBool::new(false);
+
+/// Whether SIGINT or SIGTERM came since [`capture`]; once true, true from then on.
 pub fn requested() -> bool {
-    SignalHandler::termination_requested()
+    if !REQUESTED.load(Ordering::Relaxed) && SignalHandler::termination_requested() {
+        REQUESTED.store(true, Ordering::Relaxed);
+    }
+    REQUESTED.load(Ordering::Relaxed)
 }
 
 /// Passes a stop request on to a process while it runs: a thread that looks every 20 ms.
