@@ -121,6 +121,19 @@ impl BBox {
         }
     }
 
+    /// The box grown by `deg` on every side, kept within the boxes [`BBox::new`] accepts, its
+    /// sides rounded to 1e-7° (44.58 − 0.02 is 44.559999999999995 otherwise).
+    pub fn padded_within_globe(self, deg: f64) -> BBox {
+        let p = self.padded(deg);
+        let r = |v: f64| (v * 1e7).round() / 1e7;
+        BBox {
+            west: r(p.west.max(-180.0)),
+            south: r(p.south.max(-89.0)),
+            east: r(p.east.min(180.0)),
+            north: r(p.north.min(89.0)),
+        }
+    }
+
     /// The box as a polygon, for clipping.
     pub fn to_polygon(self) -> Polygon<f64> {
         Rect::new(
@@ -150,6 +163,19 @@ impl std::fmt::Display for BBox {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_padded_box_stays_on_the_globe_and_in_round_degrees() {
+        let b = BBox::new(179.99, 88.99, 180.0, 89.0).unwrap();
+        let p = b.padded_within_globe(0.02);
+        assert_eq!(p.to_array(), [179.97, 88.97, 180.0, 89.0]);
+        assert!(BBox::from_array(p.to_array()).is_ok());
+        let h = BBox::new(-63.69, 44.58, -63.49, 44.73).unwrap();
+        assert_eq!(
+            h.padded_within_globe(0.02).to_array(),
+            [-63.71, 44.56, -63.47, 44.75]
+        );
+    }
 
     #[test]
     fn parses_and_checks() {

@@ -172,10 +172,15 @@ pub fn build(
     let frame = LocalFrame::new(bbox.centre())?;
     let spec = grid_spec(&frame, bbox, opts.cell_m)?;
 
-    progress("clipping and projecting land");
     // Land this far outside the box can still buffer into the grid.
     let metres_per_deg = 111_000.0 * bbox.centre().lat.to_radians().cos();
     let pad = (opts.buffer_m + 4.0 * opts.cell_m) / metres_per_deg + 0.002;
+    if let Some(coverage) = layer.coverage.filter(|c| !c.holds(bbox.padded(pad))) {
+        progress(&format!(
+            "note: the land layer covers {coverage}, not {pad:.4}° around the box: land just outside it, which the buffer would reach into the edge cells, is unknown (import with a --margin-deg)"
+        ));
+    }
+    progress("clipping and projecting land");
     let clip = bbox.padded(pad).to_polygon();
     let clipped: Vec<Polygon<f64>> = layer
         .polygons

@@ -48,6 +48,8 @@ fn the_shipped_map_is_what_map_build_makes() {
         "--json",
     ]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert!(!stderr.contains("note: the land layer covers"), "{stderr}");
     let summary: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     assert_eq!(summary["width"], 795);
     assert_eq!(summary["height"], 834);
@@ -59,6 +61,35 @@ fn the_shipped_map_is_what_map_build_makes() {
         );
     }
     std::fs::remove_dir_all(out).unwrap();
+}
+
+#[test]
+fn a_layer_clipped_at_the_box_itself_is_noted() {
+    // Imported at the box itself, the layer held no land just outside it, and the buffer that
+    // land would reach into the edge cells with was silently missing.
+    let dir = scratch("no-margin");
+    let coast = std::fs::read_to_string(halifax().join("coastline.geojson")).unwrap();
+    let tight = coast.replace(
+        r#""coverage":[-63.71,44.56,-63.47,44.75]"#,
+        r#""coverage":[-63.69,44.58,-63.49,44.73]"#,
+    );
+    assert_ne!(tight, coast, "the shipped coastline covers a margin");
+    let layer = dir.join("tight.geojson");
+    std::fs::write(&layer, tight).unwrap();
+    let o = vnplv(&[
+        "map",
+        "build",
+        "--coastline",
+        layer.to_str().unwrap(),
+        "--bbox",
+        "-63.69,44.58,-63.49,44.73",
+        "--out",
+        dir.join("map").to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert!(stderr.contains("note: the land layer covers"), "{stderr}");
+    std::fs::remove_dir_all(dir).unwrap();
 }
 
 #[test]
@@ -273,7 +304,7 @@ fn bad_input_gives_one_line_and_a_nonzero_exit() {
     // box reaching 0.1° beyond it "navigable"), and planned across.
     assert_clean_failure(
         &build(coast, "-63.8,44.5,-63.4,44.8"),
-        "reaches beyond the coastline data, which cover -63.69,44.58,-63.49,44.73",
+        "reaches beyond the coastline data, which cover -63.71,44.56,-63.47,44.75",
     );
     let bad_coverage = dir.join("bad-coverage.geojson");
     std::fs::write(
