@@ -175,13 +175,14 @@ pub fn build(
     // Land this far outside the box can still buffer into the grid.
     let metres_per_deg = 111_000.0 * bbox.centre().lat.to_radians().cos();
     let pad = (opts.buffer_m + 4.0 * opts.cell_m) / metres_per_deg + 0.002;
-    if let Some(coverage) = layer.coverage.filter(|c| !c.holds(bbox.padded(pad))) {
+    let reach = bbox.padded(pad);
+    if let Some(coverage) = layer.coverage.filter(|c| !c.holds(reach)) {
         progress(&format!(
             "note: the land layer covers {coverage}, not {pad:.4}° around the box: land just outside it, which the buffer would reach into the edge cells, is unknown (import with a --margin-deg)"
         ));
     }
     progress("clipping and projecting land");
-    let clip = bbox.padded(pad).to_polygon();
+    let clip = reach.to_polygon();
     let clipped: Vec<Polygon<f64>> = layer
         .polygons
         .iter()

@@ -96,6 +96,13 @@ impl<M: QNetwork> Learner<M> {
         &self.target_weights
     }
 
+    /// Makes `weights` the target network, kept for a checkpoint beside its engine.
+    fn set_target(&mut self, weights: Vec<Vec<f32>>) -> Result<(), ExportError> {
+        self.target = export::static_engine(self.online.family(), &weights)?;
+        self.target_weights = weights;
+        Ok(())
+    }
+
     /// The optimiser's state, for a checkpoint.
     pub fn optimizer_bytes(&self) -> Result<Vec<u8>, String> {
         self.optim
@@ -118,8 +125,7 @@ impl<M: QNetwork> Learner<M> {
             .online
             .clone()
             .with_tensors(tensors, &self.train_device);
-        self.target = export::static_engine(self.online.family(), target)?;
-        self.target_weights = target.to_vec();
+        self.set_target(target.to_vec())?;
         let fresh = match self.hyper.optimizer {
             OptimizerKind::RmsProp => RmsPropConfig::new().with_momentum(0.0).init(),
             OptimizerKind::Adam => AdamConfig::new().init(),
@@ -168,8 +174,7 @@ impl<M: QNetwork> Learner<M> {
             .updates
             .is_multiple_of(self.hyper.target_every.max(1) as u64)
         {
-            self.target_weights = self.online.tensors();
-            self.target = export::static_engine(self.online.family(), &self.target_weights)?;
+            self.set_target(self.online.tensors())?;
         }
         Ok(value)
     }
