@@ -188,7 +188,7 @@ fn every_failsafe_is_an_explicit_all_stop() {
     check(
         &mut c,
         Observation {
-            flags: 1,
+            flags: 2,
             ..obs(15, a, b)
         },
         ControllerStatus::InvalidObservation,

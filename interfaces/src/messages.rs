@@ -17,7 +17,7 @@
 //! | 16 | `position` | `[f32; 2]` | vessel, metres in the map's local frame (x east, y north) |
 //! | 24 | `velocity` | `[f32; 2]` | vessel, m/s |
 //! | 32 | `heading` | `f32` | radians, counter-clockwise from east |
-//! | 36 | `flags` | `u32` | reserved, 0 |
+//! | 36 | `flags` | `u32` | bit 0 [`Observation::NEW_ORDER`]: a [`crate::MissionMessage`] for this tick was sent just before it; other bits 0 |
 //! | 40 | `origin` | `[f32; 2]` | the mission's origin, metres |
 //! | 48 | `destination` | `[f32; 2]` | the mission's destination, metres |
 //! | 56 | `contacts` | `[Contact; 16]` | other vessels in sensor range, nearest first |
@@ -47,7 +47,7 @@
 //! # Sharing across processes
 //!
 //! With the `ipc` feature both messages (and [`Contact`]) implement iceoryx2's `ZeroCopySend`,
-//! under a versioned type name (`vnplv.Observation.v1`, `vnplv.Command.v1`) that iceoryx2
+//! under a versioned type name (`vnplv.Observation.v2`, `vnplv.Command.v1`) that iceoryx2
 //! compares when a process opens a service: a peer built with another layout is refused at
 //! connection, not misread.
 
@@ -95,7 +95,7 @@ pub struct Contact {
 #[cfg_attr(
     feature = "ipc",
     derive(ZeroCopySend),
-    type_name("vnplv.Observation.v1")
+    type_name("vnplv.Observation.v2")
 )]
 #[cfg_attr(feature = "ipc", allow(unsafe_code))]
 #[repr(C)]
@@ -112,7 +112,7 @@ pub struct Observation {
     pub velocity: [f32; 2],
     /// Vessel heading, radians counter-clockwise from east.
     pub heading: f32,
-    /// Reserved, 0.
+    /// [`Observation::NEW_ORDER`] or 0.
     pub flags: u32,
     /// The mission's origin, metres.
     pub origin: [f32; 2],
@@ -133,7 +133,7 @@ pub enum ObservationError {
     TooManyContacts(u32),
     /// A contact within `contact_count` has a field that is not finite or out of range.
     BadContact(u8),
-    /// Reserved flags are set.
+    /// Flags other than [`Observation::NEW_ORDER`] are set.
     ReservedFlags(u32),
 }
 
@@ -159,6 +159,16 @@ impl core::fmt::Display for ObservationError {
 impl core::error::Error for ObservationError {}
 
 impl Observation {
+    /// `flags` bit: a mission order ([`crate::MissionMessage`]) for this tick was published
+    /// just before this observation, so the receiver takes it in before answering.
+    ///
+    /// A `Resume` of the mission under way, or a restarted simulator's first mission with the
+    /// old one's number and destination, cannot be told from the observations alone; an order
+    /// landing between the receiver's look for orders and the observation would leave that
+    /// tick on the plan it replaces. The bit names the tick, so the receiver looks only then,
+    /// not once every round trip.
+    pub const NEW_ORDER: u32 = 1;
+
     /// Checks every field a sender could have got wrong.
     pub fn validate(&self) -> Result<(), ObservationError> {
         let finite = [
@@ -186,7 +196,7 @@ impl Observation {
         {
             return Err(ObservationError::OutOfRange);
         }
-        if self.flags != 0 {
+        if self.flags & !Self::NEW_ORDER != 0 {
             return Err(ObservationError::ReservedFlags(self.flags));
         }
         if self.contact_count as usize > MAX_CONTACTS {
@@ -466,6 +476,11 @@ mod tests {
         assert_eq!(limits.validate(), Ok(()));
         let flagged = Observation { flags: 4, ..ok };
         assert_eq!(flagged.validate(), Err(ObservationError::ReservedFlags(4)));
+        let ordered = Observation {
+            flags: Observation::NEW_ORDER,
+            ..ok
+        };
+        assert_eq!(ordered.validate(), Ok(()));
     }
 
     #[test]

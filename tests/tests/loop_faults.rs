@@ -4,6 +4,7 @@
 //! inside the heartbeat timeout, malformed messages of every kind on the wire, either node
 //! stopped by SIGINT or SIGTERM, a run or soak stopped early. Every wait is bounded.
 
+use std::collections::BTreeSet;
 use std::io::{BufRead, BufReader};
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
@@ -183,6 +184,8 @@ struct FakeRun {
     progress: Progress,
     dir: PathBuf,
     rec: PathBuf,
+    /// The mission orders received: (mission, kind, tick).
+    orders: Vec<(u32, u8, u64)>,
 }
 
 impl FakeRun {
@@ -201,6 +204,7 @@ impl FakeRun {
             progress,
             dir,
             rec,
+            orders: Vec::new(),
         }
     }
 
@@ -221,13 +225,18 @@ impl FakeRun {
         self.seq = 0;
     }
 
+    /// Takes in the mission orders waiting.
+    fn take_orders(&mut self) {
+        while let Some(m) = self.link.receive_mission().unwrap() {
+            self.orders.push((m.mission, m.kind, m.tick));
+        }
+    }
+
     /// Whether a `Resume` of `mission` is among the mission orders received.
     fn resumed(&self, mission: u32) -> bool {
-        let mut found = false;
-        while let Some(m) = self.link.receive_mission().unwrap() {
-            found |= m.mission == mission && m.kind == MissionKind::Resume as u8;
-        }
-        found
+        self.orders
+            .iter()
+            .any(|&(m, kind, _)| m == mission && kind == MissionKind::Resume as u8)
     }
 
     /// Whether the simulator is still sailing.
@@ -774,24 +783,33 @@ fn a_tick_sent_again_is_sailed_on_its_first_answer_not_on_the_all_stop_of_the_se
     let _ = std::fs::remove_dir_all(&f.dir);
 }
 
+/// What [`hand_over_at`] saw.
+struct HandOver {
+    record: Value,
+    /// Whether the new process was sent a `Resume` of mission 1.
+    resumed: bool,
+    /// The (mission, tick) of every order received.
+    ordered: BTreeSet<(u32, u64)>,
+    /// The (mission, tick) of every observation flagged `NEW_ORDER`.
+    flagged: BTreeSet<(u32, u64)>,
+}
+
 /// Plays a controller that answers all-stops, then at mission 1's `at` tick hands over to a
 /// new process in the way `hand_over` says (it may send heartbeats, sleep, and returns whether
-/// the old process answers that tick); returns the record and whether the new one was sent a
-/// `Resume` of mission 1.
-fn hand_over_at(
-    name: &str,
-    at: u64,
-    mut hand_over: impl FnMut(&mut FakeRun) -> bool,
-) -> (Value, bool) {
+/// the old process answers that tick).
+fn hand_over_at(name: &str, at: u64, mut hand_over: impl FnMut(&mut FakeRun) -> bool) -> HandOver {
     let mut f = FakeRun::start(name, &["--controller-wait-s", "5"]);
-    let mut resumed = false;
     let mut handed = false;
+    let mut flagged = BTreeSet::new();
     let until = Instant::now() + Duration::from_secs(60);
     while f.sailing() && Instant::now() < until {
         f.link.wait(Duration::from_millis(5)).unwrap();
         f.beat();
-        resumed |= handed && f.resumed(1);
+        f.take_orders();
         while let Some(obs) = f.link.receive_observation().unwrap() {
+            if obs.flags & Observation::NEW_ORDER != 0 {
+                flagged.insert((obs.mission, obs.tick));
+            }
             let mut answer = true;
             if obs.mission == 1 && obs.tick == at && !handed {
                 handed = true;
@@ -810,9 +828,15 @@ fn hand_over_at(
     let status = run_ends(&mut f.sim, &f.progress, Duration::from_secs(5));
     assert!(status.success(), "{}", f.progress.log_tail());
     assert!(handed, "mission 1 never reached tick {at}");
-    let r = record(&f.rec);
+    f.take_orders();
+    let record = record(&f.rec);
     let _ = std::fs::remove_dir_all(&f.dir);
-    (r, resumed)
+    HandOver {
+        record,
+        resumed: f.resumed(1),
+        ordered: f.orders.iter().map(|&(m, _, tick)| (m, tick)).collect(),
+        flagged,
+    }
 }
 
 #[test]
@@ -820,34 +844,47 @@ fn a_controller_restarted_inside_the_heartbeat_timeout_is_sent_the_mission() {
     // A new controller process heard before the old one was found lost (a restart quicker
     // than the 500 ms timeout) was never sent the mission: without a plan it answered
     // all-stops, and the mission sat to its step limit.
-    let (r, resumed) = hand_over_at("restart-quick", 10, |_| true);
+    let h = hand_over_at("restart-quick", 10, |_| true);
+    let r = &h.record;
     assert!(
-        resumed,
+        h.resumed,
         "the new controller was not sent mission 1; {}",
         r["events"]
     );
     assert_eq!(r["ipc"]["controller_lost"], 0, "{}", r["ipc"]);
-    assert_eq!(events(&r, "controller_found").len(), 2, "{}", r["events"]);
-    assert_eq!(events(&r, "resumed").len(), 1, "{}", r["events"]);
+    assert_eq!(events(r, "controller_found").len(), 2, "{}", r["events"]);
+    assert_eq!(events(r, "resumed").len(), 1, "{}", r["events"]);
+}
+
+#[test]
+fn the_observation_an_order_was_sent_for_says_so() {
+    // A resume of the mission under way changes neither its number nor its destination: the
+    // controller could not tell that its order was waiting, and sailed that tick on the plan
+    // the resume replaced. Each mission's first observation and the resume's carry the flag.
+    let h = hand_over_at("order-flag", 10, |_| true);
+    assert!(h.resumed, "{}", h.record["events"]);
+    assert!(h.ordered.len() > 2, "{:?}", h.ordered);
+    assert_eq!(h.flagged, h.ordered);
 }
 
 #[test]
 fn a_controller_that_says_it_is_stopping_is_lost_at_once_not_three_ticks_later() {
     // A controller stopped by SIGTERM says so in its last heartbeat; the simulator ignored
     // that and waited out three unanswered ticks (lockstep: 600 ms) before the all-stop.
-    let (r, resumed) = hand_over_at("ctl-stopping", 10, |f| {
+    let h = hand_over_at("ctl-stopping", 10, |f| {
         f.beat_as(NodeHealth::Stopping);
         f.link.wake_peer().unwrap();
         std::thread::sleep(Duration::from_millis(100));
         false
     });
+    let r = &h.record;
     assert_eq!(r["ipc"]["controller_lost"], 1, "{}", r["ipc"]);
     assert_eq!(r["ipc"]["deadline_misses"], 0, "{}", r["ipc"]);
-    let stop = events(&r, "all_stop");
+    let stop = events(r, "all_stop");
     assert_eq!(stop.len(), 1, "{}", r["events"]);
     assert_eq!(stop[0]["tick"], 10, "{}", r["events"]);
     assert!(
-        resumed,
+        h.resumed,
         "the new controller was not sent mission 1; {}",
         r["events"]
     );

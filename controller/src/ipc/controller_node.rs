@@ -128,12 +128,13 @@ impl Orders {
 
     /// Whether `obs` belongs to the last order taken; if not, its order may be waiting. The
     /// first tick too: a restarted simulator's mission 1 may have the old one's destination.
-    /// (A `Resume` of the same mission cannot be told from its observations; landing late,
-    /// it leaves one tick on the plan it replaces.)
+    /// And no order was sent for it ([`Observation::NEW_ORDER`]): a `Resume` of the same
+    /// mission changes none of the rest.
     fn is_for(&self, obs: &Observation) -> bool {
-        self.last.is_some_and(|(m, d, first)| {
-            (m, d) == (obs.mission, obs.destination) && obs.tick >= first
-        })
+        obs.flags & Observation::NEW_ORDER == 0
+            && self.last.is_some_and(|(m, d, first)| {
+                (m, d) == (obs.mission, obs.destination) && obs.tick >= first
+            })
     }
 
     /// `cmd`, answering `obs`, told that `obs`'s mission order was refused if it was and
@@ -371,6 +372,75 @@ mod tests {
             .flat_map(|m| [("start", m), ("step", m)])
             .collect();
         assert_eq!(pilot.log, expected);
+    }
+
+    /// A pilot that logs what it is given and, while it steps tick 0, publishes a `Resume` of
+    /// the same mission and the observation of tick 1 it was sent for, as a simulator that
+    /// lost and found its controller would.
+    struct ResumingPilot {
+        sim: SimLink,
+        log: Vec<(&'static str, u64)>,
+    }
+
+    impl Pilot for ResumingPilot {
+        fn start(&mut self, m: &MissionMessage) {
+            self.log.push(("start", m.tick));
+        }
+
+        fn step(&mut self, obs: &Observation) -> Command {
+            self.log.push(("step", obs.tick));
+            if obs.tick == 0 {
+                let (start, first) = order(1, 0);
+                let resume =
+                    MissionMessage::new(1, MissionKind::Resume, 1, [5.0, 5.0], start.destination);
+                let next = Observation {
+                    tick: 1,
+                    flags: Observation::NEW_ORDER,
+                    ..first
+                };
+                self.sim.send_mission(&resume).unwrap();
+                self.sim.send_observation(&next).unwrap();
+                self.sim.wake_peer().unwrap();
+            } else {
+                for (seq, health) in [(0, NodeHealth::Running), (1, NodeHealth::Stopping)] {
+                    let h = Heartbeat::new(seq, 1, NodeRole::Simulator, health);
+                    self.sim.send_heartbeat(&h).unwrap();
+                }
+            }
+            Command::all_stop(obs.tick, obs.mission, ControllerStatus::Ok)
+        }
+    }
+
+    #[test]
+    fn a_resume_of_the_mission_under_way_landing_just_before_its_observation_is_taken_first() {
+        // A resume changes neither the mission nor the destination, so its observation looked
+        // like the old order's: landing between the look for orders and the observation, it
+        // left that tick on the plan it replaced.
+        let run = RunId::fresh();
+        let opts = test_options(&run);
+        let mut pilot = ResumingPilot {
+            sim: SimLink::open(&run, Waiting::Blocking).unwrap(),
+            log: Vec::new(),
+        };
+        let kick = {
+            let run = run.clone();
+            std::thread::spawn(move || {
+                let sim = sim_once_the_controller_is_up(&run);
+                let (m, obs) = order(1, 0);
+                sim.send_mission(&m).unwrap();
+                sim.send_observation(&obs).unwrap();
+                sim.wake_peer().unwrap();
+                std::thread::sleep(Duration::from_millis(100));
+            })
+        };
+        let (exit, stats) = run_controller_node(&opts, &mut pilot, &mut |_| {}).unwrap();
+        kick.join().unwrap();
+        assert_eq!(exit, ControllerExit::Finished);
+        assert_eq!(stats.commands, 2);
+        assert_eq!(
+            pilot.log,
+            [("start", 0), ("step", 0), ("start", 1), ("step", 1)]
+        );
     }
 
     /// Steers every observation with `Ok`, as a controller with a route does.

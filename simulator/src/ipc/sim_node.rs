@@ -599,8 +599,12 @@ pub fn run_sim_node(
             lp.fresh_controller = false;
             lp.held = None;
             let mut reward = 0.0f64;
+            let mut order_tick = tick;
             let end = loop {
                 obs.tick = tick;
+                if tick == order_tick {
+                    obs.flags |= Observation::NEW_ORDER;
+                }
                 let order = match lp.exchange(&obs)? {
                     Answer::Order(o) => o,
                     Answer::Lost => {
@@ -658,6 +662,7 @@ pub fn run_sim_node(
                         here,
                         m.destination,
                     ))?;
+                    order_tick = tick;
                     lp.emit(SimEvent::Resumed {
                         tick,
                         mission: m.id,
