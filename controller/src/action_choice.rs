@@ -34,7 +34,10 @@ pub const MARGINS_CELLS: [f32; 4] = [1.0, 0.5, 0.25, 0.0];
 ///
 /// The room is judged ahead of the hull, not around where it already is, so a vessel hugging a
 /// shore may always sail away from it; a hull already in a cell the raster counts as land (its
-/// edge grazes the buffer) is judged from the next cell on, so that it may leave.
+/// edge grazes the buffer) is judged from where the move leaves that cell, so that it may
+/// leave. (Judged from a cell length on, its path's start was skipped, and its room ahead was
+/// still looked for inside the land cell: no move at the narrower margins ever passed, and a
+/// hull there had no safe action.)
 pub fn move_is_safe(
     grid: &LandGrid<'_>,
     position: [f32; 2],
@@ -43,15 +46,37 @@ pub fn move_is_safe(
     margin_m: f32,
 ) -> bool {
     let (ux, uy) = a.unit();
-    let to = (position[0] + ux * decision_m, position[1] + uy * decision_m);
-    let from = if grid.is_land(position[0], position[1]) {
-        let cell = grid.cell_m();
-        (position[0] + ux * cell, position[1] + uy * cell)
+    let at = |t: f32| (position[0] + ux * t, position[1] + uy * t);
+    let to = at(decision_m);
+    let start = if grid.is_land(position[0], position[1]) {
+        match leaves_cell_after(grid, position, (ux, uy)) {
+            Some(t) => t,
+            None => return false,
+        }
     } else {
-        (position[0], position[1])
+        0.0
     };
-    let ahead = (position[0] + ux * margin_m, position[1] + uy * margin_m);
-    grid.segment_is_water(from, to) && grid.corridor_is_water(ahead, to, margin_m)
+    grid.segment_is_water(at(start), to)
+        && grid.corridor_is_water(at(margin_m.max(start)), to, margin_m)
+}
+
+/// How far along unit direction `u` a ray from `position` is out of the cell that holds it
+/// (a centimetre past its edge), `None` off the grid.
+fn leaves_cell_after(grid: &LandGrid<'_>, position: [f32; 2], u: (f32, f32)) -> Option<f32> {
+    let c = grid.cell_at(position[0], position[1])?;
+    let (cx, cy) = grid.cell_centre(c);
+    let half = grid.cell_m() / 2.0;
+    let to_edge = |p: f32, centre: f32, d: f32| {
+        if d > 0.0 {
+            (centre + half - p) / d
+        } else if d < 0.0 {
+            (centre - half - p) / d
+        } else {
+            f32::INFINITY
+        }
+    };
+    let t = to_edge(position[0], cx, u.0).min(to_edge(position[1], cy, u.1));
+    Some(t.max(0.0) + 0.01)
 }
 
 /// Which actions keep the next decision from `position` (length `decision_m`) in water, with

@@ -11,6 +11,7 @@ use crate::q_engine::QEngine;
 use crate::rolling_plan::{Progress, ROUTE_CAPACITY, RollingPlan};
 use crate::shadow_goal::ShadowGoal;
 use crate::vvn_input::vvn_input;
+use crate::way_out::way_out;
 
 /// Which mission the plan belongs to.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -29,12 +30,14 @@ enum Mission {
 ///
 /// Each [`Controller::step`]:
 /// 1. refuses a tick not greater than the last valid one (`StaleObservation`), then an observation
-///    that fails [`Observation::validate`] (`InvalidObservation`), a vessel off the map or on
-///    land (`OffMap`), mission 0 (`NoMission`);
+///    that fails [`Observation::validate`] (`InvalidObservation`), a vessel off the map or
+///    aground, in a land cell with land all around (`OffMap`), mission 0 (`NoMission`);
 /// 2. plans the observation's mission if it is new, or its destination is not the plan's (from
-///    the vessel to `obs.destination`; `NoRoute` if none), advances the rolling-wave plan, stops with `Arrived` within the
-///    target radius of the destination, and plans again from the vessel if it is more than
-///    the replanning distance from its leg (`NoRoute` if that fails);
+///    the vessel to `obs.destination`; `NoRoute` if none), advances the rolling-wave plan,
+///    stops with `Arrived` within the target radius of the destination, and plans again from
+///    the vessel if it is more than the replanning distance from its leg (`NoRoute` if that
+///    fails). A vessel in a shore cell of the raster plans from the water next to it
+///    ([`way_out`]);
 /// 3. builds the network's input (the local view around the shadow goal for VNPLV, the four
 ///    coordinates for VVN), runs the engine, and picks the best safe action (`NoSafeAction` if
 ///    none, or if the engine fails).
@@ -128,15 +131,15 @@ impl<'a, E: QEngine, const N: usize> Controller<'a, E, N> {
         // make every later tick stale.
         self.last_tick = Some(obs.tick);
         let pos = obs.position;
-        if self.planner.grid().is_land(pos[0], pos[1]) {
+        let Some(origin) = way_out(self.planner.grid(), pos) else {
             return stop(ControllerStatus::OffMap);
-        }
+        };
         if obs.mission == 0 {
             return stop(ControllerStatus::NoMission);
         }
         let family = self.engine.family();
         let goal = match family {
-            Family::Vnplv => match self.follow_plan(obs) {
+            Family::Vnplv => match self.follow_plan(obs, origin) {
                 Ok(Some(goal)) => goal,
                 Ok(None) => return stop(ControllerStatus::Arrived),
                 Err(status) => return stop(status),
@@ -200,9 +203,13 @@ impl<'a, E: QEngine, const N: usize> Controller<'a, E, N> {
         }
     }
 
-    /// Brings the plan up to date with `obs`; the goal to steer for, `None` on arrival, or
-    /// the status of the stop.
-    fn follow_plan(&mut self, obs: &Observation) -> Result<Option<[f32; 2]>, ControllerStatus> {
+    /// Brings the plan up to date with `obs`, planning from `origin` (the vessel, or the water
+    /// next to it); the goal to steer for, `None` on arrival, or the status of the stop.
+    fn follow_plan(
+        &mut self,
+        obs: &Observation,
+        origin: [f32; 2],
+    ) -> Result<Option<[f32; 2]>, ControllerStatus> {
         let pos = obs.position;
         // The destination too: a mission number may be reused (a restarted simulator numbers
         // from 1 again), and following the old plan would steer for the old destination.
@@ -218,7 +225,11 @@ impl<'a, E: QEngine, const N: usize> Controller<'a, E, N> {
             }
             _ => {
                 self.mission = Mission::None;
-                if self.plan.plan(&self.planner, pos, obs.destination).is_err() {
+                if self
+                    .plan
+                    .plan(&self.planner, origin, obs.destination)
+                    .is_err()
+                {
                     return Err(ControllerStatus::NoRoute);
                 }
                 self.mission = Mission::Active(obs.mission);
@@ -231,7 +242,7 @@ impl<'a, E: QEngine, const N: usize> Controller<'a, E, N> {
         }
         if self.plan.distance_to_leg(pos) > self.config.replan_distance_m {
             let destination = self.plan.destination();
-            if self.plan.plan(&self.planner, pos, destination).is_err() {
+            if self.plan.plan(&self.planner, origin, destination).is_err() {
                 // Retried on the next observation of this mission, from wherever it then is.
                 self.mission = Mission::None;
                 return Err(ControllerStatus::NoRoute);

@@ -65,6 +65,7 @@ pub mod shadow_goal;
 pub mod static_net;
 pub mod traffic_shield;
 pub mod vvn_input;
+pub mod way_out;
 
 #[cfg(feature = "std")]
 pub mod alloc_count;

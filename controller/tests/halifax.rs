@@ -193,18 +193,15 @@ fn every_failsafe_is_an_explicit_all_stop() {
         },
         ControllerStatus::InvalidObservation,
     );
-    // Off the map, and on land.
+    // Off the map, and aground: in a land cell with land all around.
     check(&mut c, obs(16, [1.0e7, 0.0], b), ControllerStatus::OffMap);
-    let land = (0..grid.height())
-        .flat_map(|r| (0..grid.width()).map(move |col| (col, r)))
-        .map(|(col, r)| grid.cell_centre(vnplv_controller::interfaces::Cell { col, row: r }))
-        .find(|&(x, y)| grid.is_land(x, y))
+    let land = cells(&grid)
+        .find(|&(col, row)| {
+            (-1..=1).all(|dr| (-1..=1).all(|dc| grid.is_land_cell(col + dc, row + dr)))
+        })
+        .map(|(col, row)| centre(&grid, col, row))
         .unwrap();
-    check(
-        &mut c,
-        obs(17, [land.0, land.1], b),
-        ControllerStatus::OffMap,
-    );
+    check(&mut c, obs(17, land, b), ControllerStatus::OffMap);
     // Mission 0.
     check(
         &mut c,
@@ -219,7 +216,7 @@ fn every_failsafe_is_an_explicit_all_stop() {
         &mut c,
         Observation {
             mission: 5,
-            ..obs(19, a, [land.0, land.1])
+            ..obs(19, a, land)
         },
         ControllerStatus::NoRoute,
     );
@@ -231,11 +228,71 @@ fn every_failsafe_is_an_explicit_all_stop() {
         })),
         ControllerStatus::Ok
     );
-    assert!(c.start_mission(a, [land.0, land.1]).is_err());
+    assert!(c.start_mission(a, land).is_err());
     assert!(!c.plan().is_active());
 }
 
 /// A 21 × 21 world of land with one cell of water in the middle: every move enters land.
+/// Every cell of `grid`, row by row.
+fn cells(grid: &LandGrid<'_>) -> impl Iterator<Item = (i64, i64)> {
+    let (w, h) = (i64::from(grid.width()), i64::from(grid.height()));
+    (0..h).flat_map(move |row| (0..w).map(move |col| (col, row)))
+}
+
+fn centre(grid: &LandGrid<'_>, col: i64, row: i64) -> [f32; 2] {
+    let (x, y) = grid.cell_centre(vnplv_controller::interfaces::Cell {
+        col: col as u32,
+        row: row as u32,
+    });
+    [x, y]
+}
+
+#[test]
+fn a_hull_in_a_shore_cell_of_the_raster_sails_out_instead_of_stopping_for_good() {
+    // A cell is land when the buffer touches any part of it, so a hull passing close to the
+    // buffer enters one in water. The controller answered it with an all-stop (`OffMap`), and
+    // every later observation fell in the same cell: the vessel lay stopped beside the shore
+    // until its mission's step limit.
+    for family in [Family::Vnplv, Family::Vvn] {
+        let mut c = controller(family);
+        let planner = common::halifax();
+        let grid = *planner.grid();
+        let (_, b, _) = common::halifax_route(&planner, 3);
+        // Shore cells with water beside them, a quarter cell in from a water neighbour.
+        let shore: Vec<[f32; 2]> = cells(&grid)
+            .filter(|&(col, row)| grid.is_land_cell(col, row) && !grid.is_land_cell(col - 1, row))
+            .step_by(37)
+            .take(20)
+            .map(|(col, row)| {
+                let p = centre(&grid, col, row);
+                [p[0] - 0.25 * grid.cell_m(), p[1]]
+            })
+            .collect();
+        assert_eq!(shore.len(), 20);
+        let mut sailed = 0;
+        for (i, p) in shore.iter().enumerate() {
+            let o = Observation {
+                mission: i as u32 + 1,
+                ..obs(10 * i as u64 + 1, *p, b)
+            };
+            let first = c.step(&o);
+            assert_ne!(
+                status(&first),
+                ControllerStatus::OffMap,
+                "{family:?} at {p:?}"
+            );
+            let again = c.step(&Observation {
+                tick: o.tick + 1,
+                ..o
+            });
+            assert_eq!(status(&first), status(&again), "{family:?} at {p:?}");
+            sailed += usize::from(status(&first) == ControllerStatus::Ok);
+        }
+        // Nearly all have a route from the water beside them.
+        assert!(sailed >= 15, "{family:?}: {sailed} of 20 sailed");
+    }
+}
+
 #[test]
 fn no_safe_action_stops_and_the_mask_can_be_switched_off() {
     // Water in the centre, where the vessel is, and at its destination in the corner.

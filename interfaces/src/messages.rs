@@ -241,7 +241,7 @@ pub enum ControllerStatus {
     InvalidObservation = 2,
     /// The tick did not increase, or the observation is older than allowed.
     StaleObservation = 3,
-    /// The vessel is off the map or on land.
+    /// The vessel is off the map, or aground: in a land cell with land all around.
     OffMap = 4,
     /// No route joins the vessel to its destination.
     NoRoute = 5,
