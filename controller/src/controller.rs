@@ -235,6 +235,13 @@ impl<'a, E: QEngine, const N: usize> Controller<'a, E, N> {
                 self.mission = Mission::Active(obs.mission);
             }
         }
+        // Within the target radius of the destination the mission is done, whatever goals are
+        // left: a route round a shore can lead away from a destination 80 m off, and the plan
+        // steered for its next node before it said `Arrived`.
+        let d = self.plan.destination();
+        if libm::hypotf(pos[0] - d[0], pos[1] - d[1]) <= self.config.target_radius_m {
+            return Ok(None);
+        }
         match self.plan.advance(pos, self.config.target_radius_m) {
             Progress::Arrived => return Ok(None),
             Progress::Idle => return Err(ControllerStatus::NoRoute),

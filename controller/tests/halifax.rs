@@ -66,6 +66,30 @@ fn follows_the_route_goal_by_goal_and_arrives() {
 }
 
 #[test]
+fn within_the_target_radius_of_the_destination_the_mission_is_arrived() {
+    // Two water points 80 m apart along a shore: their route went round by a node 150 m off,
+    // and the controller steered for it instead of saying `Arrived` (the radius is 93.9 m).
+    let planner = common::halifax();
+    let grid = *planner.grid();
+    let frame = vnplv_controller::interfaces::LocalFrame::new(grid.header().reference).unwrap();
+    let at = |lon: f64, lat: f64| {
+        let l = frame.to_local(vnplv_controller::interfaces::LonLat { lon, lat });
+        [l.x as f32, l.y as f32]
+    };
+    let (a, b) = (at(-63.60225976, 44.67637774), at(-63.60125080, 44.67637784));
+    assert!(!grid.is_land(a[0], a[1]) && !grid.is_land(b[0], b[1]));
+    assert!((a[0] - b[0]).hypot(a[1] - b[1]) < 90.0);
+    for family in [Family::Vnplv, Family::Vvn] {
+        let mut c = controller(family);
+        assert_eq!(
+            status(&c.step(&obs(1, a, b))),
+            ControllerStatus::Arrived,
+            "{family:?}"
+        );
+    }
+}
+
+#[test]
 fn a_goal_within_the_target_radius_counts_as_reached() {
     let mut c = controller(Family::Vnplv);
     let planner = common::halifax();
@@ -195,11 +219,11 @@ fn every_failsafe_is_an_explicit_all_stop() {
     );
     // Off the map, and aground: in a land cell with land all around.
     check(&mut c, obs(16, [1.0e7, 0.0], b), ControllerStatus::OffMap);
-    let land = cells(&grid)
+    let land = cells(grid)
         .find(|&(col, row)| {
             (-1..=1).all(|dr| (-1..=1).all(|dc| grid.is_land_cell(col + dc, row + dr)))
         })
-        .map(|(col, row)| centre(&grid, col, row))
+        .map(|(col, row)| centre(grid, col, row))
         .unwrap();
     check(&mut c, obs(17, land, b), ControllerStatus::OffMap);
     // Mission 0.
