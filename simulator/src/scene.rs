@@ -60,6 +60,12 @@ pub enum SceneError {
         /// The checksum field of `map.bin`.
         map: u32,
     },
+    /// `land.geojson` names no `map.bin` (`map_checksum`), so nothing ties its shores to the
+    /// raster's.
+    #[error(
+        "{0} names no map_checksum, so it cannot be checked against map.bin: rebuild the folder with vnplv map build"
+    )]
+    LandUnnamed(PathBuf),
     /// `land.geojson` is not GeoJSON land polygons.
     #[error("{path}: {reason}")]
     Land {
@@ -116,15 +122,18 @@ impl MapData {
         let scene = data.scene()?;
         // The colliders and the raster must be one map: another folder's land.geojson would
         // put the simulator's shores where the controller's map has none.
+        // A layer that names no map was accepted beside any: an empty collection, or one with
+        // polygons cut out, sailed hulls through shores the controller's raster has.
         let map_checksum = scene.grid.checksum();
-        if let Some(land) = layer.map_checksum.filter(|&c| c != map_checksum) {
-            return Err(SceneError::LandMismatch {
+        match layer.map_checksum {
+            None => Err(SceneError::LandUnnamed(land_path)),
+            Some(land) if land != map_checksum => Err(SceneError::LandMismatch {
                 path: land_path,
                 land,
                 map: map_checksum,
-            });
+            }),
+            Some(_) => Ok(data),
         }
-        Ok(data)
     }
 
     /// The views over the bytes.
@@ -215,6 +224,12 @@ fn land_rings(text: &str) -> Result<LandLayer, String> {
         for p in polys {
             for ring in std::iter::once(p.exterior()).chain(p.interiors()) {
                 let mut pts: Vec<[f64; 2]> = ring.coords().map(|c| [c.x, c.y]).collect();
+                if let Some(p) = pts
+                    .iter()
+                    .find(|p| !(p[0].abs() <= 180.0 && p[1].abs() <= 90.0))
+                {
+                    return Err(format!("vertex {p:?} is not a lon/lat"));
+                }
                 if pts.len() > 1 && pts.first() == pts.last() {
                     pts.pop();
                 }

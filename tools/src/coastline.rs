@@ -8,7 +8,7 @@
 //! [`crate::map_build`]), and a covered box with no land at all is a layer of open water.
 //! `land.geojson` also names the `map.bin` it was built with, as the member
 //! `"map_checksum": "0x…"` (hex of that file's checksum field) and as the same property on
-//! each feature; the simulator refuses a layer that names another map.
+//! each feature; the simulator refuses a layer that names another map, or none.
 
 use std::path::{Path, PathBuf};
 

@@ -11,7 +11,7 @@
 //! feature with the properties `kind` (`"land+buffer"`), `buffer_m` and `map_checksum`: the
 //! checksum field of the `map.bin` written beside it, as `"0x%08x"`, and the map's box as its
 //! `coverage` (see [`crate::coastline`]). Loading a map folder refuses a layer whose
-//! `map_checksum` is another map's.
+//! `map_checksum` is another map's, or that names none, or whose vertices are not lon/lat.
 //!
 //! A box that reaches past the coverage a coastline file declares is refused: with no data
 //! there, its land would be charted as water and planned across.
