@@ -1,8 +1,9 @@
 //! Missions: an origin and a destination in reachable water, sampled per distance bin.
 //!
 //! The paper bins missions by distance: 0.01, 0.02, 0.04, 0.08, 0.16 and 0.32°. The box of a
-//! harbour is only about 0.25° across, so a mission's distance is the length of its shortest
-//! water path (the planner's next-hop path between the two nodes), in the paper's degrees
+//! harbour is only about 0.25° across, so a mission's distance is the length of its water path
+//! (the planner's next-hop path between the two nodes, cheapest by its clearance-weighted
+//! cost, not always the shortest), in the paper's degrees
 //! ([`vnplv_interfaces::LocalFrame::metres_per_degree`]). A mission belongs to bin `b` when that
 //! length lies within ±25% of `b` — wide enough to fill the short bins quickly, narrow enough
 //! that neighbouring bins (a factor of 2 apart) never overlap. A bin the map cannot fill is
@@ -200,16 +201,35 @@ fn sample_split(
             }
             drawn.insert((i.min(j), i.max(j)));
             dry = 0;
-            let (a, z) = (table.node(i), table.node(j));
-            missions.push(Mission {
-                id: missions.len() as u32 + 1,
-                origin: [a.x, a.y],
-                destination: [z.x, z.y],
-                bin_deg: bin,
-                path_length_m: len,
-                goals: None,
-            });
+            missions.push(mission(table, missions.len(), (i, j), bin, len));
             found += 1;
+        }
+        if found < per_bin && n >= 2 {
+            // Random pairs find a rare bin's too seldom: Halifax's 0.32° bin holds about one
+            // pair in 1,700, and with one mission a bin 1 seed in 11 found none in its 4,000
+            // draws, reported as a map that holds none. The rest are drawn from every pair
+            // the bin holds, so that a bin left short is one the map cannot fill. (Runs whose
+            // bins filled draw as before.)
+            let mut rest = Vec::new();
+            for i in 0..n {
+                for j in i + 1..n {
+                    if Split::of(i, j) != split || drawn.contains(&(i, j)) {
+                        continue;
+                    }
+                    if let Some(len) = path_length_m(table, i, j)
+                        && f64::from(len) >= lo
+                        && f64::from(len) <= hi
+                    {
+                        rest.push((i, j, len));
+                    }
+                }
+            }
+            while found < per_bin && !rest.is_empty() {
+                let (i, j, len) = rest.swap_remove(rng.random_range(0..rest.len()));
+                let pair = if rng.random::<bool>() { (j, i) } else { (i, j) };
+                missions.push(mission(table, missions.len(), pair, bin, len));
+                found += 1;
+            }
         }
         fills.push(BinFill {
             bin_deg: bin,
@@ -218,6 +238,25 @@ fn sample_split(
         });
     }
     (missions, fills)
+}
+
+/// Mission number `before + 1`, from node `pair.0` to node `pair.1`.
+fn mission(
+    table: &WaypointTable<'_>,
+    before: usize,
+    pair: (NodeIndex, NodeIndex),
+    bin_deg: f64,
+    path_length_m: f32,
+) -> Mission {
+    let (a, z) = (table.node(pair.0), table.node(pair.1));
+    Mission {
+        id: before as u32 + 1,
+        origin: [a.x, a.y],
+        destination: [z.x, z.y],
+        bin_deg,
+        path_length_m,
+        goals: None,
+    }
 }
 
 /// Decisions allowed to a mission sailed as one episode straight for its destination

@@ -294,6 +294,35 @@ fn scratch(name: &str, text: &str) -> PathBuf {
 }
 
 #[test]
+fn a_rare_bin_is_filled_from_every_pair_it_holds_not_left_short() {
+    // About one random pair in 1,700 lies in Halifax's 0.32° bin: with one mission a bin, 1
+    // seed in 11 found none in its draws and reported a map that holds none, and 600 a bin
+    // stopped at 502 of the 546 pairs it holds.
+    let scene = data().scene().unwrap();
+    for seed in [6, 23] {
+        let (missions, fills) = sample_missions(&scene, &[0.32], 1, seed);
+        assert_eq!((missions.len(), fills[0].missions), (1, 1), "seed {seed}");
+    }
+    let (missions, fills) = sample_missions(&scene, &[0.32], 600, 1);
+    assert_eq!(fills[0].missions, 546);
+    let mut pairs: Vec<_> = missions
+        .iter()
+        .map(|m| {
+            let (a, b) = (m.origin.map(f32::to_bits), m.destination.map(f32::to_bits));
+            if a < b { (a, b) } else { (b, a) }
+        })
+        .collect();
+    pairs.sort_unstable();
+    pairs.dedup();
+    assert_eq!(pairs.len(), 546, "each pair once");
+    assert_eq!(
+        sample_missions(&scene, &[0.32], 600, 1).0,
+        missions,
+        "seeded"
+    );
+}
+
+#[test]
 fn bad_traffic_files_are_refused_with_the_line() {
     let scene = data().scene().unwrap();
     let bbox = scene.grid.header().bbox;
