@@ -84,10 +84,16 @@ impl Track {
     }
 }
 
-/// Seconds since 1970 of an ISO 8601 UTC time `YYYY-MM-DDTHH:MM:SS[.fff][Z]`.
+/// Seconds since 1970 of an ISO 8601 time `YYYY-MM-DDTHH:MM:SS[.fff]`, in UTC (`Z` or no
+/// suffix) or at an offset from it (`±HH:MM`, `±HHMM`, `±HH`).
 pub fn parse_iso_time(s: &str) -> Option<f64> {
     let s = s.trim().trim_end_matches('Z');
     let (date, time) = s.split_once('T')?;
+    // The time holds no sign but its offset's: exports write `+00:00` as often as `Z`.
+    let (time, offset_s) = match time.find(['+', '-']) {
+        Some(at) => (&time[..at], utc_offset_s(&time[at..])?),
+        None => (time, 0),
+    };
     let mut d = date.split('-').map(|p| p.parse::<i64>().ok());
     let (y, m, day) = (d.next()??, d.next()??, d.next()??);
     let mut t = time.split(':');
@@ -122,7 +128,22 @@ pub fn parse_iso_time(s: &str) -> Option<f64> {
     let doy = (153 * mp + 2) / 5 + day - 1;
     let doe = yoe * 365 + yoe / 4 - yoe / 100 + doy;
     let days = era * 146_097 + doe - 719_468;
-    Some((days * 86_400 + hh * 3_600 + mm * 60) as f64 + ss)
+    Some((days * 86_400 + hh * 3_600 + mm * 60 - offset_s) as f64 + ss)
+}
+
+/// Seconds east of UTC of `±HH:MM`, `±HHMM` or `±HH`, within a day.
+fn utc_offset_s(s: &str) -> Option<i64> {
+    let sign = if s.starts_with('-') { -1 } else { 1 };
+    let digits = s[1..].replace(':', "");
+    if !(digits.len() == 2 || digits.len() == 4) || !digits.bytes().all(|b| b.is_ascii_digit()) {
+        return None;
+    }
+    let hh: i64 = digits[..2].parse().ok()?;
+    let mm: i64 = digits
+        .get(2..)
+        .filter(|m| !m.is_empty())
+        .map_or(Some(0), |m| m.parse().ok())?;
+    (hh < 24 && mm < 60).then_some(sign * (hh * 3_600 + mm * 60))
 }
 
 fn read(path: &Path) -> Result<String, TrafficFileError> {
@@ -168,6 +189,11 @@ pub fn read_ais(
             .trim()
             .parse()
             .map_err(|_| bad(i + 1, "y (latitude) is not a number"))?;
+        // AIS says "not available" with longitude 181 and latitude 91: such a report is no
+        // position, and a file of real tracks holds them.
+        if lon == 181.0 || lat == 91.0 {
+            continue;
+        }
         if !(lon.is_finite() && lat.is_finite() && lon.abs() <= 180.0 && lat.abs() <= 90.0) {
             return Err(bad(i + 1, "position is not a lon/lat"));
         }
@@ -281,6 +307,30 @@ mod tests {
         assert!((t - 1_551_967_496.467).abs() < 1e-3, "{t}");
         assert_eq!(parse_iso_time("2019-13-07T14:04:56Z"), None);
         assert_eq!(parse_iso_time("yesterday"), None);
+    }
+
+    #[test]
+    fn a_time_at_an_offset_from_utc_is_read_not_refused() {
+        // `2019-03-07T14:04:56+00:00` is ISO 8601 too, and was refused as not being it.
+        let utc = parse_iso_time("2019-03-07T14:04:56Z");
+        assert!(utc.is_some());
+        for s in [
+            "2019-03-07T14:04:56+00:00",
+            "2019-03-07T14:04:56+0000",
+            "2019-03-07T14:04:56",
+        ] {
+            assert_eq!(parse_iso_time(s), utc, "{s}");
+        }
+        assert_eq!(parse_iso_time("2019-03-07T10:04:56-04:00"), utc);
+        assert_eq!(parse_iso_time("2019-03-07T15:34:56+01:30"), utc);
+        assert_eq!(parse_iso_time("2019-03-07T16:04:56+02"), utc);
+        for bad in [
+            "2019-03-07T14:04:56+25:00",
+            "2019-03-07T14:04:56+1",
+            "2019-03-07T14:04:56+0a:00",
+        ] {
+            assert_eq!(parse_iso_time(bad), None, "{bad}");
+        }
     }
 
     #[test]

@@ -323,6 +323,22 @@ fn a_rare_bin_is_filled_from_every_pair_it_holds_not_left_short() {
 }
 
 #[test]
+fn an_ais_report_of_position_not_available_is_skipped_not_refused() {
+    // AIS gives longitude 181 and latitude 91 for "not available": one such report refused
+    // the whole file.
+    let scene = data().scene().unwrap();
+    let bbox = scene.grid.header().bbox;
+    let csv = scratch(
+        "na.csv",
+        "mmsi,event_time,x,y\n1,2019-03-07T14:04:56Z,-63.57,44.65\n1,2019-03-07T14:05:56Z,181,91\n1,2019-03-07T14:06:56+00:00,-63.57,44.66\n",
+    );
+    let tracks = read_ais(&csv, &scene.frame, bbox).unwrap();
+    assert_eq!(tracks.len(), 1);
+    assert_eq!(tracks[0].points.len(), 2);
+    assert_eq!(tracks[0].points[1].0, 120.0);
+}
+
+#[test]
 fn bad_traffic_files_are_refused_with_the_line() {
     let scene = data().scene().unwrap();
     let bbox = scene.grid.header().bbox;
