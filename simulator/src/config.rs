@@ -70,7 +70,8 @@ pub struct SimConfig {
     /// about the paper's 0.001° (93.9 m at Halifax, the controller's move for its mask).
     pub decision_s: f32,
     /// Physics steps per decision. Ten 2 s steps keep the autopilot's loops (time constants
-    /// ≥ 4 s) stable and move the vessel 10 m a step, its own radius, while leaving the
+    /// of 2 s for yaw, 2.5 s for heading, 4 s for speed: none shorter than a step) stable and
+    /// move the vessel 10 m a step, its own radius, while leaving the
     /// simulator fast enough for training (see `vnplv bench sim`).
     pub substeps: u32,
     /// Cruise speed through the water, m/s (about 10 knots).
@@ -91,7 +92,8 @@ pub struct SimConfig {
     pub max_turn_rate: f32,
     /// Time constant of the yaw loop, seconds (not below a physics step, or it overshoots).
     pub yaw_time_constant_s: f32,
-    /// Hull radius for contacts with other vessels, metres (the paper's 0.00009°).
+    /// Hull radius for contacts with other vessels, metres (about the paper's 0.00009°, 8.5 m
+    /// at Halifax, rounded up).
     pub vessel_radius_m: f32,
     /// Radius of the probe that touches land, metres. Land is the *buffered* land: the 50 m
     /// buffer is the safety margin, so, as in the paper's raster, the vessel hits land when its
