@@ -49,16 +49,23 @@ pub struct Track {
 }
 
 impl Track {
+    /// Seconds from the file's first report to this track's: before it the vessel is not on
+    /// the water (the traffic keeps it out).
+    pub fn first_seen(&self) -> f64 {
+        self.points.first().map_or(f64::INFINITY, |p| p.0)
+    }
+
     /// Position and velocity at `t` seconds (from the file's first report), interpolated.
     /// Past its last report the track is sailed backwards, then forwards again, so that a
     /// ferry keeps crossing: replayed in a loop instead, it jumped from its last position to
     /// its first, through whatever lay between (a mission lasts up to hours of ship time).
+    /// Before its first report it waits there, still ([`Track::first_seen`]).
     pub fn at(&self, t: f64) -> ([f32; 2], [f32; 2]) {
         let (Some(first), Some(last)) = (self.points.first(), self.points.last()) else {
             return ([f32::NAN; 2], [0.0; 2]);
         };
         let span = last.0 - first.0;
-        if self.points.len() < 2 || span <= 0.0 {
+        if self.points.len() < 2 || span <= 0.0 || t < first.0 {
             return (first.1, [0.0; 2]);
         }
         let phase = (t - first.0).rem_euclid(2.0 * span);
@@ -397,6 +404,14 @@ mod tests {
         assert_eq!(tr.at(35.0), ([50.0, 0.0], [-10.0, 0.0]));
         // Back at its start it sails forwards again.
         assert_eq!(tr.at(45.0), tr.at(5.0));
+        // A track first reported later waits at its first report, not on its mirror image.
+        let late = Track {
+            mmsi: 2,
+            points: tr.points.iter().map(|&(t, p)| (t + 100.0, p)).collect(),
+        };
+        assert_eq!(late.first_seen(), 100.0);
+        assert_eq!(late.at(50.0), ([0.0, 0.0], [0.0, 0.0]));
+        assert_eq!(late.at(105.0), tr.at(5.0));
         // However long it is replayed, it never moves faster than its fastest leg.
         let mut last = tr.at(0.0).0;
         for k in 1..=2_000 {

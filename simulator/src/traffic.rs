@@ -93,6 +93,9 @@ impl Traffic {
                         active: true,
                     });
                 }
+                // A vessel first reported hours into the file was on the water from the start,
+                // on its track's mirror image: a day's file put the whole day's vessels out at
+                // once.
                 for t in tracks {
                     let id = self.take_id();
                     let (position, velocity) = t.at(0.0);
@@ -101,7 +104,7 @@ impl Traffic {
                         position,
                         velocity,
                         radius: *track_radius_m,
-                        active: true,
+                        active: t.first_seen() <= 0.0,
                     });
                 }
             }
@@ -154,6 +157,7 @@ impl Traffic {
                     let (p, vel) = tr.at(t);
                     v.position = p;
                     v.velocity = vel;
+                    v.active = t >= tr.first_seen();
                 }
             }
         }

@@ -4,14 +4,15 @@
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 
+use rand::SeedableRng;
 use vnplv_controller::traffic_shield::TrafficShield;
-use vnplv_simulator::ais::{TrafficFileError, read_ais, read_static};
+use vnplv_simulator::ais::{Track, TrafficFileError, read_ais, read_static};
 use vnplv_simulator::config::SimConfig;
 use vnplv_simulator::eval::{EvalOptions, Report, report, run_missions};
 use vnplv_simulator::mission::{BIN_TOLERANCE, BINS_DEG, Mission, sample_missions};
 use vnplv_simulator::policy::{Greedy, RandomPolicy};
 use vnplv_simulator::scene::{MapData, Scene};
-use vnplv_simulator::traffic::TrafficSource;
+use vnplv_simulator::traffic::{Traffic, TrafficContext, TrafficSource};
 
 fn data() -> &'static MapData {
     static D: OnceLock<MapData> = OnceLock::new();
@@ -320,6 +321,42 @@ fn a_rare_bin_is_filled_from_every_pair_it_holds_not_left_short() {
         missions,
         "seeded"
     );
+}
+
+#[test]
+fn a_vessel_first_reported_later_is_not_on_the_water_until_then() {
+    // Before its first report a track was replayed on its mirror image: a day's AIS file put
+    // the whole day's vessels out at once.
+    let scene = data().scene().unwrap();
+    let track = |mmsi, from: f64| Track {
+        mmsi,
+        points: vec![(from, [0.0, 0.0]), (from + 60.0, [300.0, 0.0])],
+    };
+    let source = TrafficSource::Replay {
+        statics: Vec::new(),
+        tracks: vec![track(1, 0.0), track(2, 600.0)],
+        track_radius_m: 20.0,
+    };
+    let ctx = TrafficContext {
+        grid: &scene.grid,
+        route_ahead: &[],
+        vessel: [0.0, 0.0],
+    };
+    let mut traffic = Traffic::default();
+    let cfg = SimConfig::default().traffic;
+    traffic.reset(
+        &source,
+        &cfg,
+        ctx,
+        &mut rand_pcg::Pcg64Mcg::seed_from_u64(1),
+    );
+    let active = |t: &Traffic| t.vessels.iter().map(|v| v.active).collect::<Vec<_>>();
+    assert_eq!(active(&traffic), [true, false]);
+    traffic.advance(&source, 599.0, 1.0);
+    assert_eq!(active(&traffic), [true, false]);
+    traffic.advance(&source, 630.0, 31.0);
+    assert_eq!(active(&traffic), [true, true]);
+    assert_eq!(traffic.vessels[1].position, [150.0, 0.0]);
 }
 
 #[test]
