@@ -34,7 +34,8 @@ pub const MARGINS_CELLS: [f32; 4] = [1.0, 0.5, 0.25, 0.0];
 ///
 /// The room is judged ahead of the hull, not around where it already is, so a vessel hugging a
 /// shore may always sail away from it; a hull already in a cell the raster counts as land (its
-/// edge grazes the buffer) is judged from where the move leaves that cell, so that it may
+/// edge grazes the buffer) is judged from where the move first reaches a water cell, through
+/// at most one more land cell (a way out by a corner, see [`crate::way_out`]), so that it may
 /// leave. (Judged from a cell length on, its path's start was skipped, and its room ahead was
 /// still looked for inside the land cell: no move at the narrower margins ever passed, and a
 /// hull there had no safe action.)
@@ -49,7 +50,7 @@ pub fn move_is_safe(
     let at = |t: f32| (position[0] + ux * t, position[1] + uy * t);
     let to = at(decision_m);
     let start = if grid.is_land(position[0], position[1]) {
-        match leaves_cell_after(grid, position, (ux, uy)) {
+        match reaches_water_after(grid, position, (ux, uy)) {
             Some(t) => t,
             None => return false,
         }
@@ -57,14 +58,13 @@ pub fn move_is_safe(
         0.0
     };
     grid.segment_is_water(at(start), to)
-        && grid.corridor_is_water(at(margin_m.max(start)), to, margin_m)
+        && grid.corridor_is_water(at(start + margin_m), to, margin_m)
 }
 
-/// How far along unit direction `u` a ray from `position` is out of the cell that holds it
-/// (a centimetre past its edge), `None` off the grid.
-fn leaves_cell_after(grid: &LandGrid<'_>, position: [f32; 2], u: (f32, f32)) -> Option<f32> {
-    let c = grid.cell_at(position[0], position[1])?;
-    let (cx, cy) = grid.cell_centre(c);
+/// How far along unit direction `u` a ray from `position` first reaches a water cell (a
+/// centimetre into it), crossing at most one land cell after its own; `None` if it does not,
+/// or leaves the grid first.
+fn reaches_water_after(grid: &LandGrid<'_>, position: [f32; 2], u: (f32, f32)) -> Option<f32> {
     let half = grid.cell_m() / 2.0;
     let to_edge = |p: f32, centre: f32, d: f32| {
         if d > 0.0 {
@@ -75,8 +75,17 @@ fn leaves_cell_after(grid: &LandGrid<'_>, position: [f32; 2], u: (f32, f32)) -> 
             f32::INFINITY
         }
     };
-    let t = to_edge(position[0], cx, u.0).min(to_edge(position[1], cy, u.1));
-    Some(t.max(0.0) + 0.01)
+    let mut t = 0.0f32;
+    for _ in 0..3 {
+        let p = (position[0] + u.0 * t, position[1] + u.1 * t);
+        let c = grid.cell_at(p.0, p.1)?;
+        if !grid.is_land_cell(i64::from(c.col), i64::from(c.row)) {
+            return Some(t);
+        }
+        let (cx, cy) = grid.cell_centre(c);
+        t += to_edge(p.0, cx, u.0).min(to_edge(p.1, cy, u.1)).max(0.0) + 0.01;
+    }
+    None
 }
 
 /// Which actions keep the next decision from `position` (length `decision_m`) in water, with
@@ -223,6 +232,23 @@ mod tests {
         let mut f = header.encode(&payload).unwrap().to_vec();
         f.extend_from_slice(&payload);
         f
+    }
+
+    #[test]
+    fn a_hull_in_a_land_cell_is_given_its_room_from_where_it_reaches_water() {
+        // The room ahead was looked for from inside the land cell, so a hull there could only
+        // leave at no margin at all, hugging whatever land lay beside its way out.
+        let f = map();
+        let grid = LandGrid::from_bytes(&f).unwrap();
+        // In the block's west column, a quarter cell in from open water.
+        let hull = [305.0, 410.0];
+        assert!(grid.is_land(hull[0], hull[1]));
+        assert!(move_is_safe(&grid, hull, Action::W, 94.0, 20.0));
+        assert!(!move_is_safe(&grid, hull, Action::E, 94.0, 0.0));
+        // By a corner: the block's south-west cell, off its diagonal, leaves south-west only
+        // through its west neighbour; the neighbour there is water, so it may.
+        assert!(move_is_safe(&grid, [304.0, 306.0], Action::SW, 94.0, 0.0));
+        assert!(safe_actions(&grid, hull, 94.0)[Action::W as usize]);
     }
 
     #[test]

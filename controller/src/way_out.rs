@@ -5,9 +5,10 @@
 //! route cannot start there (its origin would be land), and the controller once answered such
 //! a position with an all-stop: every later observation fell in the same cell, so the vessel
 //! lay stopped beside the shore until its mission's step limit. Instead it plans from the
-//! nearest water cell next to it, and the safety mask lets it leave (moves are judged from the
-//! next cell on, see [`crate::action_choice::move_is_safe`]). A hull whose every neighbouring
-//! cell is land too is aground, or off the map: there is no way out to plan from.
+//! nearest water cell next to it, and the safety mask lets it leave (a move is judged from where
+//! it first reaches water, by an edge or a corner, see [`crate::action_choice::move_is_safe`]).
+//! A hull whose every neighbouring cell is land too is aground, or off the map: there is no way
+//! out to plan from.
 
 use crate::interfaces::{Cell, LandGrid};
 

@@ -12,15 +12,19 @@ use std::collections::BTreeSet;
 use proptest::prelude::*;
 use proptest::test_runner::{Config, RngAlgorithm, TestRng, TestRunner};
 use vnplv_controller::interfaces::{
-    ALL_STOP, Cell, Contact, ControllerStatus, MAX_CONTACTS, Observation, RoutePlanner,
+    ALL_STOP, Cell, Contact, ControllerStatus, MAX_CONTACTS, Observation, ObservationError,
+    RoutePlanner,
 };
 use vnplv_controller::network::Family;
 use vnplv_controller::{Controller, ControllerConfig};
 
-/// A field of an observation a peer can get wrong, set to arbitrary bits.
-fn corrupt(o: &mut Observation, field: u8, bits: u32) {
+/// A field of an observation a peer can get wrong, set to arbitrary bits: a vessel field, or
+/// one of a contact within the count (so that the checks and the shield read it).
+fn corrupt(o: &mut Observation, field: u8, slot: u8, bits: u32) {
     let f = f32::from_bits(bits);
-    let c = &mut o.contacts[usize::from(field) % MAX_CONTACTS];
+    let axis = usize::from(slot >> 7);
+    let within = (o.contact_count as usize).clamp(1, MAX_CONTACTS);
+    let c = &mut o.contacts[usize::from(slot) % within];
     match field % 16 {
         0 => o.position[0] = f,
         1 => o.position[1] = f,
@@ -32,10 +36,12 @@ fn corrupt(o: &mut Observation, field: u8, bits: u32) {
         7 => o.origin[1] = f,
         8 => o.destination[0] = f,
         9 => o.destination[1] = f,
+        // Mostly a count the message can hold, past the contacts filled in or not.
+        10 if bits & 3 != 0 => o.contact_count = bits % (MAX_CONTACTS as u32 + 1),
         10 => o.contact_count = bits,
         11 => o.mission = bits,
-        12 => c.position[usize::from(field) & 1] = f,
-        13 => c.velocity[usize::from(field) & 1] = f,
+        12 => c.position[axis] = f,
+        13 => c.velocity[axis] = f,
         14 => c.radius = f,
         _ => c.id = bits,
     }
@@ -49,7 +55,7 @@ type Turn = (Option<(u32, [f32; 2], [f32; 2])>, u64, Observation);
 /// three fields set to arbitrary bits; and orders, now and then, the same way.
 fn turn(water: Vec<[f32; 2]>) -> impl Strategy<Value = Turn> {
     let place = prop::sample::select(water);
-    let corruption = prop::collection::vec((any::<u8>(), any::<u32>()), 0..=3);
+    let corruption = prop::collection::vec((any::<u8>(), any::<u8>(), any::<u32>()), 0..=3);
     let order = prop::option::weighted(
         0.2,
         (
@@ -98,8 +104,8 @@ fn turn(water: Vec<[f32; 2]>) -> impl Strategy<Value = Turn> {
                         id,
                     };
                 }
-                for (field, bits) in corruption {
-                    corrupt(&mut o, field, bits);
+                for (field, slot, bits) in corruption {
+                    corrupt(&mut o, field, slot, bits);
                 }
                 o
             },
@@ -119,6 +125,16 @@ fn water(planner: &RoutePlanner<'_>) -> Vec<[f32; 2]> {
         .collect()
 }
 
+fn fault_name(e: ObservationError) -> &'static str {
+    match e {
+        ObservationError::NotFinite => "NotFinite",
+        ObservationError::OutOfRange => "OutOfRange",
+        ObservationError::TooManyContacts(_) => "TooManyContacts",
+        ObservationError::BadContact(_) => "BadContact",
+        ObservationError::ReservedFlags(_) => "ReservedFlags",
+    }
+}
+
 fn streams_never_panic(family: Family) {
     let planner = common::halifax();
     let engine = common::random_policy(family, 3).static_engine().unwrap();
@@ -134,12 +150,12 @@ fn streams_never_panic(family: Family) {
         },
         TestRng::deterministic_rng(RngAlgorithm::ChaCha),
     );
-    // The runner's closure is `Fn`; the controller, its tick and the statuses seen carry
-    // from case to case.
-    let state = RefCell::new((c, 0u64, BTreeSet::new()));
+    // The runner's closure is `Fn`; the controller, its tick, the statuses and the
+    // observations' faults seen carry from case to case.
+    let state = RefCell::new((c, 0u64, BTreeSet::new(), BTreeSet::new()));
     runner
         .run(&prop::collection::vec(turn(water), 1..40), |turns| {
-            let (c, tick, seen) = &mut *state.borrow_mut();
+            let (c, tick, seen, faults) = &mut *state.borrow_mut();
             for (order, tick_step, mut obs) in turns {
                 if let Some((mission, origin, destination)) = order {
                     // Ok or a typed error: either way no panic, and the next step answers.
@@ -152,7 +168,8 @@ fn streams_never_panic(family: Family) {
                 let (_, status) = cmd.validate().map_err(|e| {
                     TestCaseError::fail(format!("the controller sent a bad command: {e:?}"))
                 })?;
-                if obs.validate().is_err() {
+                if let Err(e) = obs.validate() {
+                    faults.insert(fault_name(e));
                     prop_assert_eq!(cmd.action, ALL_STOP);
                     prop_assert!(
                         matches!(
@@ -174,7 +191,12 @@ fn streams_never_panic(family: Family) {
         .unwrap();
     // The streams reached the network and the plan's failsafes, not only the checks in front
     // of them.
-    let seen = &state.borrow().2;
+    let (_, _, seen, faults) = &*state.borrow();
+    assert_eq!(
+        faults.len(),
+        5,
+        "only {faults:?} of the faults an observation can have"
+    );
     for s in [
         ControllerStatus::Ok,
         ControllerStatus::InvalidObservation,

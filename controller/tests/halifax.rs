@@ -256,7 +256,6 @@ fn every_failsafe_is_an_explicit_all_stop() {
     assert!(!c.plan().is_active());
 }
 
-/// A 21 × 21 world of land with one cell of water in the middle: every move enters land.
 /// Every cell of `grid`, row by row.
 fn cells(grid: &LandGrid<'_>) -> impl Iterator<Item = (i64, i64)> {
     let (w, h) = (i64::from(grid.width()), i64::from(grid.height()));
@@ -282,18 +281,35 @@ fn a_hull_in_a_shore_cell_of_the_raster_sails_out_instead_of_stopping_for_good()
         let planner = common::halifax();
         let grid = *planner.grid();
         let (_, b, _) = common::halifax_route(&planner, 3);
-        // Shore cells with water beside them, a quarter cell in from a water neighbour.
-        let shore: Vec<[f32; 2]> = cells(&grid)
-            .filter(|&(col, row)| grid.is_land_cell(col, row) && !grid.is_land_cell(col - 1, row))
+        // Shore cells with water beside them, a quarter cell in from a water neighbour; and
+        // cells whose only water is by a corner (south-west), a little in from it, off its diagonal (the
+        // mask let a hull leave only through an edge: there it had no safe action).
+        let land = |c, r| grid.is_land_cell(c, r);
+        let by_edge = cells(&grid)
+            .filter(|&(c, r)| land(c, r) && !land(c - 1, r))
             .step_by(37)
             .take(20)
-            .map(|(col, row)| {
+            .map(|(c, r)| (c, r, [-0.25, 0.0]));
+        let by_corner = cells(&grid)
+            .filter(|&(c, r)| {
+                land(c, r)
+                    && [(c - 1, r), (c + 1, r), (c, r - 1), (c, r + 1)]
+                        .iter()
+                        .all(|&(c, r)| land(c, r))
+                    && !land(c - 1, r - 1)
+            })
+            .step_by(7)
+            .take(20)
+            .map(|(c, r)| (c, r, [-0.3, -0.2]));
+        let shore: Vec<[f32; 2]> = by_edge
+            .chain(by_corner)
+            .map(|(col, row, d)| {
                 let p = centre(&grid, col, row);
-                [p[0] - 0.25 * grid.cell_m(), p[1]]
+                [p[0] + d[0] * grid.cell_m(), p[1] + d[1] * grid.cell_m()]
             })
             .collect();
-        assert_eq!(shore.len(), 20);
-        let mut sailed = 0;
+        assert_eq!(shore.len(), 40);
+        let mut sailed = [0, 0];
         for (i, p) in shore.iter().enumerate() {
             let o = Observation {
                 mission: i as u32 + 1,
@@ -310,13 +326,17 @@ fn a_hull_in_a_shore_cell_of_the_raster_sails_out_instead_of_stopping_for_good()
                 ..o
             });
             assert_eq!(status(&first), status(&again), "{family:?} at {p:?}");
-            sailed += usize::from(status(&first) == ControllerStatus::Ok);
+            sailed[i / 20] += usize::from(status(&first) == ControllerStatus::Ok);
         }
         // Nearly all have a route from the water beside them.
-        assert!(sailed >= 15, "{family:?}: {sailed} of 20 sailed");
+        assert!(
+            sailed.iter().all(|&n| n >= 15),
+            "{family:?}: {sailed:?} of 20 sailed"
+        );
     }
 }
 
+/// A 21 × 21 world of land with one cell of water in the middle: every move enters land.
 #[test]
 fn no_safe_action_stops_and_the_mask_can_be_switched_off() {
     // Water in the centre, where the vessel is, and at its destination in the corner.

@@ -141,15 +141,18 @@ pub fn parse_iso_time(s: &str) -> Option<f64> {
 /// Seconds east of UTC of `±HH:MM`, `±HHMM` or `±HH`, within a day.
 fn utc_offset_s(s: &str) -> Option<i64> {
     let sign = if s.starts_with('-') { -1 } else { 1 };
-    let digits = s[1..].replace(':', "");
-    if !(digits.len() == 2 || digits.len() == 4) || !digits.bytes().all(|b| b.is_ascii_digit()) {
-        return None;
-    }
-    let hh: i64 = digits[..2].parse().ok()?;
-    let mm: i64 = digits
-        .get(2..)
-        .filter(|m| !m.is_empty())
-        .map_or(Some(0), |m| m.parse().ok())?;
+    let b = s.as_bytes().get(1..)?;
+    let digit = |i: usize| {
+        b.get(i)
+            .filter(|c| c.is_ascii_digit())
+            .map(|c| i64::from(c - b'0'))
+    };
+    let (hh, mm) = match b.len() {
+        2 => (digit(0)? * 10 + digit(1)?, 0),
+        4 => (digit(0)? * 10 + digit(1)?, digit(2)? * 10 + digit(3)?),
+        5 if b[2] == b':' => (digit(0)? * 10 + digit(1)?, digit(3)? * 10 + digit(4)?),
+        _ => return None,
+    };
     (hh < 24 && mm < 60).then_some(sign * (hh * 3_600 + mm * 60))
 }
 
@@ -335,6 +338,9 @@ mod tests {
             "2019-03-07T14:04:56+25:00",
             "2019-03-07T14:04:56+1",
             "2019-03-07T14:04:56+0a:00",
+            "2019-03-07T14:04:56+013:0",
+            "2019-03-07T14:04:56+01::30",
+            "2019-03-07T14:04:56+",
         ] {
             assert_eq!(parse_iso_time(bad), None, "{bad}");
         }

@@ -238,9 +238,12 @@ impl<'s> Env<'s> {
         }
         let (id, destination) = (mission.id, mission.destination);
         let p = self.position();
+        // From a shore cell of the raster the controller plans from the water beside it; the
+        // route from the hull itself is refused as starting on land.
+        let origin = vnplv_controller::way_out::way_out(&self.scene.grid, p).unwrap_or(p);
         self.scene
             .planner
-            .route(p, destination, &mut self.route)
+            .route(origin, destination, &mut self.route)
             .map_err(|e| ReplanError::NoRoute {
                 id,
                 why: e.to_string(),

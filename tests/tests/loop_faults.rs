@@ -232,13 +232,6 @@ impl FakeRun {
         }
     }
 
-    /// Whether a `Resume` of `mission` is among the mission orders received.
-    fn resumed(&self, mission: u32) -> bool {
-        self.orders
-            .iter()
-            .any(|&(m, kind, _)| m == mission && kind == MissionKind::Resume as u8)
-    }
-
     /// Whether the simulator is still sailing.
     fn sailing(&mut self) -> bool {
         self.sim.0.try_wait().unwrap().is_none()
@@ -831,9 +824,14 @@ fn hand_over_at(name: &str, at: u64, mut hand_over: impl FnMut(&mut FakeRun) -> 
     f.take_orders();
     let record = record(&f.rec);
     let _ = std::fs::remove_dir_all(&f.dir);
+    // Orders before the hand-over went to the old process.
+    let resumed = f
+        .orders
+        .iter()
+        .any(|&(m, kind, tick)| m == 1 && kind == MissionKind::Resume as u8 && tick > at);
     HandOver {
         record,
-        resumed: f.resumed(1),
+        resumed,
         ordered: f.orders.iter().map(|&(m, _, tick)| (m, tick)).collect(),
         flagged,
     }
