@@ -304,6 +304,41 @@ mod tests {
         sim
     }
 
+    /// Runs the controller of `run` with `pilot` while a thread, once the controller's ports
+    /// are open (its first heartbeat), sends mission 1's order and first observation.
+    fn run_with_first_order(
+        run: &RunId,
+        pilot: &mut impl Pilot,
+    ) -> (ControllerExit, ControllerStats) {
+        let kick = {
+            let run = run.clone();
+            std::thread::spawn(move || {
+                let sim = sim_once_the_controller_is_up(&run);
+                let (m, obs) = order(1, 0);
+                send_order(&sim, &m, &obs);
+                std::thread::sleep(Duration::from_millis(100));
+            })
+        };
+        let done = run_controller_node(&test_options(run), pilot, &mut |_| {}).unwrap();
+        kick.join().unwrap();
+        done
+    }
+
+    /// Publishes `m` and the observation it was sent for, and wakes the controller.
+    fn send_order(sim: &SimLink, m: &MissionMessage, obs: &Observation) {
+        sim.send_mission(m).unwrap();
+        sim.send_observation(obs).unwrap();
+        sim.wake_peer().unwrap();
+    }
+
+    /// Heard as the simulator first: only the simulator followed can stop.
+    fn say_stopping(sim: &SimLink) {
+        for (seq, health) in [(0, NodeHealth::Running), (1, NodeHealth::Stopping)] {
+            let h = Heartbeat::new(seq, 1, NodeRole::Simulator, health);
+            sim.send_heartbeat(&h).unwrap();
+        }
+    }
+
     fn order(mission: u32, tick: u64) -> (MissionMessage, Observation) {
         let destination = [mission as f32, 0.0];
         let m = MissionMessage::new(mission, MissionKind::Start, tick, [0.0; 2], destination);
@@ -325,15 +360,9 @@ mod tests {
             self.log.push(("step", obs.mission));
             if obs.mission < LAST {
                 let (m, next) = order(obs.mission + 1, obs.tick + 1);
-                self.sim.send_mission(&m).unwrap();
-                self.sim.send_observation(&next).unwrap();
-                self.sim.wake_peer().unwrap();
+                send_order(&self.sim, &m, &next);
             } else {
-                // Heard as the simulator first: only the simulator followed can stop.
-                for (seq, health) in [(0, NodeHealth::Running), (1, NodeHealth::Stopping)] {
-                    let h = Heartbeat::new(seq, 1, NodeRole::Simulator, health);
-                    self.sim.send_heartbeat(&h).unwrap();
-                }
+                say_stopping(&self.sim);
             }
             Command::all_stop(obs.tick, obs.mission, ControllerStatus::Ok)
         }
@@ -346,26 +375,11 @@ mod tests {
         // the previous mission (greedy steered for the old destination, and a lockstep soak
         // on a busy machine left the in-process trajectories).
         let run = RunId::fresh();
-        let opts = test_options(&run);
         let mut pilot = RacingPilot {
             sim: SimLink::open(&run, Waiting::Blocking).unwrap(),
             log: Vec::new(),
         };
-        let kick = {
-            let run = run.clone();
-            std::thread::spawn(move || {
-                // Once the controller's ports are open (its first heartbeat), the first
-                // mission.
-                let sim = sim_once_the_controller_is_up(&run);
-                let (m, obs) = order(1, 0);
-                sim.send_mission(&m).unwrap();
-                sim.send_observation(&obs).unwrap();
-                sim.wake_peer().unwrap();
-                std::thread::sleep(Duration::from_millis(100));
-            })
-        };
-        let (exit, stats) = run_controller_node(&opts, &mut pilot, &mut |_| {}).unwrap();
-        kick.join().unwrap();
+        let (exit, stats) = run_with_first_order(&run, &mut pilot);
         assert_eq!(exit, ControllerExit::Finished);
         assert_eq!(stats.commands, u64::from(LAST));
         let expected: Vec<_> = (1..=LAST)
@@ -398,14 +412,9 @@ mod tests {
                     flags: Observation::NEW_ORDER,
                     ..first
                 };
-                self.sim.send_mission(&resume).unwrap();
-                self.sim.send_observation(&next).unwrap();
-                self.sim.wake_peer().unwrap();
+                send_order(&self.sim, &resume, &next);
             } else {
-                for (seq, health) in [(0, NodeHealth::Running), (1, NodeHealth::Stopping)] {
-                    let h = Heartbeat::new(seq, 1, NodeRole::Simulator, health);
-                    self.sim.send_heartbeat(&h).unwrap();
-                }
+                say_stopping(&self.sim);
             }
             Command::all_stop(obs.tick, obs.mission, ControllerStatus::Ok)
         }
@@ -417,24 +426,11 @@ mod tests {
         // like the old order's: landing between the look for orders and the observation, it
         // left that tick on the plan it replaced.
         let run = RunId::fresh();
-        let opts = test_options(&run);
         let mut pilot = ResumingPilot {
             sim: SimLink::open(&run, Waiting::Blocking).unwrap(),
             log: Vec::new(),
         };
-        let kick = {
-            let run = run.clone();
-            std::thread::spawn(move || {
-                let sim = sim_once_the_controller_is_up(&run);
-                let (m, obs) = order(1, 0);
-                sim.send_mission(&m).unwrap();
-                sim.send_observation(&obs).unwrap();
-                sim.wake_peer().unwrap();
-                std::thread::sleep(Duration::from_millis(100));
-            })
-        };
-        let (exit, stats) = run_controller_node(&opts, &mut pilot, &mut |_| {}).unwrap();
-        kick.join().unwrap();
+        let (exit, stats) = run_with_first_order(&run, &mut pilot);
         assert_eq!(exit, ControllerExit::Finished);
         assert_eq!(stats.commands, 2);
         assert_eq!(
@@ -473,9 +469,7 @@ mod tests {
                 ..order(1, 0).0
             };
             for (m, obs) in [(not_finite, order(1, 0).1), (good, order(2, 1).1)] {
-                sim.send_mission(&m).unwrap();
-                sim.send_observation(&obs).unwrap();
-                sim.wake_peer().unwrap();
+                send_order(&sim, &m, &obs);
                 loop {
                     assert!(Instant::now() < until, "no command");
                     sim.wait(Duration::from_millis(10)).unwrap();
@@ -485,10 +479,7 @@ mod tests {
                     }
                 }
             }
-            for (seq, health) in [(0, NodeHealth::Running), (1, NodeHealth::Stopping)] {
-                let h = Heartbeat::new(seq, 1, NodeRole::Simulator, health);
-                sim.send_heartbeat(&h).unwrap();
-            }
+            say_stopping(&sim);
             statuses
         });
         let mut events = Vec::new();
