@@ -129,8 +129,16 @@ impl Traffic {
                 self.vessels[i] = self.spawn(cfg, ctx, rng);
                 continue;
             }
-            if !clear_ahead(ctx.grid, v.position, v.velocity, cfg.lookahead_s) {
-                let speed = norm(v.velocity);
+            // A vessel that found no water heading stood still, and the way ahead of a standing
+            // vessel is always clear: it stayed parked, across a channel as like as not, until
+            // it was despawned. It looks again, at a speed of its own.
+            let speed = norm(v.velocity);
+            if speed == 0.0 || !clear_ahead(ctx.grid, v.position, v.velocity, cfg.lookahead_s) {
+                let speed = if speed > 0.0 {
+                    speed
+                } else {
+                    rng.random_range(cfg.speed_mps[0]..=cfg.speed_mps[1])
+                };
                 self.vessels[i].velocity =
                     water_heading(ctx.grid, v.position, speed, cfg.lookahead_s, rng)
                         .unwrap_or([0.0; 2]);

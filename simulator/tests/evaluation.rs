@@ -324,6 +324,29 @@ fn a_rare_bin_is_filled_from_every_pair_it_holds_not_left_short() {
 }
 
 #[test]
+fn a_random_vessel_that_stood_still_looks_for_a_heading_again() {
+    // One that found no water heading was given speed 0, and the way ahead of a standing
+    // vessel is always clear: it stayed parked until it was despawned.
+    let scene = data().scene().unwrap();
+    let (missions, _) = sample_missions(&scene, &BINS_DEG[2..3], 1, 1);
+    let here = missions[0].origin;
+    let ctx = TrafficContext {
+        grid: &scene.grid,
+        route_ahead: &[here, missions[0].destination],
+        vessel: here,
+    };
+    let cfg = SimConfig::default().traffic;
+    let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(3);
+    let mut traffic = Traffic::default();
+    traffic.reset(&TrafficSource::Random, &cfg, ctx, &mut rng);
+    let parked = traffic.vessels.iter().position(|v| v.active).unwrap();
+    traffic.vessels[parked].velocity = [0.0, 0.0];
+    traffic.decide(&TrafficSource::Random, &cfg, ctx, &mut rng);
+    let v = traffic.vessels[parked].velocity;
+    assert!(v[0].hypot(v[1]) >= cfg.speed_mps[0], "{v:?}");
+}
+
+#[test]
 fn a_vessel_first_reported_later_is_not_on_the_water_until_then() {
     // Before its first report a track was replayed on its mirror image: a day's AIS file put
     // the whole day's vessels out at once.
