@@ -152,7 +152,7 @@ impl<'a, E: QEngine, const N: usize> Controller<'a, E, N> {
                 if self.planner.grid().is_land(d[0], d[1]) {
                     return stop(ControllerStatus::NoRoute);
                 }
-                if libm::hypotf(pos[0] - d[0], pos[1] - d[1]) <= self.config.target_radius_m {
+                if self.within_target(pos, d) {
                     return stop(ControllerStatus::Arrived);
                 }
                 d
@@ -203,6 +203,11 @@ impl<'a, E: QEngine, const N: usize> Controller<'a, E, N> {
         }
     }
 
+    /// Whether `pos` is within the target radius of `d`: the destination is reached.
+    fn within_target(&self, pos: [f32; 2], d: [f32; 2]) -> bool {
+        libm::hypotf(pos[0] - d[0], pos[1] - d[1]) <= self.config.target_radius_m
+    }
+
     /// Brings the plan up to date with `obs`, planning from `origin` (the vessel, or the water
     /// next to it); the goal to steer for, `None` on arrival, or the status of the stop.
     fn follow_plan(
@@ -239,7 +244,7 @@ impl<'a, E: QEngine, const N: usize> Controller<'a, E, N> {
         // left: a route round a shore can lead away from a destination 80 m off, and the plan
         // steered for its next node before it said `Arrived`.
         let d = self.plan.destination();
-        if libm::hypotf(pos[0] - d[0], pos[1] - d[1]) <= self.config.target_radius_m {
+        if self.within_target(pos, d) {
             return Ok(None);
         }
         match self.plan.advance(pos, self.config.target_radius_m) {

@@ -114,25 +114,27 @@ fn another_maps_land_layer_is_refused_not_sailed() {
         rest = &rest[at + 8..];
     }
     other.push_str(rest);
-    std::fs::write(dir.join("land.geojson"), other).unwrap();
-    let args = ["--policy", "greedy", "--missions-per-bin", "1"];
-    let o = vnplv(&[&["eval", "--map", dir.to_str().unwrap()][..], &args].concat());
-    assert_clean_failure(&o, "belongs to the map with checksum 0x00000001");
-    // A layer naming no map was accepted beside any: an empty one sailed with no land at all.
-    for unnamed in [
-        r#"{"type":"FeatureCollection","features":[]}"#.to_string(),
-        land.replace("\"map_checksum\":", "\"was\":"),
-    ] {
-        std::fs::write(dir.join("land.geojson"), unnamed).unwrap();
+    // Each layer in turn beside Halifax's map.bin, refused with its reason.
+    let refused = |layer: &str, why: &str| {
+        std::fs::write(dir.join("land.geojson"), layer).unwrap();
+        let args = ["--policy", "greedy", "--missions-per-bin", "1"];
         let o = vnplv(&[&["eval", "--map", dir.to_str().unwrap()][..], &args].concat());
-        assert_clean_failure(&o, "names no map_checksum");
-    }
+        assert_clean_failure(&o, why);
+    };
+    refused(&other, "belongs to the map with checksum 0x00000001");
+    // A layer naming no map was accepted beside any: an empty one sailed with no land at all.
+    refused(
+        r#"{"type":"FeatureCollection","features":[]}"#,
+        "names no map_checksum",
+    );
+    refused(
+        &land.replace("\"map_checksum\":", "\"was\":"),
+        "names no map_checksum",
+    );
     // Nor a vertex that is no lon/lat.
     let far = land.replacen("[-63.", "[-963.", 1);
     assert_ne!(far, land);
-    std::fs::write(dir.join("land.geojson"), far).unwrap();
-    let o = vnplv(&[&["eval", "--map", dir.to_str().unwrap()][..], &args].concat());
-    assert_clean_failure(&o, "is not a lon/lat");
+    refused(&far, "is not a lon/lat");
     std::fs::remove_dir_all(dir).unwrap();
 }
 
