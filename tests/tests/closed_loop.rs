@@ -338,6 +338,13 @@ fn bench_ipc_measures_the_loop_between_two_ping_pongs_of_the_same_payloads() {
     assert!(m["threads"].as_u64().unwrap() >= 1);
     assert!(m["seconds"].as_f64().unwrap() >= 0.02);
     assert!((0.0..=1.0).contains(&m["lost_share"].as_f64().unwrap()));
+    let alone = m["alone_over_2us_per_s"].as_f64();
+    let threads = m["threads"].as_u64().unwrap();
+    assert_eq!(alone.is_some(), threads >= 2, "{m}");
+    assert!(
+        alone.unwrap_or(0.0) <= m["over_2us_per_s"].as_f64().unwrap(),
+        "{m}"
+    );
 }
 
 /// `vnplv bench ipc` on a short loop and short ping-pongs, without the hiccup measure, plus

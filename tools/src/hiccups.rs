@@ -6,6 +6,12 @@
 //! measures them beside the round trips, so a p99 can be read against the machine it came from
 //! (the job `sysjitter` and `cyclictest` do for real-time Linux, without a C tool to install).
 //!
+//! Which CPUs a hiccup stops matters as much as how long it is. A round trip between two CPUs
+//! is delayed by a hiccup that stops one of them while the other goes on; one that stops both
+//! at once (a virtual machine paused whole, timer ticks that fire together) delays it only
+//! when it falls inside the round trip itself. So the measure also counts, per thread, the
+//! hiccups no other thread had at the same time ([`unshared`]).
+//!
 //! ```
 //! use vnplv_tools::hiccups::GapTally;
 //!
@@ -84,6 +90,62 @@ impl GapTally {
     }
 }
 
+/// One hiccup of one thread: from `start_ns` (since the measure's common start) for `len_ns`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Gap {
+    /// When the thread stopped running, ns since the measure began.
+    pub start_ns: u64,
+    /// For how long, ns.
+    pub len_ns: u64,
+}
+
+impl Gap {
+    fn overlaps(self, o: Self) -> bool {
+        self.start_ns < o.start_ns + o.len_ns && o.start_ns < self.start_ns + self.len_ns
+    }
+}
+
+/// Of each thread's gaps (each list in order of start, as a thread records them), those that
+/// overlap no other thread's gap: the hiccups that kept one thread from running while the
+/// others ran.
+///
+/// ```
+/// use vnplv_tools::hiccups::{Gap, unshared};
+///
+/// let g = |start_ns, len_ns| Gap { start_ns, len_ns };
+/// // Both threads stopped around 10 µs; only the second at 50 µs.
+/// let a = vec![g(10_000, 3_000)];
+/// let b = vec![g(11_000, 4_000), g(50_000, 2_500)];
+/// assert_eq!(unshared(&[a, b]), vec![vec![], vec![g(50_000, 2_500)]]);
+/// ```
+pub fn unshared(threads: &[Vec<Gap>]) -> Vec<Vec<Gap>> {
+    threads
+        .iter()
+        .enumerate()
+        .map(|(i, gaps)| {
+            // One cursor per other thread: gaps come in order, so each list is walked once.
+            let mut next = vec![0usize; threads.len()];
+            gaps.iter()
+                .copied()
+                .filter(|&g| {
+                    !threads.iter().enumerate().any(|(j, others)| {
+                        if j == i {
+                            return false;
+                        }
+                        while others
+                            .get(next[j])
+                            .is_some_and(|o| o.start_ns + o.len_ns <= g.start_ns)
+                        {
+                            next[j] += 1;
+                        }
+                        others.get(next[j]).is_some_and(|&o| o.overlaps(g))
+                    })
+                })
+                .collect()
+        })
+        .collect()
+}
+
 /// What the spinning threads met, per thread and second.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct Hiccups {
@@ -101,14 +163,24 @@ pub struct Hiccups {
     pub longest_ns: u64,
     /// Share of the time the threads were kept from running.
     pub lost_share: f64,
+    /// Hiccups of at least 2 µs that no other thread had at the same time, per thread and
+    /// second: those are the ones that delay a round trip between two CPUs while it waits
+    /// (`None` with one thread, or when a thread met more than it could keep).
+    pub alone_over_2us_per_s: Option<f64>,
+    /// Of at least 20 µs, no other thread having one at the same time.
+    pub alone_over_20us_per_s: Option<f64>,
 }
 
 impl Hiccups {
-    /// The summary of `tally`, summed over `threads` threads.
-    pub fn of_tally(tally: GapTally, threads: usize) -> Self {
+    /// The summary of `tally`, summed over `threads` threads, and of the gaps each thread had
+    /// alone (`None`: not known).
+    pub fn of_tally(tally: GapTally, threads: usize, alone: Option<&[Vec<Gap>]>) -> Self {
         let thread_s = (tally.span_ns as f64 / 1e9).max(f64::MIN_POSITIVE);
         // Rounded to what the measure can tell: a tenth of a hiccup a second, a millisecond.
         let per_s = |n: u64| (n as f64 / thread_s * 10.0).round() / 10.0;
+        let alone_at_least = |ns: u64| {
+            alone.map(|a| per_s(a.iter().flatten().filter(|g| g.len_ns >= ns).count() as u64))
+        };
         Self {
             threads,
             seconds: (thread_s / threads.max(1) as f64 * 1e3).round() / 1e3,
@@ -117,32 +189,58 @@ impl Hiccups {
             over_20us_per_s: per_s(tally.over_20us),
             longest_ns: tally.longest_ns,
             lost_share: tally.lost_ns as f64 / tally.span_ns.max(1) as f64,
+            alone_over_2us_per_s: alone_at_least(HICCUP_NS),
+            alone_over_20us_per_s: alone_at_least(20_000),
         }
     }
 }
 
+/// Gaps a thread keeps a second of measure: well above the 2,000–5,000 a second met on a noisy
+/// virtual machine.
+const GAPS_KEPT_PER_S: f64 = 50_000.0;
+
 /// Spins `threads` threads at once for `time`, each reading the clock as fast as it can.
 pub fn measure(threads: usize, time: Duration) -> Hiccups {
     let threads = threads.max(1);
+    let epoch = Instant::now();
+    let kept = (time.as_secs_f64() * GAPS_KEPT_PER_S).clamp(1_000.0, 1e7) as usize;
     let spin = move || {
+        // Kept in room taken beforehand: a reallocation would be a hiccup of its own.
+        let mut gaps = Vec::with_capacity(kept);
+        let mut lost_some = false;
         let start = Instant::now();
         let mut last = start;
         let mut t = GapTally::default();
         while last.duration_since(start) < time {
             let now = Instant::now();
-            t.add(now.duration_since(last).as_nanos() as u64);
+            let gap_ns = now.duration_since(last).as_nanos() as u64;
+            t.add(gap_ns);
+            if gap_ns >= HICCUP_NS {
+                if gaps.len() < gaps.capacity() {
+                    let start_ns = last.duration_since(epoch).as_nanos() as u64;
+                    gaps.push(Gap {
+                        start_ns,
+                        len_ns: gap_ns,
+                    });
+                } else {
+                    lost_some = true;
+                }
+            }
             last = now;
         }
-        t
+        (t, (!lost_some).then_some(gaps))
     };
-    let tally = std::thread::scope(|s| {
+    let runs: Vec<_> = std::thread::scope(|s| {
         let handles: Vec<_> = (0..threads).map(|_| s.spawn(spin)).collect();
-        handles
-            .into_iter()
-            .filter_map(|h| h.join().ok())
-            .fold(GapTally::default(), GapTally::merged)
+        handles.into_iter().filter_map(|h| h.join().ok()).collect()
     });
-    Hiccups::of_tally(tally, threads)
+    let tally = runs
+        .iter()
+        .map(|r| r.0)
+        .fold(GapTally::default(), GapTally::merged);
+    let gaps: Option<Vec<Vec<Gap>>> = runs.into_iter().map(|r| r.1).collect();
+    let alone = gaps.filter(|g| g.len() >= 2).map(|g| unshared(&g));
+    Hiccups::of_tally(tally, threads, alone.as_deref())
 }
 
 #[cfg(test)]
@@ -174,11 +272,58 @@ mod tests {
     #[test]
     fn rates_are_per_thread_and_second() {
         let one = GapTally::of_reads([0, 5_000, 1_000_000_000]);
-        let h = Hiccups::of_tally(one.merged(one), 2);
+        let h = Hiccups::of_tally(one.merged(one), 2, None);
         assert_eq!(h.seconds, 1.0);
         assert_eq!(h.over_5us_per_s, 2.0);
         assert_eq!(h.over_20us_per_s, 1.0);
         assert!((h.lost_share - 1.0).abs() < 1e-12);
+        assert_eq!(h.alone_over_2us_per_s, None);
+    }
+
+    #[test]
+    fn hiccups_alone_are_counted_per_thread_and_second_by_length() {
+        let span = GapTally::of_reads([0, 1_000_000_000]);
+        let g = |start_ns, len_ns| Gap { start_ns, len_ns };
+        let alone = [vec![g(0, 2_000), g(10, 30_000)], vec![g(5, 25_000)]];
+        let h = Hiccups::of_tally(span.merged(span), 2, Some(&alone));
+        assert_eq!(h.alone_over_2us_per_s, Some(1.5));
+        assert_eq!(h.alone_over_20us_per_s, Some(1.0));
+    }
+
+    fn g(start_ns: u64, len_ns: u64) -> Gap {
+        Gap { start_ns, len_ns }
+    }
+
+    #[test]
+    fn gaps_that_only_touch_end_to_start_are_not_shared() {
+        let a = vec![g(0, 1_000)];
+        let b = vec![g(1_000, 1_000)];
+        assert_eq!(unshared(&[a.clone(), b.clone()]), vec![a, b]);
+    }
+
+    #[test]
+    fn a_long_gap_is_shared_with_every_short_one_inside_it() {
+        let a = vec![g(0, 100_000)];
+        let b = vec![g(10_000, 2_000), g(50_000, 2_000), g(200_000, 2_000)];
+        assert_eq!(
+            unshared(&[a, b]),
+            vec![vec![], vec![g(200_000, 2_000)]],
+            "the gaps inside the long one are shared, the one after it is not"
+        );
+    }
+
+    #[test]
+    fn a_gap_shared_with_any_one_of_several_threads_is_shared() {
+        let a = vec![g(0, 3_000), g(20_000, 3_000)];
+        let b = vec![g(1_000, 3_000)];
+        let c = vec![g(21_000, 3_000)];
+        assert_eq!(unshared(&[a, b, c]), vec![vec![], vec![], vec![]]);
+    }
+
+    #[test]
+    fn one_thread_has_every_gap_alone() {
+        let a = vec![g(0, 3_000), g(20_000, 3_000)];
+        assert_eq!(unshared(std::slice::from_ref(&a)), vec![a]);
     }
 
     #[test]
@@ -187,5 +332,7 @@ mod tests {
         assert_eq!(h.threads, 2);
         assert!(h.seconds >= 0.02, "{h:?}");
         assert!((0.0..=1.0).contains(&h.lost_share), "{h:?}");
+        let (alone, all) = (h.alone_over_2us_per_s, h.over_2us_per_s);
+        assert!(alone.is_some_and(|a| a <= all), "{h:?}");
     }
 }

@@ -581,6 +581,11 @@ fn bench_ipc(a: loop_cli::bench_ipc::BenchIpcArgs) -> Result<()> {
                 m.longest_ns as f64 / 1e3,
                 m.lost_share * 100.0
             );
+            if let (Some(a2), Some(a20)) = (m.alone_over_2us_per_s, m.alone_over_20us_per_s) {
+                println!(
+                    "of them, on one CPU while the others ran: {a2:.0} ≥ 2 µs, {a20:.0} ≥ 20 µs a second each (the rest stopped every CPU at once)"
+                );
+            }
         }
     }
     Ok(())
