@@ -128,7 +128,8 @@ impl<'a> LandGrid<'a> {
     /// rounded-off ends — stays in water, as far as the raster can tell: the segment, lengthened
     /// by the margin at both ends, and its parallels at offsets up to ±`margin_m`, spaced at most
     /// a cell apart so that no land cell fits between two of them, are all water. This is the
-    /// check for a hull that cannot follow a straight line exactly.
+    /// check for a hull that cannot follow a straight line exactly. A margin of more than 64
+    /// cells is refused (`false`): its parallels would be spaced wider than a cell.
     ///
     /// ```
     /// # use vnplv_interfaces::{LandGrid, LonLat, MapHeader};
@@ -143,7 +144,7 @@ impl<'a> LandGrid<'a> {
     /// assert!(grid.corridor_is_water((15.0, 10.0), (85.0, 10.0), 4.0));
     /// ```
     pub fn corridor_is_water(&self, a: (f32, f32), b: (f32, f32), margin_m: f32) -> bool {
-        if !(margin_m.is_finite() && margin_m >= 0.0) {
+        if !(margin_m.is_finite() && margin_m >= 0.0 && margin_m <= 64.0 * self.header.cell_m) {
             return false;
         }
         let (dx, dy) = (b.0 - a.0, b.1 - a.1);
@@ -212,6 +213,17 @@ mod tests {
     use crate::LonLat;
     use proptest::prelude::*;
     use std::vec::Vec;
+
+    #[test]
+    fn a_corridor_wider_than_its_parallels_can_cover_is_refused() {
+        // Past 64 cells the parallels were spaced wider than a cell and a land cell between
+        // two of them went unseen: open water all round, so only the margin can refuse it.
+        let map = crate::fixtures::map(400, 400, |_, _| false);
+        let grid = LandGrid::from_bytes(&map).unwrap();
+        let (a, b) = ((2000.0, 2000.0), (2100.0, 2000.0));
+        assert!(grid.corridor_is_water(a, b, 640.0));
+        assert!(!grid.corridor_is_water(a, b, 641.0));
+    }
 
     /// A 12 × 4 grid of 10 m cells, origin (−60, −20): a land column at col 6, open in row 3.
     fn file() -> Vec<u8> {

@@ -11,11 +11,11 @@
 //! | 8 | 2 | `u16` | version | `1` |
 //! | 10 | 2 | `u16` | header length | `96` |
 //! | 12 | 4 | `u32` | flags | `0` (reserved) |
-//! | 16 | 8 | `f64` | reference longitude | degrees; the [`LocalFrame`](crate::LocalFrame) is tangent here |
+//! | 16 | 8 | `f64` | reference longitude | degrees, \|lon\| ≤ 180; the [`LocalFrame`](crate::LocalFrame) is tangent here |
 //! | 24 | 8 | `f64` | reference latitude | degrees, \|lat\| ≤ 89.9 |
 //! | 32 | 32 | `[f64; 4]` | box west, south, east, north | degrees, west < east, south < north |
-//! | 64 | 4 | `f32` | grid origin x | metres east of the reference: the grid's south-west corner |
-//! | 68 | 4 | `f32` | grid origin y | metres north of the reference |
+//! | 64 | 4 | `f32` | grid origin x | metres east of the reference, finite: the grid's south-west corner |
+//! | 68 | 4 | `f32` | grid origin y | metres north of the reference, finite |
 //! | 72 | 4 | `f32` | cell size | metres, finite, > 0 |
 //! | 76 | 4 | `u32` | width | columns, 1 ..= 32768 |
 //! | 80 | 4 | `u32` | height | rows, 1 ..= 32768 |
@@ -25,7 +25,7 @@
 //!
 //! The payload is the bit grid, one row after another from the southernmost (row 0) to the
 //! northernmost; each row is `⌈width / 8⌉` bytes, column `c` in bit `c % 8` (least significant
-//! first) of byte `c / 8`; bits past `width` are zero. A set bit is land, including the safety
+//! first) of byte `c / 8`; bits past `width` are zero (a reader refuses a row with one set). A set bit is land, including the safety
 //! buffer around it; a clear bit is navigable water. Cell `(c, r)` covers
 //! `[x0 + c·s, x0 + (c+1)·s) × [y0 + r·s, y0 + (r+1)·s)` in metres, and its bit is set when
 //! any part of that square is (buffered) land: a clear cell is water throughout, so a segment
@@ -137,6 +137,11 @@ pub enum MapDecodeError {
         /// The checksum of the bytes read.
         computed: u32,
     },
+    /// A bit past `width` is set, in this row: one grid would otherwise have many files.
+    PaddingNotZero {
+        /// The row, from the south.
+        row: u32,
+    },
 }
 
 impl core::fmt::Display for MapDecodeError {
@@ -167,6 +172,9 @@ impl core::fmt::Display for MapDecodeError {
                 f,
                 "map.bin checksum mismatch: stored {stored:#010x}, computed {computed:#010x}"
             ),
+            MapDecodeError::PaddingNotZero { row } => {
+                write!(f, "map.bin row {row} has a bit set past the grid's width")
+            }
         }
     }
 }
@@ -307,6 +315,16 @@ impl MapHeader {
         let computed = crc32(&[&h[..CRC_AT], payload]);
         if stored != computed {
             return Err(MapDecodeError::BadChecksum { stored, computed });
+        }
+        let used_bits = header.width % 8;
+        if used_bits != 0 {
+            let stride = header.width.div_ceil(8) as usize;
+            let padded = payload
+                .chunks_exact(stride)
+                .position(|row| row.last().is_some_and(|&b| b >> used_bits != 0));
+            if let Some(row) = padded {
+                return Err(MapDecodeError::PaddingNotZero { row: row as u32 });
+            }
         }
         Ok((header, payload))
     }
@@ -483,6 +501,29 @@ mod tests {
     }
 
     #[test]
+    fn a_bit_past_the_width_is_refused_though_the_checksum_covers_it() {
+        for (byte, bit) in [(1, 2), (5, 7), (3, 4)] {
+            let mut p = payload();
+            p[byte] |= 1 << bit;
+            let mut f = file();
+            f[..HEADER_LEN].copy_from_slice(&header().encode(&p).unwrap());
+            f[HEADER_LEN..].copy_from_slice(&p);
+            let row = (byte / 2) as u32;
+            assert_eq!(
+                MapHeader::decode(&f),
+                Err(MapDecodeError::PaddingNotZero { row })
+            );
+        }
+        // Column 9 is the last in the grid, not padding.
+        let mut p = payload();
+        p[3] |= 0b10;
+        let mut f = file();
+        f[..HEADER_LEN].copy_from_slice(&header().encode(&p).unwrap());
+        f[HEADER_LEN..].copy_from_slice(&p);
+        assert!(MapHeader::decode(&f).is_ok());
+    }
+
+    #[test]
     fn encode_refuses_a_payload_of_the_wrong_length() {
         assert_eq!(
             header().encode(&[0; 5]),
@@ -525,6 +566,24 @@ mod tests {
             bytes.truncate(12);
             bytes.extend_from_slice(&tail);
             let _ = MapHeader::decode(&bytes);
+        }
+
+        /// Past the checksum: fields set to any bytes, the file resealed, as a writer with a
+        /// bug (or a hostile one) would make it.
+        #[test]
+        fn resealed_files_with_any_fields_never_panic_and_decode_only_to_valid_headers(
+            edits in proptest::collection::vec((12usize..HEADER_LEN + 6, any::<u8>()), 1..6),
+        ) {
+            let mut f = file();
+            for (at, v) in edits {
+                f[at] = v;
+            }
+            let crc = crc32(&[&f[..CRC_AT], &f[HEADER_LEN..]]);
+            f[CRC_AT..HEADER_LEN].copy_from_slice(&crc.to_le_bytes());
+            if let Ok((h, p)) = MapHeader::decode(&f) {
+                prop_assert_eq!(h.validate(), Ok(()));
+                prop_assert_eq!(p.len(), h.payload_len());
+            }
         }
     }
 }

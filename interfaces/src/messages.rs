@@ -44,6 +44,9 @@
 //! | 24 | `q` | `f32` | the chosen action's Q-value, NaN for none (diagnostic) |
 //! | 28 | `reserved2` | `u32` | 0 |
 //!
+//! A move's status is `Ok` or `OrderRefused`, the two that steer; every other status is a stop
+//! and comes with [`ALL_STOP`]. A move told `OffMap`, say, is refused as contradicting itself.
+//!
 //! # Sharing across processes
 //!
 //! With the `ipc` feature both messages (and [`Contact`]) implement iceoryx2's `ZeroCopySend`,
@@ -324,6 +327,8 @@ pub enum CommandError {
     BadStatus(InvalidStatus),
     /// A reserved byte is set.
     Reserved,
+    /// A move whose status is a stop (anything but `Ok` and `OrderRefused`).
+    MoveWithStopStatus(ControllerStatus),
 }
 
 impl core::fmt::Display for CommandError {
@@ -332,6 +337,9 @@ impl core::fmt::Display for CommandError {
             Self::BadAction(e) => write!(f, "command: {e}"),
             Self::BadStatus(e) => write!(f, "command: {e}"),
             Self::Reserved => f.write_str("command: reserved bytes are set"),
+            Self::MoveWithStopStatus(s) => {
+                write!(f, "command: a move told {s:?}, which is a stop")
+            }
         }
     }
 }
@@ -370,6 +378,8 @@ impl Command {
     /// assert_eq!(c.validate(), Ok((Order::AllStop, ControllerStatus::NoRoute)));
     /// let bad = Command { action: 9, ..c };
     /// assert!(bad.validate().is_err());
+    /// let moving_yet_off_map = Command { action: 0, ..Command::all_stop(7, 1, ControllerStatus::OffMap) };
+    /// assert!(moving_yet_off_map.validate().is_err());
     /// ```
     pub fn validate(&self) -> Result<(Order, ControllerStatus), CommandError> {
         if self.reserved != [0; 2] || self.reserved2 != 0 {
@@ -381,6 +391,13 @@ impl Command {
         } else {
             Order::Move(Action::try_from(self.action).map_err(CommandError::BadAction)?)
         };
+        let steers = matches!(
+            status,
+            ControllerStatus::Ok | ControllerStatus::OrderRefused
+        );
+        if matches!(order, Order::Move(_)) && !steers {
+            return Err(CommandError::MoveWithStopStatus(status));
+        }
         Ok((order, status))
     }
 }
@@ -496,12 +513,35 @@ mod tests {
         for a in 8..=254u8 {
             assert!(Command { action: a, ..mv }.validate().is_err());
         }
+        let stop = Command::all_stop(3, 2, ControllerStatus::Ok);
         for s in 0..=9u8 {
-            let (_, status) = Command { status: s, ..mv }.validate().unwrap();
+            let (_, status) = Command { status: s, ..stop }.validate().unwrap();
             assert_eq!(status as u8, s);
         }
         for s in 10..=255u8 {
             assert!(Command { status: s, ..mv }.validate().is_err());
+            assert!(Command { status: s, ..stop }.validate().is_err());
+        }
+    }
+
+    #[test]
+    fn a_move_told_a_stop_status_is_refused() {
+        let mv = Command {
+            action: Action::N as u8,
+            ..Command::all_stop(3, 2, ControllerStatus::Ok)
+        };
+        for s in 0..=9u8 {
+            let status = ControllerStatus::try_from(s).unwrap();
+            let steers = matches!(
+                status,
+                ControllerStatus::Ok | ControllerStatus::OrderRefused
+            );
+            let got = Command { status: s, ..mv }.validate();
+            if steers {
+                assert_eq!(got, Ok((Order::Move(Action::N), status)));
+            } else {
+                assert_eq!(got, Err(CommandError::MoveWithStopStatus(status)));
+            }
         }
         assert_eq!(
             Command {

@@ -439,6 +439,39 @@ mod tests {
         table
     }
 
+    proptest::proptest! {
+        /// Past the checksum: a table with any fields, sections or hops set to any bytes and
+        /// resealed is refused, or routes without panicking, every route it gives in water.
+        #[test]
+        fn resealed_tables_with_any_bytes_never_panic_the_planner(
+            edits in proptest::collection::vec((0usize..4096, proptest::prelude::any::<u8>()), 1..8),
+        ) {
+            let (map, table) = world();
+            let mut table = table;
+            for (at, v) in edits {
+                let at = at % table.len();
+                // The checksum itself is rewritten below.
+                if !(60..64).contains(&at) {
+                    table[at] = v;
+                }
+            }
+            let table = resealed(table);
+            let grid = LandGrid::from_bytes(&map).unwrap();
+            let Ok(t) = WaypointTable::from_bytes(&table) else { return Ok(()) };
+            let Ok(planner) = RoutePlanner::new(t, grid) else { return Ok(()) };
+            let mut buf = RouteBuffers::<64>::new();
+            for from in [[10.0, 10.0], [90.0, 10.0], [10.0, 95.0], [50.0, 90.0]] {
+                for to in [[90.0, 15.0], [15.0, 15.0], [95.0, 95.0]] {
+                    if planner.route(from, to, &mut buf).is_ok() {
+                        for w in buf.waypoints().windows(2) {
+                            proptest::prop_assert!(grid.segment_is_water((w[0][0], w[0][1]), (w[1][0], w[1][1])));
+                        }
+                    }
+                }
+            }
+        }
+    }
+
     #[test]
     fn an_end_snaps_to_its_node_though_the_cell_estimate_is_cells_off() {
         // The header's one affine fit of lattice to metres misses cells far north (up to 6 at
@@ -555,7 +588,10 @@ mod tests {
             planner.route([12.0, 8.0], [88.0, 8.0], &mut tiny),
             Err(RouteError::BufferTooSmall { capacity: 4, .. })
         ));
-        assert!(buf.waypoints().is_empty());
+        assert!(
+            tiny.waypoints().is_empty(),
+            "a failed route leaves no waypoints"
+        );
     }
 
     #[test]

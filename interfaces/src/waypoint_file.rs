@@ -14,13 +14,13 @@
 //! | 20 | 2 | `u16` | lattice columns `w` | ≥ 1 |
 //! | 22 | 2 | `u16` | lattice rows `h` | ≥ 1, `w × h ≥ n` |
 //! | 24 | 4 | `u32` | map checksum | the checksum field of the `map.bin` the table was planned on |
-//! | 28 | 4 | `f32` | lattice origin x | metres: where node (0, 0) of the lattice lies, roughly |
-//! | 32 | 4 | `f32` | lattice origin y | metres |
+//! | 28 | 4 | `f32` | lattice origin x | metres, finite: where node (0, 0) of the lattice lies, roughly |
+//! | 32 | 4 | `f32` | lattice origin y | metres, finite |
 //! | 36 | 4 | `f32` | lattice step x | metres a column, > 0 |
 //! | 40 | 4 | `f32` | lattice step y | metres a row, > 0 |
 //! | 44 | 4 | `f32` | simplification ε | metres, ≥ 0: the RDP tolerance routes use |
 //! | 48 | 4 | `f32` | length unit | metres per unit of the lengths section, > 0 |
-//! | 52 | 8 | `f64` | lattice spacing | degrees (informational: the planner grid the table was made on) |
+//! | 52 | 8 | `f64` | lattice spacing | degrees, finite, > 0 (informational: the planner grid the table was made on) |
 //! | 60 | 4 | `u32` | checksum | CRC-32 ([`crate::checksum`]) of bytes 0..60 then every section |
 //!
 //! Sections:
@@ -584,8 +584,12 @@ impl<'a> WaypointTable<'a> {
         if usize::from(from) >= n || usize::from(to) >= n {
             return None;
         }
-        let at = (usize::from(from) * n + usize::from(to)) * 2;
-        let b = self.lengths.get(at..at + 2)?;
+        // Checked: on a 16-bit or 32-bit target n² × 2 bytes can pass usize.
+        let at = usize::from(from)
+            .checked_mul(n)?
+            .checked_add(usize::from(to))?
+            .checked_mul(2)?;
+        let b = self.lengths.get(at..at.checked_add(2)?)?;
         let v = u16::from_le_bytes([b[0], b[1]]);
         (v != NO_LENGTH).then(|| f32::from(v) * self.header.length_unit_m)
     }
@@ -803,7 +807,7 @@ mod tests {
 
         #[test]
         fn arbitrary_tails_behind_a_valid_header_never_panic(
-            cut in 0usize..151, tail in proptest::collection::vec(any::<u8>(), 0..200),
+            cut in 0usize..=151, tail in proptest::collection::vec(any::<u8>(), 0..200),
         ) {
             let mut bytes = file();
             bytes.truncate(cut);
