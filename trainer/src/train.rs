@@ -123,6 +123,15 @@ pub enum TrainError {
     /// `--resume` with no checkpoint to resume from.
     #[error("nothing to resume: {0} does not exist")]
     NothingToResume(PathBuf),
+    /// `--resume` of a run already at or past `--steps`: nothing would be trained, and the
+    /// run's export and summary would be replaced by ones of no training.
+    #[error("the checkpoint is at step {at}; --steps {steps} must exceed it to train on")]
+    NothingLeft {
+        /// The checkpoint's step.
+        at: u64,
+        /// `--steps`.
+        steps: u64,
+    },
     /// The export failed its check.
     #[error(transparent)]
     Export(#[from] ExportError),
@@ -239,6 +248,12 @@ fn run<M: QNetwork>(
     let (start, epsilon_steps) = match dir {
         Some(dir) => {
             let r = checkpoint::restore(dir, req, &mut learner)?;
+            if r.step >= req.steps {
+                return Err(TrainError::NothingLeft {
+                    at: r.step,
+                    steps: req.steps,
+                });
+            }
             (r.step, r.epsilon_steps)
         }
         None => (0, req.steps),
@@ -383,6 +398,6 @@ fn run<M: QNetwork>(
     };
     let json = serde_json::to_string_pretty(&summary).unwrap_or_default();
     let path = out.join("summary.json");
-    std::fs::write(&path, json).map_err(io(&path))?;
+    export::write_atomically(&path, json.as_bytes())?;
     Ok(summary)
 }

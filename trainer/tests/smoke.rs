@@ -136,6 +136,23 @@ fn a_short_vnplv_training_exports_a_policy_both_engines_run() {
     assert_eq!(curves::read(&out.join("train.csv")).unwrap().len(), 6);
     assert!(ckpt.join("state.json").is_file());
     assert!(!out.join("checkpoint.prev").exists() && !out.join("checkpoint.partial").exists());
+
+    // A resume of a finished run trained nothing, re-exported from an empty replay buffer and
+    // replaced the run's summary with one of a few seconds, exiting 0.
+    let summary_before = std::fs::read(out.join("summary.json")).unwrap();
+    for steps in [600, 400] {
+        let mut done = request(Family::Vnplv, out.clone(), steps);
+        done.resume = true;
+        let e = train(&scene, &done, &|_, _, _| {}).unwrap_err();
+        assert!(
+            matches!(e, TrainError::NothingLeft { at: 600, steps: s } if s == steps),
+            "{e}"
+        );
+    }
+    assert_eq!(
+        std::fs::read(out.join("summary.json")).unwrap(),
+        summary_before
+    );
     let _ = std::fs::remove_dir_all(&out);
 }
 
