@@ -37,6 +37,9 @@ pub enum BBoxError {
     /// Wider than [`MAX_SPAN_DEG`].
     #[error("box is wider than {MAX_SPAN_DEG} degrees on a side")]
     TooLarge,
+    /// A box of data off the globe: outside [−180, 180] × [−90, 90].
+    #[error("box must lie within longitude -180..180 and latitude -90..90")]
+    OffGlobe,
 }
 
 impl FromStr for BBox {
@@ -88,6 +91,27 @@ impl BBox {
         BBox::new(a[0], a[1], a[2], a[3])
     }
 
+    /// A box that data cover (a land layer's `coverage`, its polygons' extent): of any size,
+    /// and to the poles, where [`BBox::new`] is for the box of one map.
+    pub fn covered(a: [f64; 4]) -> Result<Self, BBoxError> {
+        let [west, south, east, north] = a;
+        if !a.iter().all(|v| v.is_finite()) {
+            return Err(BBoxError::Format(format!("{west},{south},{east},{north}")));
+        }
+        if west.abs() > 180.0 || east.abs() > 180.0 || south.abs() > 90.0 || north.abs() > 90.0 {
+            return Err(BBoxError::OffGlobe);
+        }
+        if !(west < east && south < north) {
+            return Err(BBoxError::Order);
+        }
+        Ok(Self {
+            west,
+            south,
+            east,
+            north,
+        })
+    }
+
     /// The centre, where a map's local frame is tangent.
     pub fn centre(self) -> LonLat {
         LonLat {
@@ -121,8 +145,9 @@ impl BBox {
         }
     }
 
-    /// The box grown by `deg` on every side, kept within the boxes [`BBox::new`] accepts, its
-    /// sides rounded to 1e-7° (44.58 − 0.02 is 44.559999999999995 otherwise).
+    /// The box grown by `deg` on every side, kept within the longitudes and latitudes
+    /// [`BBox::new`] accepts (not its span: a padded box may be wider), its sides rounded to
+    /// 1e-7° (44.58 − 0.02 is 44.559999999999995 otherwise).
     pub fn padded_within_globe(self, deg: f64) -> BBox {
         let p = self.padded(deg);
         let r = |v: f64| (v * 1e7).round() / 1e7;
@@ -170,6 +195,11 @@ mod tests {
         let p = b.padded_within_globe(0.02);
         assert_eq!(p.to_array(), [179.97, 88.97, 180.0, 89.0]);
         assert!(BBox::from_array(p.to_array()).is_ok());
+        let wide = BBox::new(-64.5, 44.0, -62.5, 45.5)
+            .unwrap()
+            .padded_within_globe(0.02);
+        assert_eq!(BBox::from_array(wide.to_array()), Err(BBoxError::TooLarge));
+        assert_eq!(BBox::covered(wide.to_array()), Ok(wide));
         let h = BBox::new(-63.69, 44.58, -63.49, 44.73).unwrap();
         assert_eq!(
             h.padded_within_globe(0.02).to_array(),
@@ -192,6 +222,20 @@ mod tests {
         assert_eq!("0,0,5,1".parse::<BBox>(), Err(BBoxError::TooLarge));
         assert!(matches!(
             "0,0,NaN,1".parse::<BBox>(),
+            Err(BBoxError::Format(_))
+        ));
+    }
+
+    #[test]
+    fn a_covered_box_may_span_the_globe_but_not_leave_it() {
+        assert!(BBox::covered([-180.0, -90.0, 180.0, 90.0]).is_ok());
+        assert_eq!(
+            BBox::covered([-180.0, -90.5, 180.0, 90.0]),
+            Err(BBoxError::OffGlobe)
+        );
+        assert_eq!(BBox::covered([1.0, 0.0, 1.0, 1.0]), Err(BBoxError::Order));
+        assert!(matches!(
+            BBox::covered([f64::NAN, 0.0, 1.0, 1.0]),
             Err(BBoxError::Format(_))
         ));
     }

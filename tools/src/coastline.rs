@@ -104,7 +104,7 @@ pub fn read_land(path: &Path) -> Result<LandLayer, CoastlineError> {
     let mp = MultiPolygon::new(polygons);
     let extent = mp
         .bounding_rect()
-        .and_then(|r| BBox::new(r.min().x, r.min().y, r.max().x, r.max().y).ok());
+        .and_then(|r| BBox::covered([r.min().x, r.min().y, r.max().x, r.max().y]).ok());
     let in_range = mp.bounding_rect().is_none_or(|r| {
         r.min().x >= -180.0 && r.max().x <= 180.0 && r.min().y >= -90.0 && r.max().y <= 90.0
     });
@@ -172,7 +172,7 @@ fn read_coverage(path: &Path, v: &geojson::JsonValue) -> Result<BBox, CoastlineE
         .map(|a| a.iter().filter_map(|x| x.as_f64()).collect())
         .unwrap_or_default();
     let a: [f64; 4] = a.try_into().map_err(|_| bad(format!("got {v}")))?;
-    BBox::from_array(a).map_err(|e| bad(e.to_string()))
+    BBox::covered(a).map_err(|e| bad(e.to_string()))
 }
 
 fn read_shapefile(path: &Path) -> Result<Vec<Polygon<f64>>, CoastlineError> {
@@ -231,16 +231,31 @@ fn read_shapefile(path: &Path) -> Result<Vec<Polygon<f64>>, CoastlineError> {
         .collect())
 }
 
-/// Writes lon/lat polygons as a GeoJSON FeatureCollection, one Feature a polygon, each with
-/// `properties`; the collection carries the box the data cover and `members`, which say what
-/// the file is even when it holds no polygon.
+/// Writes lon/lat polygons as a GeoJSON FeatureCollection ([`geojson_text`]), replacing the
+/// file whole ([`crate::atomic_file`]).
 pub fn write_geojson(
     path: &Path,
     land: &MultiPolygon<f64>,
     properties: JsonObject,
     coverage: BBox,
-    mut members: JsonObject,
+    members: JsonObject,
 ) -> Result<(), CoastlineError> {
+    let text = geojson_text(land, properties, coverage, members);
+    crate::atomic_file::write_atomically(path, text.as_bytes()).map_err(|e| CoastlineError::Io {
+        path: e.path,
+        err: e.source,
+    })
+}
+
+/// Lon/lat polygons as a GeoJSON FeatureCollection, one Feature a polygon, each with
+/// `properties`; the collection carries the box the data cover and `members`, which say what
+/// the file is even when it holds no polygon.
+pub fn geojson_text(
+    land: &MultiPolygon<f64>,
+    properties: JsonObject,
+    coverage: BBox,
+    mut members: JsonObject,
+) -> String {
     let features = land
         .0
         .iter()
@@ -256,10 +271,7 @@ pub fn write_geojson(
         features,
         foreign_members: Some(members),
     };
-    std::fs::write(path, fc.to_string()).map_err(|err| CoastlineError::Io {
-        path: path.to_path_buf(),
-        err,
-    })
+    fc.to_string()
 }
 
 /// Rounds to 1e-7° (1 cm): more digits are noise and only make the shipped files bigger.

@@ -72,8 +72,9 @@ pub struct EvalRequest {
     pub seed: u64,
     /// Other vessels.
     pub obstacles: ObstacleMode,
-    /// The paper's data folder (static_vessels.csv, ais_ferry_simple.csv) for `paper`.
-    pub paper_data: PathBuf,
+    /// The paper's data folder (static_vessels.csv, ais_ferry_simple.csv) for `paper`
+    /// (`None`: [`PAPER_DATA`]); refused with other obstacles.
+    pub paper_data: Option<PathBuf>,
     /// The AIS CSV for `ais`.
     pub ais: Option<PathBuf>,
     /// Whether greedy and controller policies keep clear of other vessels with the traffic
@@ -81,7 +82,8 @@ pub struct EvalRequest {
     pub shield: bool,
     /// Worker threads (0: all cores).
     pub threads: usize,
-    /// Draw the missions here.
+    /// Where the missions will be drawn ([`draw_results`], once the report is out): other
+    /// vessels' tracks are recorded for it.
     pub png: Option<PathBuf>,
 }
 
@@ -103,6 +105,9 @@ pub enum EvalCmdError {
     /// `--ais FILE` with other obstacles, where it would be silently ignored.
     #[error("--ais is only read with --obstacles ais")]
     AisUnused,
+    /// `--paper-data DIR` with other obstacles, where it would be silently ignored.
+    #[error("--paper-data is only read with --obstacles paper")]
+    PaperDataUnused,
     /// The policy file was refused.
     #[error(transparent)]
     PolicyFile(#[from] PolicyFileError),
@@ -139,7 +144,7 @@ pub fn evaluate(
     let cfg = SimConfig::default();
     let source = traffic_source(
         req.obstacles,
-        &req.paper_data,
+        req.paper_data.as_deref(),
         req.ais.as_deref(),
         &scene,
         &cfg,
@@ -195,10 +200,15 @@ pub fn evaluate(
             run_missions(&scene, cfg, &source, missions, make, opts, &done)?
         }
     };
-    if let Some(png) = &req.png {
-        draw(&scene.grid, &req.map, &results, png)?;
-    }
     Ok((report(req.seed, &fills, &results), results))
+}
+
+/// Draws `results` over the map in folder `map` into `png`. Called once the report is out, so
+/// a picture that cannot be written loses nothing sailed.
+pub fn draw_results(map: &Path, results: &[MissionResult], png: &Path) -> Result<(), EvalCmdError> {
+    let data = MapData::load(map)?;
+    let scene = data.scene()?;
+    Ok(draw(&scene.grid, map, results, png)?)
 }
 
 /// Colour of a mission's track by how it ended.
@@ -252,11 +262,16 @@ pub fn draw(
     c.save(png)
 }
 
-/// The other vessels of `obstacles` on `scene`: the paper's files are read from `paper_data`,
-/// an AIS replay from `ais`.
+/// Where the paper's data are read from when no `--paper-data` is given (a path relative to
+/// the repository root).
+pub const PAPER_DATA: &str = "../shared/data/paper-halifax";
+
+/// The other vessels of `obstacles` on `scene`: the paper's files are read from `paper_data`
+/// (default [`PAPER_DATA`]), an AIS replay from `ais`; either given for other obstacles is
+/// refused, as it would be ignored.
 pub fn traffic_source(
     obstacles: ObstacleMode,
-    paper_data: &Path,
+    paper_data: Option<&Path>,
     ais: Option<&Path>,
     scene: &vnplv_simulator::scene::Scene<'_>,
     cfg: &SimConfig,
@@ -264,6 +279,10 @@ pub fn traffic_source(
     if ais.is_some() && obstacles != ObstacleMode::Ais {
         return Err(EvalCmdError::AisUnused);
     }
+    if paper_data.is_some() && obstacles != ObstacleMode::Paper {
+        return Err(EvalCmdError::PaperDataUnused);
+    }
+    let paper_data = paper_data.unwrap_or(Path::new(PAPER_DATA));
     let bbox = scene.grid.header().bbox;
     Ok(match obstacles {
         ObstacleMode::None => TrafficSource::None,

@@ -24,11 +24,13 @@
 //! | [`child`] | a node process of the closed loop, killed on drop, its memory readable |
 //! | [`cpu_pin`] | the CPUs the loop's nodes run on |
 //! | [`hiccups`] | how often the machine keeps a spinning thread from running, for latency runs |
+//! | [`atomic_file`] | files replaced whole or not at all |
 //!
 //! Library errors are typed per operation; only the binary turns them into messages.
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
 
+pub mod atomic_file;
 pub mod bbox;
 pub mod child;
 pub mod coastline;

@@ -12,6 +12,7 @@ use vnplv_tools::nav_graph::GraphOptions;
 use vnplv_tools::{coastline, eval_cmd, gshhs, map_build, map_compare, plan, route_query};
 
 mod loop_cli;
+mod progress;
 
 /// vnplv: maps, plans and missions for an autonomous surface vessel (VNPLV, arXiv 2003.10249).
 #[derive(Debug, Parser)]
@@ -143,13 +144,9 @@ struct Eval {
     /// Other vessels.
     #[arg(long, value_enum, default_value_t = eval_cmd::ObstacleMode::Moving)]
     obstacles: eval_cmd::ObstacleMode,
-    /// The paper's data folder, for --obstacles paper.
-    #[arg(
-        long,
-        value_name = "DIR",
-        default_value = "../shared/data/paper-halifax"
-    )]
-    paper_data: PathBuf,
+    /// The paper's data folder, for --obstacles paper [default: ../shared/data/paper-halifax].
+    #[arg(long, value_name = "DIR")]
+    paper_data: Option<PathBuf>,
     /// AIS CSV (mmsi,event_time,x,y) for --obstacles ais.
     #[arg(long, value_name = "FILE")]
     ais: Option<PathBuf>,
@@ -353,10 +350,10 @@ fn run(cli: Cli) -> Result<()> {
 }
 
 fn policy_blob(a: PolicyBlob) -> Result<()> {
-    check_output_file(&a.out, "--out")?;
+    check_output_file(&a.out, "--out", &[&a.policy])?;
     let policy = vnplv_tools::controller_policy::load_policy_file(&a.policy)?;
     let blob = policy.weights_blob();
-    std::fs::write(&a.out, blob).with_context(|| a.out.display().to_string())?;
+    vnplv_tools::atomic_file::write_atomically(&a.out, blob)?;
     eprintln!(
         "wrote {}: {} bytes, {:?} weights",
         a.out.display(),
@@ -368,6 +365,8 @@ fn policy_blob(a: PolicyBlob) -> Result<()> {
 
 fn chart(a: Chart) -> Result<()> {
     use vnplv_tools::ratd_chart::{draw, read_ratd};
+    let inputs: Vec<&Path> = a.reports.iter().map(PathBuf::as_path).collect();
+    check_output_file(&a.png, "--png", &inputs)?;
     let reports = a
         .reports
         .iter()
@@ -458,9 +457,22 @@ fn bench_sim(a: BenchSim) -> Result<()> {
     Ok(())
 }
 
-/// Fails unless `path` can be written as a file: checked before long work, whose results a
-/// bad output path threw away (an `eval --png` into a missing folder, after every mission).
-fn check_output_file(path: &Path, option: &str) -> Result<()> {
+/// Fails unless `path` can be written as a file and is none of `inputs` (by any path to it):
+/// checked before long work, whose results a bad output path threw away (an `eval --png` into
+/// a missing folder, after every mission), and before an input is replaced by what is made
+/// from it (`policy blob --out` the policy itself).
+fn check_output_file(path: &Path, option: &str, inputs: &[&Path]) -> Result<()> {
+    if let Ok(out) = path.canonicalize()
+        && let Some(i) = inputs
+            .iter()
+            .find(|i| i.canonicalize().is_ok_and(|i| i == out))
+    {
+        anyhow::bail!(
+            "{option} {}: is an input ({}); give another file",
+            path.display(),
+            i.display()
+        );
+    }
     let parent = match path.parent() {
         Some(p) if !p.as_os_str().is_empty() => p,
         _ => Path::new("."),
@@ -475,12 +487,33 @@ fn check_output_file(path: &Path, option: &str) -> Result<()> {
     if path.is_dir() {
         anyhow::bail!("{option} {}: is a folder", path.display());
     }
+    // Opened, not truncated, so an existing file is left as it is; one made here is removed.
+    let existed = path.exists();
+    std::fs::OpenOptions::new()
+        .write(true)
+        .create(true)
+        .truncate(false)
+        .open(path)
+        .with_context(|| format!("{option} {}: cannot be written", path.display()))?;
+    if !existed {
+        std::fs::remove_file(path)
+            .with_context(|| format!("{option} {}: cannot be removed", path.display()))?;
+    }
     Ok(())
 }
 
 fn eval(a: Eval) -> Result<()> {
     if let Some(p) = &a.png {
-        check_output_file(p, "--png")?;
+        let policy = match &a.policy {
+            eval_cmd::PolicyChoice::File(f) => Some(f.as_path()),
+            _ => None,
+        };
+        let background = a.map.join("map.png");
+        let inputs: Vec<&Path> = [Some(background.as_path()), policy]
+            .into_iter()
+            .flatten()
+            .collect();
+        check_output_file(p, "--png", &inputs)?;
     }
     let req = eval_cmd::EvalRequest {
         map: a.map,
@@ -494,24 +527,21 @@ fn eval(a: Eval) -> Result<()> {
         threads: a.threads,
         png: a.png.clone(),
     };
-    let bar = indicatif::ProgressBar::new(0).with_style(
-        indicatif::ProgressStyle::with_template(
-            "{msg} [{bar:30}] {pos}/{len} missions, {per_sec}, eta {eta}",
-        )
-        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+    let bar = progress::Progress::new(
+        "{msg} [{bar:30}] {pos}/{len} missions, {per_sec}, eta {eta}",
+        "eval".into(),
+        "eval",
     );
-    bar.set_message("eval");
-    let (report, _) = eval_cmd::evaluate(&req, &|done, total| {
-        bar.set_length(total as u64);
-        bar.set_position(done as u64);
-    })?;
-    bar.finish_and_clear();
+    let (report, results) = eval_cmd::evaluate(&req, &|done, total| bar.set(done, total))?;
+    bar.finish();
     if a.json {
         println!("{}", serde_json::to_string(&report)?);
     } else {
         print_report(&report);
     }
-    if let Some(p) = &a.png {
+    // Drawn after the report is out: a picture that fails loses nothing sailed.
+    if let Some(p) = &req.png {
+        eval_cmd::draw_results(&req.map, &results, p)?;
         eprintln!("drew {}", p.display());
     }
     Ok(())
@@ -598,18 +628,10 @@ fn soak(a: loop_cli::soak::SoakArgs) -> Result<()> {
         Some(_) => "soak {spinner} {pos} missions, {per_sec}, {elapsed} of {msg}",
         None => "soak [{bar:30}] {pos}/{len} missions, {per_sec}, {elapsed}",
     };
-    let bar = indicatif::ProgressBar::new(0).with_style(
-        indicatif::ProgressStyle::with_template(template)
-            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
-    );
-    if let Some(m) = a.minutes {
-        bar.set_message(format!("{m} min"));
-    }
-    let r = loop_cli::soak::soak(a, &mut |d, t| {
-        bar.set_length(t as u64);
-        bar.set_position(d as u64);
-    })?;
-    bar.finish_and_clear();
+    let minutes = a.minutes.map(|m| format!("{m} min")).unwrap_or_default();
+    let bar = progress::Progress::new(template, minutes, "soak");
+    let r = loop_cli::soak::soak(a, &mut |d, t| bar.set(d, t))?;
+    bar.finish();
     if json {
         println!("{}", serde_json::to_string(&r)?);
     } else {
@@ -650,7 +672,7 @@ fn plan_cmd(a: Plan) -> Result<()> {
     eprintln!("planning all pairs on {}", map.path.display());
     let (bytes, summary) = plan::plan(&map, opts)?;
     let out = map.path.with_file_name("waypoints.bin");
-    std::fs::write(&out, &bytes).with_context(|| format!("{}", out.display()))?;
+    vnplv_tools::atomic_file::write_atomically(&out, &bytes)?;
     for p in &summary.pockets {
         eprintln!(
             "note: a pocket of {} water node(s) near {:.4},{:.4} is not connected to the main water",
@@ -673,6 +695,9 @@ fn plan_cmd(a: Plan) -> Result<()> {
 }
 
 fn route_cmd(a: Route) -> Result<()> {
+    if let Some(p) = &a.png {
+        check_output_file(p, "--png", &[&a.map.join("map.png")])?;
+    }
     let r = route_query::route(&a.map, a.from, a.to, a.png.as_deref())?;
     if a.json {
         println!("{}", serde_json::to_string(&r)?);

@@ -24,9 +24,10 @@ use vnplv_interfaces::{
     FrameError, LandGrid, Local, LocalFrame, LonLat, MapDecodeError, MapEncodeError, MapHeader,
 };
 
+use crate::atomic_file::StagedFiles;
 use crate::bbox::BBox;
-use crate::coastline::{CoastlineError, read_land, write_geojson};
-use crate::picture::{PictureError, map_picture, save_png};
+use crate::coastline::{CoastlineError, geojson_text, read_land};
+use crate::picture::{PictureError, map_picture};
 use crate::raster::{BitGrid, GridSpec};
 
 /// What `map build` needs.
@@ -153,6 +154,27 @@ pub fn build(
             "--buffer-m must be within 0..5000 metres",
         ));
     }
+    let written_over = |name: &str| {
+        let (a, b) = (
+            opts.out.join(name).canonicalize(),
+            opts.coastline.canonicalize(),
+        );
+        matches!((a, b), (Ok(a), Ok(b)) if a == b)
+    };
+    if ["land.geojson", "map.json", "map.png", "map.bin"]
+        .into_iter()
+        .any(written_over)
+    {
+        return Err(MapBuildError::BadOption(
+            "--coastline is a file --out would replace; give another --out",
+        ));
+    }
+    if opts.out.exists() && !opts.out.is_dir() {
+        return Err(MapBuildError::Io {
+            path: opts.out.clone(),
+            err: std::io::Error::new(std::io::ErrorKind::AlreadyExists, "not a folder"),
+        });
+    }
     progress("reading coastline");
     let layer = read_land(&opts.coastline)?;
     let bbox = opts.bbox;
@@ -250,7 +272,9 @@ pub fn build(
     bytes.extend_from_slice(&buffered_bits.bits);
     // land.geojson names the map's checksum field, so that the pair is checked on load.
     let checksum = LandGrid::from_bytes(&bytes)?.checksum();
-    write(&opts.out.join("map.bin"), &bytes)?;
+    // The four files are staged and renamed in at the end, map.bin last: a build that fails
+    // part way leaves the folder's old map whole.
+    let mut files = StagedFiles::default();
 
     let buffered_geo = to_lon_lat(&frame, &buffered)?;
     let mut props = geojson::JsonObject::new();
@@ -262,18 +286,14 @@ pub fn build(
     // accepted beside any map.bin.
     let mut members = geojson::JsonObject::new();
     members.insert("map_checksum".into(), named.into());
-    write_geojson(
-        &opts.out.join("land.geojson"),
-        &buffered_geo,
-        props,
-        bbox,
-        members,
-    )?;
-
-    save_png(
-        &map_picture(&land_bits, &buffered_bits)?,
-        &opts.out.join("map.png"),
-    )?;
+    let land = geojson_text(&buffered_geo, props, bbox, members);
+    stage(&mut files, &opts.out.join("land.geojson"), land.as_bytes())?;
+    let picture = map_picture(&land_bits, &buffered_bits)?;
+    let png = picture.encode_png().map_err(|e| PictureError::Write {
+        path: opts.out.join("map.png"),
+        reason: e.to_string(),
+    })?;
+    stage(&mut files, &opts.out.join("map.png"), &png)?;
 
     let summary = MapSummary {
         format: "vnplv map.bin v1".into(),
@@ -292,7 +312,12 @@ pub fn build(
         coastline: file_name(&opts.coastline),
     };
     let json = serde_json::to_string_pretty(&summary).unwrap_or_default();
-    write(&opts.out.join("map.json"), json.as_bytes())?;
+    stage(&mut files, &opts.out.join("map.json"), json.as_bytes())?;
+    stage(&mut files, &opts.out.join("map.bin"), &bytes)?;
+    files.commit().map_err(|e| MapBuildError::Io {
+        path: e.path,
+        err: e.source,
+    })?;
     Ok(summary)
 }
 
@@ -351,10 +376,10 @@ pub fn to_lon_lat(
     })
 }
 
-fn write(path: &Path, bytes: &[u8]) -> Result<(), MapBuildError> {
-    std::fs::write(path, bytes).map_err(|err| MapBuildError::Io {
-        path: path.to_path_buf(),
-        err,
+fn stage(files: &mut StagedFiles, path: &Path, bytes: &[u8]) -> Result<(), MapBuildError> {
+    files.stage(path, bytes).map_err(|e| MapBuildError::Io {
+        path: e.path,
+        err: e.source,
     })
 }
 

@@ -52,12 +52,14 @@ pub fn map_picture(land: &BitGrid, buffered: &BitGrid) -> Result<Pixmap, Picture
     Ok(pm)
 }
 
-/// Writes a picture as PNG.
+/// Writes a picture as PNG, replacing the file whole ([`crate::atomic_file`]).
 pub fn save_png(pm: &Pixmap, path: &Path) -> Result<(), PictureError> {
-    pm.save_png(path).map_err(|e| PictureError::Write {
+    let bad = |reason: String| PictureError::Write {
         path: path.to_path_buf(),
-        reason: e.to_string(),
-    })
+        reason,
+    };
+    let png = pm.encode_png().map_err(|e| bad(e.to_string()))?;
+    crate::atomic_file::write_atomically(path, &png).map_err(|e| bad(e.source.to_string()))
 }
 
 /// A picture of a map to draw on, in the map's metres.

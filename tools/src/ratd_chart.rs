@@ -92,10 +92,5 @@ pub fn draw(reports: &[Vec<Option<f64>>], png: &Path) -> Result<(), ChartError> 
             }
         }
     }
-    pm.save_png(png).map_err(|e| {
-        ChartError::Picture(PictureError::Write {
-            path: png.to_path_buf(),
-            reason: e.to_string(),
-        })
-    })
+    crate::picture::save_png(&pm, png).map_err(ChartError::Picture)
 }

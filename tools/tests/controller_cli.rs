@@ -116,6 +116,20 @@ fn the_weights_blob_written_for_the_vessel_steers_as_the_onnx_does() {
         ],
         "nonexistent.onnx",
     );
+    // The policy itself was replaced by its blob, exiting 0.
+    let before = std::fs::read(&onnx).unwrap();
+    fails_with(
+        &[
+            "policy",
+            "blob",
+            "--policy",
+            onnx.to_str().unwrap(),
+            "--out",
+            onnx.to_str().unwrap(),
+        ],
+        "is an input",
+    );
+    assert_eq!(std::fs::read(&onnx).unwrap(), before);
     std::fs::remove_dir_all(dir).unwrap();
 }
 

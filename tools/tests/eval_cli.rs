@@ -106,7 +106,38 @@ fn bad_input_gives_one_line_and_a_nonzero_exit() {
             "--png /nonexistent/x.png: no folder /nonexistent",
         );
         fails(&[cmd, "--policy", "greedy", "--png", "/tmp"], "is a folder");
+        // The map's own picture is what the tracks are drawn over: it was replaced by them.
+        fails(
+            &[cmd, "--policy", "greedy", "--png", "data/halifax/map.png"],
+            "is an input",
+        );
+        // Flags for other settings were taken and ignored, exiting 0.
+        fails(
+            &[cmd, "--obstacles", "moving", "--paper-data", "/x"],
+            "--paper-data is only read with --obstacles paper",
+        );
     }
+    fails(
+        &["run", "--period-ms", "5"],
+        "--period-ms is only read with --mode realtime",
+    );
+    let report = std::env::temp_dir().join(format!("vnplv-chart-in-{}.json", std::process::id()));
+    std::fs::write(&report, "{}").unwrap();
+    fails(
+        &[
+            "chart",
+            report.to_str().unwrap(),
+            "--png",
+            report.to_str().unwrap(),
+        ],
+        "is an input",
+    );
+    assert_eq!(
+        std::fs::read(&report).unwrap(),
+        b"{}",
+        "the report was replaced"
+    );
+    let _ = std::fs::remove_file(report);
     fails(
         &["eval", "--map", "data/halifax/map.bin"],
         "give the folder that holds map.bin",

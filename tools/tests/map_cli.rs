@@ -249,6 +249,55 @@ fn a_covered_box_without_land_is_open_water() {
 }
 
 #[test]
+fn a_layer_imported_for_a_box_wider_than_a_map_builds_a_map_inside_it() {
+    // `import-gshhs` takes a box up to 2° a side and writes its coverage with the margin
+    // around it; `map build` read that coverage as a map's box and refused it as too wide,
+    // whatever box was asked of it.
+    let dir = scratch("wide-coverage");
+    let sea = dir.join("sea.geojson");
+    std::fs::write(
+        &sea,
+        r#"{"type":"FeatureCollection","features":[],"coverage":[-64.52,43.98,-62.48,45.52]}"#,
+    )
+    .unwrap();
+    let o = vnplv(&[
+        "map",
+        "build",
+        "--coastline",
+        sea.to_str().unwrap(),
+        "--bbox",
+        "-63.0,44.0,-62.95,44.04",
+        "--out",
+        dir.join("map").to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    std::fs::remove_dir_all(dir).unwrap();
+}
+
+#[test]
+fn a_build_into_the_folder_of_its_own_land_layer_is_refused() {
+    // `--coastline DIR/land.geojson --out DIR` replaced the layer it read with its buffered
+    // land, exiting 0.
+    let dir = scratch("own-layer");
+    let layer = dir.join("land.geojson");
+    std::fs::copy(halifax().join("land.geojson"), &layer).unwrap();
+    let before = std::fs::read(&layer).unwrap();
+    let o = vnplv(&[
+        "map",
+        "build",
+        "--coastline",
+        layer.to_str().unwrap(),
+        "--bbox",
+        "-63.60,44.64,-63.58,44.66",
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    assert_clean_failure(&o, "a file --out would replace");
+    assert_eq!(std::fs::read(&layer).unwrap(), before);
+    std::fs::remove_dir_all(dir).unwrap();
+}
+
+#[test]
 fn bad_input_gives_one_line_and_a_nonzero_exit() {
     let dir = scratch("bad");
     let coast = halifax().join("coastline.geojson");

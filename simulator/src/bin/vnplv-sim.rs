@@ -38,9 +38,9 @@ struct Cli {
     /// lockstep: each tick waits for its command; realtime: a tick every --period-ms.
     #[arg(long, value_enum, default_value = "lockstep")]
     mode: Mode,
-    /// Real-time period, milliseconds (1 to an hour).
-    #[arg(long, default_value_t = 20, value_name = "MS", value_parser = millis_arg())]
-    period_ms: u64,
+    /// Real-time period, milliseconds (1 to an hour), for --mode realtime [default: 20].
+    #[arg(long, value_name = "MS", value_parser = millis_arg())]
+    period_ms: Option<u64>,
     /// Lockstep: how long a tick waits for its command before it is sent again, milliseconds
     /// (1 to an hour).
     #[arg(long, default_value_t = 200, value_name = "MS", value_parser = millis_arg())]
@@ -109,9 +109,12 @@ fn run(cli: Cli) -> Result<()> {
         direct: cli.direct,
     };
     let mode = match cli.mode {
+        Mode::Lockstep if cli.period_ms.is_some() => {
+            anyhow::bail!("--period-ms is only read with --mode realtime")
+        }
         Mode::Lockstep => LoopMode::Lockstep,
         Mode::Realtime => LoopMode::Realtime {
-            period: Duration::from_millis(cli.period_ms),
+            period: Duration::from_millis(cli.period_ms.unwrap_or(20)),
         },
     };
     let opts = SimNodeOptions {

@@ -6,7 +6,7 @@ use std::io::Write;
 use std::path::PathBuf;
 use std::time::Duration;
 
-use anyhow::{Context, Result, anyhow};
+use anyhow::{Result, anyhow};
 use clap::{Args, Subcommand};
 use vnplv_controller::interfaces::{Command, ControllerStatus};
 use vnplv_controller::ipc::{
@@ -78,13 +78,9 @@ pub struct SimArgs {
     /// Other vessels.
     #[arg(long, value_enum, default_value_t = ObstacleMode::Moving)]
     pub obstacles: ObstacleMode,
-    /// The paper's data folder, for --obstacles paper.
-    #[arg(
-        long,
-        value_name = "DIR",
-        default_value = "../shared/data/paper-halifax"
-    )]
-    pub paper_data: PathBuf,
+    /// The paper's data folder, for --obstacles paper [default: ../shared/data/paper-halifax].
+    #[arg(long, value_name = "DIR")]
+    pub paper_data: Option<PathBuf>,
     /// AIS CSV for --obstacles ais.
     #[arg(long, value_name = "FILE")]
     pub ais: Option<PathBuf>,
@@ -213,7 +209,13 @@ fn sim(a: SimArgs) -> Result<()> {
     let data = MapData::load(&a.map)?;
     let scene = data.scene()?;
     let cfg = SimConfig::default();
-    let source = traffic_source(a.obstacles, &a.paper_data, a.ais.as_deref(), &scene, &cfg)?;
+    let source = traffic_source(
+        a.obstacles,
+        a.paper_data.as_deref(),
+        a.ais.as_deref(),
+        &scene,
+        &cfg,
+    )?;
     let req = SimRunRequest {
         cfg,
         source,
@@ -262,7 +264,7 @@ fn sim(a: SimArgs) -> Result<()> {
         },
     )?;
     let text = serde_json::to_string(&record)?;
-    std::fs::write(&a.record, text).with_context(|| a.record.display().to_string())?;
+    vnplv_tools::atomic_file::write_atomically(&a.record, text.as_bytes())?;
     match ended_early {
         Some(e) => Err(e.into()),
         None => Ok(()),

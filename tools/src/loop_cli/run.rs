@@ -14,7 +14,7 @@ use vnplv_simulator::mission::parse_missions_per_bin;
 use vnplv_simulator::scene::MapData;
 use vnplv_tools::child::NodeChild;
 use vnplv_tools::cpu_pin::{NodeCpus, check_cpu};
-use vnplv_tools::eval_cmd::{ObstacleMode, draw};
+use vnplv_tools::eval_cmd::{ObstacleMode, draw_results};
 
 use super::node::ModeArg;
 
@@ -37,22 +37,18 @@ pub struct RunArgs {
     /// Other vessels.
     #[arg(long, value_enum, default_value_t = ObstacleMode::Moving)]
     pub obstacles: ObstacleMode,
-    /// The paper's data folder, for --obstacles paper.
-    #[arg(
-        long,
-        value_name = "DIR",
-        default_value = "../shared/data/paper-halifax"
-    )]
-    pub paper_data: PathBuf,
+    /// The paper's data folder, for --obstacles paper [default: ../shared/data/paper-halifax].
+    #[arg(long, value_name = "DIR")]
+    pub paper_data: Option<PathBuf>,
     /// AIS CSV for --obstacles ais.
     #[arg(long, value_name = "FILE")]
     pub ais: Option<PathBuf>,
     /// lockstep (identical to `vnplv eval`) or realtime (a tick every --period-ms).
     #[arg(long, value_enum, default_value_t = ModeArg::Lockstep)]
     pub mode: ModeArg,
-    /// Real-time period, milliseconds.
-    #[arg(long, default_value_t = 20, value_name = "MS")]
-    pub period_ms: u64,
+    /// Real-time period, milliseconds, for --mode realtime [default: 20].
+    #[arg(long, value_name = "MS")]
+    pub period_ms: Option<u64>,
     /// The traffic shield of greedy and controller policies (as `vnplv eval --shield`).
     #[arg(long, value_enum, default_value_t = vnplv_tools::eval_cmd::Switch::On)]
     pub shield: vnplv_tools::eval_cmd::Switch,
@@ -371,13 +367,15 @@ pub fn node_args(a: &RunArgs, policy: &str) -> (Vec<String>, Vec<String>) {
         a.seed.to_string(),
         "--obstacles".into(),
         obstacles.into(),
-        "--paper-data".into(),
-        a.paper_data.display().to_string(),
         "--mode".into(),
         mode.into(),
-        "--period-ms".into(),
-        a.period_ms.to_string(),
     ];
+    if let Some(dir) = &a.paper_data {
+        sim.extend(["--paper-data".into(), dir.display().to_string()]);
+    }
+    if let Some(p) = a.period_ms {
+        sim.extend(["--period-ms".into(), p.to_string()]);
+    }
     if let Some(ais) = &a.ais {
         sim.extend(["--ais".into(), ais.display().to_string()]);
     }
@@ -421,7 +419,13 @@ pub fn check(a: &RunArgs, policy: &str) -> Result<()> {
     if !(1..=3600).contains(&a.controller_wait_s) {
         bail!("--controller-wait-s must be 1..=3600 (an hour)");
     }
-    if a.mode == ModeArg::Realtime && !(1..=60_000).contains(&a.period_ms) {
+    if a.period_ms.is_some() && a.mode != ModeArg::Realtime {
+        bail!("--period-ms is only read with --mode realtime");
+    }
+    if a.paper_data.is_some() && a.obstacles != ObstacleMode::Paper {
+        bail!("--paper-data is only read with --obstacles paper");
+    }
+    if a.mode == ModeArg::Realtime && !(1..=60_000).contains(&a.period_ms.unwrap_or(20)) {
         bail!("--period-ms must be 1..=60000 (a minute)");
     }
     if let Some(c) = a.cpus
@@ -440,7 +444,12 @@ pub fn check(a: &RunArgs, policy: &str) -> Result<()> {
         bail!("--ais is only read with --obstacles ais");
     }
     if let Some(p) = &a.png {
-        crate::check_output_file(p, "--png")?;
+        let background = a.map.join("map.png");
+        let mut inputs = vec![background.as_path()];
+        if !matches!(policy, "greedy" | "random") {
+            inputs.push(Path::new(policy));
+        }
+        crate::check_output_file(p, "--png", &inputs)?;
     }
     if a.obstacles == ObstacleMode::Ais && a.ais.is_none() {
         bail!("--obstacles ais needs --ais FILE");
@@ -463,22 +472,19 @@ pub fn run(a: RunArgs) -> Result<()> {
     }
     let spec = LoopSpec::new(run, sim_args, controller_args)?;
     let dir = spec.dir.clone();
-    let bar = indicatif::ProgressBar::new(0).with_style(
-        indicatif::ProgressStyle::with_template(
-            "{msg} [{bar:30}] {pos}/{len} missions, {per_sec}, eta {eta}",
-        )
-        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+    let bar = crate::progress::Progress::new(
+        "{msg} [{bar:30}] {pos}/{len} missions, {per_sec}, eta {eta}",
+        format!("run ({policy}, {:?})", a.mode).to_lowercase(),
+        "run",
     );
-    bar.set_message(format!("run ({policy}, {:?})", a.mode).to_lowercase());
     let Finished {
         record,
         controller_crash,
         failure,
-    } = spec.start()?.finish(&dir, &mut |done, total| {
-        bar.set_length(total as u64);
-        bar.set_position(done as u64);
-    })?;
-    bar.finish_and_clear();
+    } = spec
+        .start()?
+        .finish(&dir, &mut |done, total| bar.set(done, total))?;
+    bar.finish();
     let results: Vec<MissionResult> = record
         .missions
         .iter()
@@ -515,9 +521,7 @@ pub fn run(a: RunArgs) -> Result<()> {
     }
     // Drawn after the report is out: a picture that fails loses nothing sailed.
     if let Some(png) = &a.png {
-        let data = MapData::load(&a.map)?;
-        let scene = data.scene()?;
-        draw(&scene.grid, &a.map, &results, png)?;
+        draw_results(&a.map, &results, png)?;
         eprintln!("drew {}", png.display());
     }
     // The report is printed either way: it counts the missions as they ended without the

@@ -37,13 +37,9 @@ pub struct SoakArgs {
     /// Other vessels.
     #[arg(long, value_enum, default_value_t = vnplv_tools::eval_cmd::ObstacleMode::None)]
     pub obstacles: vnplv_tools::eval_cmd::ObstacleMode,
-    /// The paper's data folder, for --obstacles paper.
-    #[arg(
-        long,
-        value_name = "DIR",
-        default_value = "../shared/data/paper-halifax"
-    )]
-    pub paper_data: std::path::PathBuf,
+    /// The paper's data folder, for --obstacles paper [default: ../shared/data/paper-halifax].
+    #[arg(long, value_name = "DIR")]
+    pub paper_data: Option<std::path::PathBuf>,
     /// AIS CSV for --obstacles ais.
     #[arg(long, value_name = "FILE")]
     pub ais: Option<std::path::PathBuf>,
@@ -53,9 +49,9 @@ pub struct SoakArgs {
     /// lockstep or realtime.
     #[arg(long, value_enum, default_value_t = ModeArg::Lockstep)]
     pub mode: ModeArg,
-    /// Real-time period, milliseconds.
-    #[arg(long, default_value_t = 20, value_name = "MS")]
-    pub period_ms: u64,
+    /// Real-time period, milliseconds, for --mode realtime [default: 20].
+    #[arg(long, value_name = "MS")]
+    pub period_ms: Option<u64>,
     /// Spin instead of blocking on wake-ups, in both nodes.
     #[arg(long)]
     pub busy_poll: bool,
