@@ -3,8 +3,9 @@
 //! A command that replaces a file (a map folder's `map.bin`, a `waypoints.bin`, a picture)
 //! writes the new bytes beside it, flushes them to disk and renames them over it: a crash, a
 //! full disk or Ctrl-C part way leaves the old file, never half a new one. Files that belong
-//! together (a map folder) are staged first and renamed in together at the end, so a failure
-//! while any of them is made leaves the whole old set.
+//! together (a map folder) are staged first and renamed in one after another at the end, so a
+//! failure while any of them is made leaves the whole old set (a rename that fails part way
+//! leaves the ones before it in place: order them so that a reader can tell).
 //!
 //! ```
 //! use vnplv_tools::atomic_file::{StagedFiles, write_atomically};

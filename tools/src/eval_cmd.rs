@@ -203,6 +203,14 @@ pub fn evaluate(
     Ok((report(req.seed, &fills, &results), results))
 }
 
+/// The files of map folder `map` a command reads (none of which its outputs may replace).
+pub fn map_files(map: &Path) -> Vec<PathBuf> {
+    ["map.bin", "land.geojson", "waypoints.bin", "map.png"]
+        .iter()
+        .map(|f| map.join(f))
+        .collect()
+}
+
 /// Draws `results` over the map in folder `map` into `png`. Called once the report is out, so
 /// a picture that cannot be written loses nothing sailed.
 pub fn draw_results(map: &Path, results: &[MissionResult], png: &Path) -> Result<(), EvalCmdError> {

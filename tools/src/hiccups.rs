@@ -163,9 +163,10 @@ pub struct Hiccups {
     pub longest_ns: u64,
     /// Share of the time the threads were kept from running.
     pub lost_share: f64,
-    /// Hiccups of at least 2 µs that no other thread had at the same time, per thread and
-    /// second: those are the ones that delay a round trip between two CPUs while it waits
-    /// (`None` with one thread, or when a thread met more than it could keep).
+    /// Hiccups of at least 2 µs that no other CPU's thread had at the same time, per thread
+    /// and second: on two CPUs, those are the ones that delay a round trip between them while
+    /// it waits (on more, a stall shared with a CPU the round trip does not use counts as
+    /// shared). `None` with one thread, or when a thread met more than it could keep.
     pub alone_over_2us_per_s: Option<f64>,
     /// Of at least 20 µs, no other thread having one at the same time.
     pub alone_over_20us_per_s: Option<f64>,
@@ -203,11 +204,24 @@ const GAPS_KEPT_PER_S: f64 = 50_000.0;
 pub fn measure(threads: usize, time: Duration) -> Hiccups {
     let threads = threads.max(1);
     let epoch = Instant::now();
-    let kept = (time.as_secs_f64() * GAPS_KEPT_PER_S).clamp(1_000.0, 1e7) as usize;
-    let spin = move || {
-        // Kept in room taken beforehand: a reallocation would be a hiccup of its own.
-        let mut gaps = Vec::with_capacity(kept);
+    // At most 16 MB a thread; a measure longer than 20 s that meets more gives no alone counts.
+    let kept = (time.as_secs_f64() * GAPS_KEPT_PER_S).clamp(1_000.0, 1e6) as usize;
+    // All start together: a thread spinning while another has not begun would count its
+    // gaps as alone.
+    let start_line = std::sync::Barrier::new(threads);
+    let spin = || {
+        // Kept in room taken and touched beforehand: a reallocation, or the first write to a
+        // page, would be a hiccup of its own.
+        let mut gaps = vec![
+            Gap {
+                start_ns: 0,
+                len_ns: 0
+            };
+            kept
+        ];
+        gaps.clear();
         let mut lost_some = false;
+        start_line.wait();
         let start = Instant::now();
         let mut last = start;
         let mut t = GapTally::default();

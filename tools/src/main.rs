@@ -508,11 +508,10 @@ fn eval(a: Eval) -> Result<()> {
             eval_cmd::PolicyChoice::File(f) => Some(f.as_path()),
             _ => None,
         };
-        let background = a.map.join("map.png");
-        let inputs: Vec<&Path> = [Some(background.as_path()), policy]
-            .into_iter()
-            .flatten()
-            .collect();
+        let mut inputs = eval_cmd::map_files(&a.map);
+        inputs.extend(policy.map(Path::to_path_buf));
+        inputs.extend(a.ais.clone());
+        let inputs: Vec<&Path> = inputs.iter().map(PathBuf::as_path).collect();
         check_output_file(p, "--png", &inputs)?;
     }
     let req = eval_cmd::EvalRequest {
@@ -696,7 +695,9 @@ fn plan_cmd(a: Plan) -> Result<()> {
 
 fn route_cmd(a: Route) -> Result<()> {
     if let Some(p) = &a.png {
-        check_output_file(p, "--png", &[&a.map.join("map.png")])?;
+        let inputs = eval_cmd::map_files(&a.map);
+        let inputs: Vec<&Path> = inputs.iter().map(PathBuf::as_path).collect();
+        check_output_file(p, "--png", &inputs)?;
     }
     let r = route_query::route(&a.map, a.from, a.to, a.png.as_deref())?;
     if a.json {

@@ -273,7 +273,8 @@ pub fn build(
     // land.geojson names the map's checksum field, so that the pair is checked on load.
     let checksum = LandGrid::from_bytes(&bytes)?.checksum();
     // The four files are staged and renamed in at the end, map.bin last: a build that fails
-    // part way leaves the folder's old map whole.
+    // before then leaves the folder's old map whole, and one whose rename fails part way
+    // leaves a land.geojson that names another map.bin, which loading refuses.
     let mut files = StagedFiles::default();
 
     let buffered_geo = to_lon_lat(&frame, &buffered)?;

@@ -123,8 +123,9 @@ pub enum TrainError {
     /// `--resume` with no checkpoint to resume from.
     #[error("nothing to resume: {0} does not exist")]
     NothingToResume(PathBuf),
-    /// `--resume` of a run already at or past `--steps`: nothing would be trained, and the
-    /// run's export and summary would be replaced by ones of no training.
+    /// `--resume` of a finished run at `--steps`, or of a checkpoint past `--steps`: nothing
+    /// would be trained, and the run's export and summary would be replaced by ones of no
+    /// training.
     #[error("the checkpoint is at step {at}; --steps {steps} must exceed it to train on")]
     NothingLeft {
         /// The checkpoint's step.
@@ -141,6 +142,9 @@ pub enum TrainError {
 }
 
 /// The error of an I/O failure on `path`.
+/// The file a finished run writes last.
+const SUMMARY: &str = "summary.json";
+
 pub(crate) fn io(path: &Path) -> impl FnOnce(std::io::Error) -> TrainError + '_ {
     move |source| TrainError::Io {
         path: path.to_path_buf(),
@@ -248,7 +252,10 @@ fn run<M: QNetwork>(
     let (start, epsilon_steps) = match dir {
         Some(dir) => {
             let r = checkpoint::restore(dir, req, &mut learner)?;
-            if r.step >= req.steps {
+            // A checkpoint at --steps without a summary is a run stopped between its last
+            // checkpoint and its export: resuming finishes the export.
+            let finished = r.step == req.steps && out.join(SUMMARY).is_file();
+            if r.step > req.steps || finished {
                 return Err(TrainError::NothingLeft {
                     at: r.step,
                     steps: req.steps,
@@ -397,7 +404,7 @@ fn run<M: QNetwork>(
         hyper: hyper.clone(),
     };
     let json = serde_json::to_string_pretty(&summary).unwrap_or_default();
-    let path = out.join("summary.json");
+    let path = out.join(SUMMARY);
     export::write_atomically(&path, json.as_bytes())?;
     Ok(summary)
 }

@@ -153,6 +153,14 @@ fn a_short_vnplv_training_exports_a_policy_both_engines_run() {
         std::fs::read(out.join("summary.json")).unwrap(),
         summary_before
     );
+    // Stopped after its last checkpoint and before its summary: the resume finishes it.
+    std::fs::remove_file(out.join("summary.json")).unwrap();
+    std::fs::remove_file(out.join("policy.onnx")).unwrap();
+    let mut finish = request(Family::Vnplv, out.clone(), 600);
+    finish.resume = true;
+    let finished = train(&scene, &finish, &|_, _, _| {}).unwrap();
+    assert_eq!(finished.steps, 600);
+    assert!(out.join("policy.onnx").is_file() && out.join("summary.json").is_file());
     let _ = std::fs::remove_dir_all(&out);
 }
 

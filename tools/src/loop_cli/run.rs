@@ -444,11 +444,12 @@ pub fn check(a: &RunArgs, policy: &str) -> Result<()> {
         bail!("--ais is only read with --obstacles ais");
     }
     if let Some(p) = &a.png {
-        let background = a.map.join("map.png");
-        let mut inputs = vec![background.as_path()];
+        let mut inputs = vnplv_tools::eval_cmd::map_files(&a.map);
         if !matches!(policy, "greedy" | "random") {
-            inputs.push(Path::new(policy));
+            inputs.push(policy.into());
         }
+        inputs.extend(a.ais.clone());
+        let inputs: Vec<&Path> = inputs.iter().map(PathBuf::as_path).collect();
         crate::check_output_file(p, "--png", &inputs)?;
     }
     if a.obstacles == ObstacleMode::Ais && a.ais.is_none() {
