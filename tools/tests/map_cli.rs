@@ -195,31 +195,37 @@ fn the_papers_shapefile_builds_a_map_too() {
     std::fs::remove_dir_all(out).unwrap();
 }
 
+/// A land layer of open sea covering `coverage` (`W,S,E,N`), written into `dir`.
+fn open_sea(dir: &std::path::Path, coverage: &str) -> std::path::PathBuf {
+    let sea = dir.join("sea.geojson");
+    let text = format!(r#"{{"type":"FeatureCollection","features":[],"coverage":[{coverage}]}}"#);
+    std::fs::write(&sea, text).unwrap();
+    sea
+}
+
+/// `vnplv map build --coastline LAYER --bbox BBOX --out OUT --json`.
+fn map_build(layer: &std::path::Path, bbox: &str, out: &std::path::Path) -> std::process::Output {
+    vnplv(&[
+        "map",
+        "build",
+        "--coastline",
+        layer.to_str().unwrap(),
+        "--bbox",
+        bbox,
+        "--out",
+        out.to_str().unwrap(),
+        "--json",
+    ])
+}
+
 #[test]
 fn a_covered_box_without_land_is_open_water() {
     // A layer with no polygon was refused ("no land polygons"), so open sea could not be
     // mapped: with its coverage, no polygon means no land.
     let dir = scratch("open-sea");
-    let sea = dir.join("sea.geojson");
-    std::fs::write(
-        &sea,
-        r#"{"type":"FeatureCollection","features":[],"coverage":[-62.95,44.0,-62.9,44.04]}"#,
-    )
-    .unwrap();
+    let sea = open_sea(&dir, "-62.95,44.0,-62.9,44.04");
     let out = dir.join("map");
-    let build = || {
-        vnplv(&[
-            "map",
-            "build",
-            "--coastline",
-            sea.to_str().unwrap(),
-            "--bbox",
-            "-62.95,44.0,-62.9,44.04",
-            "--out",
-            out.to_str().unwrap(),
-            "--json",
-        ])
-    };
+    let build = || map_build(&sea, "-62.95,44.0,-62.9,44.04", &out);
     let o = build();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let summary: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
@@ -254,22 +260,8 @@ fn a_layer_imported_for_a_box_wider_than_a_map_builds_a_map_inside_it() {
     // around it; `map build` read that coverage as a map's box and refused it as too wide,
     // whatever box was asked of it.
     let dir = scratch("wide-coverage");
-    let sea = dir.join("sea.geojson");
-    std::fs::write(
-        &sea,
-        r#"{"type":"FeatureCollection","features":[],"coverage":[-64.52,43.98,-62.48,45.52]}"#,
-    )
-    .unwrap();
-    let o = vnplv(&[
-        "map",
-        "build",
-        "--coastline",
-        sea.to_str().unwrap(),
-        "--bbox",
-        "-63.0,44.0,-62.95,44.04",
-        "--out",
-        dir.join("map").to_str().unwrap(),
-    ]);
+    let sea = open_sea(&dir, "-64.52,43.98,-62.48,45.52");
+    let o = map_build(&sea, "-63.0,44.0,-62.95,44.04", &dir.join("map"));
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     std::fs::remove_dir_all(dir).unwrap();
 }
@@ -282,16 +274,7 @@ fn a_build_into_the_folder_of_its_own_land_layer_is_refused() {
     let layer = dir.join("land.geojson");
     std::fs::copy(halifax().join("land.geojson"), &layer).unwrap();
     let before = std::fs::read(&layer).unwrap();
-    let o = vnplv(&[
-        "map",
-        "build",
-        "--coastline",
-        layer.to_str().unwrap(),
-        "--bbox",
-        "-63.60,44.64,-63.58,44.66",
-        "--out",
-        dir.to_str().unwrap(),
-    ]);
+    let o = map_build(&layer, "-63.60,44.64,-63.58,44.66", &dir);
     assert_clean_failure(&o, "a file --out would replace");
     assert_eq!(std::fs::read(&layer).unwrap(), before);
     std::fs::remove_dir_all(dir).unwrap();
