@@ -1,7 +1,8 @@
 #!/bin/sh
 # Retrains the shipped policies from scratch (see README.md beside this file for the measured
-# times). Run from the repository root. The shipped vnplv.onnx came from this command at commit
-# f03d25a; the CNN's training is not bit-reproducible (README.md says how far runs spread).
+# times). Run from the repository root. The shipped files came from this command at commit
+# 2a771eb; the CNN's training is not bit-reproducible, and at later commits this command gives
+# other files (README.md has what it gave at a80d20a and how far runs spread).
 set -eu
 cargo build --release -p vnplv-trainer -p vnplv-tools
 out=${TMPDIR:-/tmp}/vnplv-policies
