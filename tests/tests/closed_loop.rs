@@ -374,8 +374,14 @@ fn bench_ipc_paces_and_pins_as_told_and_refuses_nothing_to_measure() {
     let cpu: u64 = cpu.parse().unwrap();
     assert_eq!(r["cpus"], serde_json::json!([cpu, cpu]));
     assert_eq!(r["paced_bare_rtt_ns"]["samples"], 50);
-    for bad in [["--round-trips", "0"], ["--missions-per-bin", "0"]] {
-        let o = vnplv(&["bench", "ipc", bad[0], bad[1]]);
+    // Past the bounds, an hour or more of measuring went by with nothing shown.
+    for bad in [
+        &["--round-trips", "0"][..],
+        &["--missions-per-bin", "0"],
+        &["--hiccup-ms", "60001"],
+        &["--pace-us", "1000000", "--round-trips", "3601"],
+    ] {
+        let o = vnplv(&[&["bench", "ipc"][..], bad].concat());
         assert!(!o.status.success());
         let err = String::from_utf8_lossy(&o.stderr);
         assert!(err.contains(bad[0]), "{err}");

@@ -160,6 +160,13 @@ fn ratio(num: &LatencySummary, den: &LatencySummary) -> f64 {
     num.p99 as f64 / den.p99.max(1) as f64
 }
 
+/// The most round trips a ping-pong may be asked for.
+const MAX_ROUND_TRIPS: usize = 10_000_000;
+/// The longest hiccup measure, ms.
+const MAX_HICCUP_MS: u64 = 60_000;
+/// The longest paced ping-pong, µs.
+const MAX_PACED_US: u64 = 3_600_000_000;
+
 /// Runs the benchmark: the machine's hiccups, the back-to-back ping-pong, the loop, then the
 /// ping-pong paced like the loop.
 pub fn bench_ipc(a: BenchIpcArgs) -> Result<BenchIpc> {
@@ -168,8 +175,20 @@ pub fn bench_ipc(a: BenchIpcArgs) -> Result<BenchIpc> {
     } else {
         Waiting::Blocking
     };
-    if a.round_trips == 0 {
-        bail!("--round-trips must be at least 1");
+    if !(1..=MAX_ROUND_TRIPS).contains(&a.round_trips) {
+        bail!("--round-trips must be 1..={MAX_ROUND_TRIPS}");
+    }
+    if a.hiccup_ms > MAX_HICCUP_MS {
+        bail!("--hiccup-ms must be at most {MAX_HICCUP_MS} (a minute)");
+    }
+    // A paced ping-pong of many slow round trips sat silent for half an hour.
+    if let Some(us) = a.pace_us
+        && us.saturating_mul(a.round_trips as u64) > MAX_PACED_US
+    {
+        bail!(
+            "--pace-us {us} × --round-trips {} is more than an hour of ping-pong",
+            a.round_trips
+        );
     }
     let run_args = RunArgs {
         map: a.map.clone(),
