@@ -45,6 +45,10 @@ struct CheckpointState {
     /// Absent in checkpoints written before they were recorded.
     #[serde(default)]
     run: Option<RunSettings>,
+    /// The checksum of the `map.bin` trained on (absent in checkpoints written before it was
+    /// recorded): resumed on another map, the run went on there under this one's name.
+    #[serde(default)]
+    map_checksum: Option<u32>,
 }
 
 /// What a resumed run must share with the run it continues, beyond family, seed and preset:
@@ -115,10 +119,12 @@ fn remove_if_there(dir: &Path) -> Result<(), TrainError> {
     }
 }
 
-/// Saves the learner at `step` in `out`, replacing the checkpoint there as one set.
+/// Saves the learner at `step` of a run on the map with checksum `map_checksum` in `out`,
+/// replacing the checkpoint there as one set.
 pub fn save<M: QNetwork>(
     out: &Path,
     req: &TrainRequest,
+    map_checksum: u32,
     step: u64,
     epsilon_steps: u64,
     learner: &Learner<M>,
@@ -152,6 +158,7 @@ pub fn save<M: QNetwork>(
         seed: req.seed,
         preset: Some(req.preset.clone()),
         run: Some(RunSettings::of(req, epsilon_steps)),
+        map_checksum: Some(map_checksum),
     };
     let json = serde_json::to_string(&state).unwrap_or_default();
     write_durably(&partial.join(STATE), json.as_bytes())?;
@@ -167,11 +174,12 @@ pub fn save<M: QNetwork>(
     remove_if_there(&previous)
 }
 
-/// Restores the checkpoint in `dir` into `learner`, after checking that `req` continues the
-/// run it was taken from.
+/// Restores the checkpoint in `dir` into `learner`, after checking that `req` on the map with
+/// checksum `map_checksum` continues the run it was taken from.
 pub fn restore<M: QNetwork>(
     dir: &Path,
     req: &TrainRequest,
+    map_checksum: u32,
     learner: &mut Learner<M>,
 ) -> Result<Resumed, TrainError> {
     let family = req.family;
@@ -190,6 +198,11 @@ pub fn restore<M: QNetwork>(
         return Err(bad(format!(
             "it was trained with --seed {}, not {}",
             state.seed, req.seed
+        )));
+    }
+    if let Some(m) = state.map_checksum.filter(|&m| m != map_checksum) {
+        return Err(bad(format!(
+            "it was trained on the map with checksum {m:#010x}, not this one ({map_checksum:#010x})"
         )));
     }
     if let Some(p) = state.preset.filter(|p| *p != req.preset) {

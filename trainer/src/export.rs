@@ -67,8 +67,12 @@ pub fn static_engine(family: Family, tensors: &[Vec<f32>]) -> Result<Box<StaticQ
         .map_err(|e| ExportError::Load(e.to_string()))
 }
 
-/// Largest relative difference of two Q rows, and whether their argmax agrees.
+/// Largest relative difference of two Q rows (infinite if burn's row is not finite: `max`
+/// would pass over a NaN), and whether their argmax agrees.
 fn compare(a: &[f32; ACTIONS], b: &[f32]) -> (f32, bool) {
+    if !a.iter().all(|v| v.is_finite()) {
+        return (f32::INFINITY, false);
+    }
     let scale = a.iter().fold(1e-3f32, |m, v| m.max(v.abs()));
     let delta = a
         .iter()
@@ -194,4 +198,20 @@ pub fn write_atomically(path: &Path, bytes: &[u8]) -> Result<(), ExportError> {
         let _ = std::fs::remove_file(&tmp);
     }
     written.map_err(io)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_nan_in_burns_row_fails_the_comparison() {
+        // `f32::max` passes over a NaN: the row compared as agreeing to 0.
+        let mut burn = [1.0f32; ACTIONS];
+        burn[3] = f32::NAN;
+        let (delta, same_argmax) = compare(&burn, &[1.0; ACTIONS]);
+        assert!(delta.is_infinite() && !same_argmax);
+        let (delta, same_argmax) = compare(&[1.0; ACTIONS], &[1.0; ACTIONS]);
+        assert!(delta == 0.0 && same_argmax);
+    }
 }

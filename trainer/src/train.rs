@@ -145,6 +145,13 @@ pub enum TrainError {
 /// The file a finished run writes last.
 const SUMMARY: &str = "summary.json";
 
+/// The steps the summary in `out` says its run trained, if there is one to read.
+fn summary_steps(out: &Path) -> Option<u64> {
+    let text = std::fs::read_to_string(out.join(SUMMARY)).ok()?;
+    let v: serde_json::Value = serde_json::from_str(&text).ok()?;
+    v.get("steps")?.as_u64()
+}
+
 pub(crate) fn io(path: &Path) -> impl FnOnce(std::io::Error) -> TrainError + '_ {
     move |source| TrainError::Io {
         path: path.to_path_buf(),
@@ -238,6 +245,7 @@ fn run<M: QNetwork>(
     progress: &dyn Fn(u64, u64, &str),
 ) -> Result<TrainSummary, TrainError> {
     let out = &req.out;
+    let map_checksum = scene.grid.checksum();
     let found = checkpoint::find(out);
     let dir = match (&found, req.resume) {
         (Some(dir), true) => Some(dir),
@@ -251,10 +259,11 @@ fn run<M: QNetwork>(
     let mut learner = Learner::new(net, hyper.clone(), device.clone())?;
     let (start, epsilon_steps) = match dir {
         Some(dir) => {
-            let r = checkpoint::restore(dir, req, &mut learner)?;
-            // A checkpoint at --steps without a summary is a run stopped between its last
-            // checkpoint and its export: resuming finishes the export.
-            let finished = r.step == req.steps && out.join(SUMMARY).is_file();
+            let r = checkpoint::restore(dir, req, map_checksum, &mut learner)?;
+            // A checkpoint at --steps without a summary of that step is a run stopped between
+            // its last checkpoint and its export (a summary there may be an earlier, shorter
+            // invocation's): resuming finishes the export.
+            let finished = r.step == req.steps && summary_steps(out) == Some(r.step);
             if r.step > req.steps || finished {
                 return Err(TrainError::NothingLeft {
                     at: r.step,
@@ -367,11 +376,15 @@ fn run<M: QNetwork>(
             last_report = (Instant::now(), step);
         }
         if step.is_multiple_of(req.checkpoint_every.max(1)) && step < req.steps {
-            checkpoint::save(out, req, step, epsilon_steps, &learner)?;
+            checkpoint::save(out, req, map_checksum, step, epsilon_steps, &learner)?;
         }
     }
-    checkpoint::save(out, req, step, epsilon_steps, &learner)?;
-    let real: Vec<Vec<f32>> = {
+    checkpoint::save(out, req, map_checksum, step, epsilon_steps, &learner)?;
+    // A resume that only finishes an export has sailed nothing: its buffer is empty, and
+    // the check then takes random inputs alone.
+    let real: Vec<Vec<f32>> = if replay.is_empty() {
+        Vec::new()
+    } else {
         let mut t = Transition::default();
         replay
             .sample(req.check_inputs / 2, &mut rng)

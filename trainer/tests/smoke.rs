@@ -117,6 +117,22 @@ fn a_short_vnplv_training_exports_a_policy_both_engines_run() {
         "{e}"
     );
 
+    // Nor on another map: the checkpoint named none, and a resume went on on whichever map.
+    let state_path = out.join("checkpoint").join("state.json");
+    let state = std::fs::read(&state_path).unwrap();
+    let mut elsewhere: serde_json::Value = serde_json::from_slice(&state).unwrap();
+    assert!(elsewhere["map_checksum"].is_u64(), "{elsewhere}");
+    elsewhere["map_checksum"] = 1.into();
+    std::fs::write(&state_path, elsewhere.to_string()).unwrap();
+    let mut on_another_map = request(Family::Vnplv, out.clone(), 600);
+    on_another_map.resume = true;
+    let e = train(&scene, &on_another_map, &|_, _, _| {}).unwrap_err();
+    assert!(
+        e.to_string().contains("map with checksum 0x00000001"),
+        "{e}"
+    );
+    std::fs::write(&state_path, state).unwrap();
+
     // A run killed while its checkpoint was being replaced leaves the one before it aside,
     // beside a set half written: the resume takes the complete one.
     let ckpt = out.join("checkpoint");
@@ -153,13 +169,20 @@ fn a_short_vnplv_training_exports_a_policy_both_engines_run() {
         std::fs::read(out.join("summary.json")).unwrap(),
         summary_before
     );
-    // Stopped after its last checkpoint and before its summary: the resume finishes it.
-    std::fs::remove_file(out.join("summary.json")).unwrap();
+    // Stopped after its last checkpoint and before its summary (the one there is of an
+    // earlier, shorter invocation, which made it look finished): the resume finishes it.
+    let mut shorter: serde_json::Value = serde_json::from_slice(&summary_before).unwrap();
+    shorter["steps"] = 400.into();
+    std::fs::write(out.join("summary.json"), shorter.to_string()).unwrap();
     std::fs::remove_file(out.join("policy.onnx")).unwrap();
     let mut finish = request(Family::Vnplv, out.clone(), 600);
     finish.resume = true;
     let finished = train(&scene, &finish, &|_, _, _| {}).unwrap();
     assert_eq!(finished.steps, 600);
+    assert_eq!(
+        finished.agreement.inputs, 1_000,
+        "all random, from an empty buffer"
+    );
     assert!(out.join("policy.onnx").is_file() && out.join("summary.json").is_file());
     let _ = std::fs::remove_dir_all(&out);
 }
