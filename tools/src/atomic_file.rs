@@ -38,10 +38,16 @@ pub struct WriteError {
 
 /// Files written beside their places, to be renamed in by [`StagedFiles::commit`]; those
 /// never committed are removed when it is dropped.
+///
+/// A path that is a symbolic link has its target replaced, not the link; one that is a device
+/// or a pipe (`/dev/stdout`) is written in place at the commit, as a rename would replace the
+/// node itself.
 #[derive(Debug, Default)]
 pub struct StagedFiles {
     /// (staged copy, place), in the order they go in.
     staged: Vec<(PathBuf, PathBuf)>,
+    /// (place, bytes) of the places that are not files, written at the commit.
+    in_place: Vec<(PathBuf, Vec<u8>)>,
 }
 
 impl StagedFiles {
@@ -50,6 +56,18 @@ impl StagedFiles {
         let err = |source| WriteError {
             path: path.to_path_buf(),
             source,
+        };
+        let resolved;
+        let path = match std::fs::metadata(path) {
+            Ok(m) if !m.is_file() && !m.is_dir() => {
+                self.in_place.push((path.to_path_buf(), bytes.to_vec()));
+                return Ok(());
+            }
+            Ok(_) => {
+                resolved = path.canonicalize().map_err(err)?;
+                resolved.as_path()
+            }
+            Err(_) => path,
         };
         let name = path.file_name().ok_or_else(|| {
             err(std::io::Error::new(
@@ -68,7 +86,8 @@ impl StagedFiles {
         f.sync_all().map_err(err)
     }
 
-    /// Renames every staged file into its place, in the order staged.
+    /// Renames every staged file into its place, in the order staged, then writes the places
+    /// that are not files.
     pub fn commit(mut self) -> Result<(), WriteError> {
         let staged = std::mem::take(&mut self.staged);
         let mut left = staged.iter();
@@ -83,6 +102,9 @@ impl StagedFiles {
                     source,
                 });
             }
+        }
+        for (path, bytes) in std::mem::take(&mut self.in_place) {
+            std::fs::write(&path, bytes).map_err(|source| WriteError { path, source })?;
         }
         Ok(())
     }
@@ -163,6 +185,42 @@ mod tests {
         let e = set.commit().unwrap_err();
         assert_eq!(e.path, d.join("b"));
         assert_eq!(names(&d), ["a", "b"]);
+        std::fs::remove_dir_all(d).unwrap();
+    }
+
+    #[test]
+    fn a_link_keeps_pointing_at_its_file_which_is_replaced() {
+        // A rename over the link replaced the link itself with a file.
+        let d = scratch("link");
+        write_atomically(&d.join("real.png"), b"old").unwrap();
+        std::os::unix::fs::symlink(d.join("real.png"), d.join("link.png")).unwrap();
+        write_atomically(&d.join("link.png"), b"new").unwrap();
+        let link = std::fs::symlink_metadata(d.join("link.png")).unwrap();
+        assert!(link.file_type().is_symlink());
+        assert_eq!(std::fs::read(d.join("real.png")).unwrap(), b"new");
+        assert_eq!(names(&d), ["link.png", "real.png"]);
+        std::fs::remove_dir_all(d).unwrap();
+    }
+
+    #[test]
+    fn a_pipe_is_written_in_place_not_renamed_over() {
+        // As `--png /dev/stdout` would be: a rename replaced the node with a file.
+        let d = scratch("pipe");
+        let fifo = d.join("out.png");
+        let made = std::process::Command::new("mkfifo").arg(&fifo).status();
+        if !made.is_ok_and(|s| s.success()) {
+            eprintln!("no mkfifo here: skipped");
+            return;
+        }
+        let reader = {
+            let fifo = fifo.clone();
+            std::thread::spawn(move || std::fs::read(fifo).unwrap())
+        };
+        write_atomically(&fifo, b"bytes").unwrap();
+        assert_eq!(reader.join().unwrap(), b"bytes");
+        let m = std::fs::symlink_metadata(&fifo).unwrap();
+        assert!(!m.is_file(), "the pipe was replaced by a file");
+        assert_eq!(names(&d), ["out.png"]);
         std::fs::remove_dir_all(d).unwrap();
     }
 

@@ -488,7 +488,11 @@ fn check_output_file(path: &Path, option: &str, inputs: &[&Path]) -> Result<()> 
         anyhow::bail!("{option} {}: is a folder", path.display());
     }
     // Opened, not truncated, so an existing file is left as it is; one made here is removed.
+    // A pipe or device is not opened: a pipe with no reader yet would wait for one.
     let existed = path.exists();
+    if existed && !path.is_file() {
+        return Ok(());
+    }
     std::fs::OpenOptions::new()
         .write(true)
         .create(true)
