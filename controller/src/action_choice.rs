@@ -162,9 +162,11 @@ pub fn choose_safe(
 }
 
 /// The moves [`choose_safe`] chooses among: those land-safe at the largest margin where some
-/// land-safe move is also clear of traffic, else (no move is clear) every move land-safe at the
-/// largest margin where any is. For the learner, whose targets and exploration must respect
-/// the rule the vessel sails by.
+/// land-safe move is also clear of traffic, else (no move is clear) those of most clearance
+/// among the moves land-safe at the largest margin where any is, which the choice takes
+/// whatever their values (the values only break a tie). For the learner, whose targets and
+/// exploration must respect the rule the vessel sails by: with every land-safe move allowed
+/// there, a target bootstrapped from the best value among moves the vessel would not take.
 pub fn allowed_actions(
     grid: &LandGrid<'_>,
     position: [f32; 2],
@@ -183,7 +185,24 @@ pub fn allowed_actions(
             return allowed;
         }
     }
-    safe_actions(grid, position, decision_m)
+    let safe = safe_actions(grid, position, decision_m);
+    let Some((shield, obs)) = traffic else {
+        return safe;
+    };
+    let gap = Action::ALL.map(|a| {
+        if safe[a.index()] {
+            shield.clearance(obs, a, &turning)
+        } else {
+            f32::NEG_INFINITY
+        }
+    });
+    let most = gap.iter().copied().fold(f32::NEG_INFINITY, f32::max);
+    let roomiest: [bool; ACTIONS] = core::array::from_fn(|i| safe[i] && gap[i] == most);
+    if roomiest.iter().any(|&ok| ok) {
+        roomiest
+    } else {
+        safe
+    }
 }
 
 /// The allowed action of highest Q-value, lowest index on ties; NaN values are never chosen.
@@ -349,6 +368,70 @@ mod tests {
             .map(|&a| shield.clearance(&ring, a, &hold))
             .fold(f32::NEG_INFINITY, f32::max);
         assert_eq!(shield.clearance(&ring, boxed.action, &hold), best);
+    }
+
+    #[test]
+    fn the_allowed_moves_are_those_the_choice_takes_among_traffic_too() {
+        // Where no land-safe move was clear of traffic, every land-safe move was allowed, so
+        // the learner's targets bootstrapped from values the vessel never acts on: it takes
+        // the move of most clearance.
+        use crate::interfaces::Contact;
+        let f = map();
+        let grid = LandGrid::from_bytes(&f).unwrap();
+        let shield = TrafficShield {
+            own_radius_m: 10.0,
+            speed_mps: 5.0,
+            horizon_s: 40.0,
+            margin_m: 20.0,
+            turn_rate: 0.35,
+            turn_lookahead_s: 0.0,
+            turn_horizon_s: 0.0,
+        };
+        let mut s = 0x9E37_79B9_7F4A_7C15u64;
+        let mut rnd = move || {
+            s ^= s << 13;
+            s ^= s >> 7;
+            s ^= s << 17;
+            s
+        };
+        let mut boxed_in = 0;
+        for _ in 0..3_000 {
+            let p = [(rnd() % 600) as f32, (rnd() % 600) as f32];
+            let mut obs = Observation {
+                position: p,
+                ..Observation::default()
+            };
+            let n = (rnd() % 9) as usize;
+            for c in &mut obs.contacts[..n] {
+                *c = Contact {
+                    position: [
+                        p[0] + (rnd() % 200) as f32 - 100.0,
+                        p[1] + (rnd() % 200) as f32 - 100.0,
+                    ],
+                    velocity: [(rnd() % 7) as f32 - 3.0, (rnd() % 7) as f32 - 3.0],
+                    radius: 20.0,
+                    id: 0,
+                };
+            }
+            obs.contact_count = n as u32;
+            let q: [f32; ACTIONS] = core::array::from_fn(|_| (rnd() % 5) as f32);
+            let traffic = Some((&shield, &obs));
+            let allowed = allowed_actions(&grid, p, 94.0, traffic);
+            let turning = shield.may_turn(&grid, &obs);
+            boxed_in += usize::from(
+                safe_actions(&grid, p, 94.0).iter().any(|&ok| ok)
+                    && !Action::ALL
+                        .iter()
+                        .any(|&a| shield.is_clear(&obs, a, &turning) && allowed[a.index()]),
+            );
+            assert_eq!(
+                choose_safe(&q, &grid, p, 94.0, traffic),
+                choose(&q, &allowed),
+                "at {p:?} among {:?} with {q:?}",
+                obs.contacts()
+            );
+        }
+        assert!(boxed_in > 10, "only {boxed_in} boxed-in cases were drawn");
     }
 
     #[test]

@@ -20,6 +20,9 @@ use vnplv_simulator::scene::Scene;
 use crate::preset::Hyper;
 use crate::replay::{Transition, mask_bits};
 
+/// The move the actor sails where no move is land-safe (a hull already inside the buffer).
+const NO_SAFE_MOVE: Action = Action::N;
+
 /// How a mission ended, for the running RATD.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct MissionEnd {
@@ -167,7 +170,14 @@ impl<'s> Actor<'s> {
             return [true; ACTIONS];
         }
         let traffic = self.shield.as_ref().map(|s| (s, obs));
-        allowed_actions(&self.scene.grid, obs.position, self.decision_m, traffic)
+        let allowed = allowed_actions(&self.scene.grid, obs.position, self.decision_m, traffic);
+        if allowed.iter().any(|&ok| ok) {
+            allowed
+        } else {
+            // No land-safe move at all: the actor sails north (see `step`), so that is the one
+            // move a target may bootstrap from, not the best of all eight.
+            core::array::from_fn(|i| i == NO_SAFE_MOVE.index())
+        }
     }
 
     /// One environment step: ε-greedy with `engine` (the acting copy of the online network).
@@ -199,7 +209,7 @@ impl<'s> Actor<'s> {
             };
             // No land-safe move at all (a hull already inside the buffer): any move is as good,
             // and the simulator will score what follows.
-            choice.map_or(Action::N, |c| c.action)
+            choice.map_or(NO_SAFE_MOVE, |c| c.action)
         };
         let state = self.state.clone();
         let Ok(r) = self.env.step(Some(action)) else {
