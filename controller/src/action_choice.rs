@@ -253,6 +253,29 @@ mod tests {
         f
     }
 
+    /// A shield that assumes every contact holds its course (no turn modelled).
+    fn straight_shield() -> TrafficShield {
+        TrafficShield {
+            own_radius_m: 10.0,
+            speed_mps: 5.0,
+            horizon_s: 40.0,
+            margin_m: 20.0,
+            turn_rate: 0.35,
+            turn_lookahead_s: 0.0,
+            turn_horizon_s: 0.0,
+        }
+    }
+
+    /// A seeded xorshift64 stream, for scenes drawn the same way every run.
+    fn xorshift(mut s: u64) -> impl FnMut() -> u64 {
+        move || {
+            s ^= s << 13;
+            s ^= s >> 7;
+            s ^= s << 17;
+            s
+        }
+    }
+
     #[test]
     fn a_hull_in_a_land_cell_is_given_its_room_from_where_it_reaches_water() {
         // The room ahead was looked for from inside the land cell, so a hull there could only
@@ -274,17 +297,11 @@ mod tests {
     fn lazy_choice_equals_masked_argmax() {
         let f = map();
         let grid = LandGrid::from_bytes(&f).unwrap();
-        let mut s = 0x2545_F491_4F6C_DD1Du64;
-        let mut rnd = move || {
-            s ^= s << 13;
-            s ^= s >> 7;
-            s ^= s << 17;
-            s
-        };
+        let mut rnd = xorshift(0x2545_F491_4F6C_DD1D);
         for _ in 0..5_000 {
             let p = [(rnd() % 600) as f32, (rnd() % 600) as f32];
             let mut q: [f32; ACTIONS] = core::array::from_fn(|_| (rnd() % 7) as f32 - 3.0);
-            if rnd() % 10 == 0 {
+            if rnd().is_multiple_of(10) {
                 q[(rnd() % 8) as usize] = f32::NAN;
             }
             let eager = MARGINS_CELLS.iter().find_map(|m| {
@@ -308,15 +325,7 @@ mod tests {
         use crate::interfaces::Contact;
         let f = map();
         let grid = LandGrid::from_bytes(&f).unwrap();
-        let shield = TrafficShield {
-            own_radius_m: 10.0,
-            speed_mps: 5.0,
-            horizon_s: 40.0,
-            margin_m: 20.0,
-            turn_rate: 0.35,
-            turn_lookahead_s: 0.0,
-            turn_horizon_s: 0.0,
-        };
+        let shield = straight_shield();
         let hold = [false; crate::interfaces::MAX_CONTACTS];
         // Open water in the south-west quarter; the network wants north.
         let p = [100.0, 100.0];
@@ -378,22 +387,8 @@ mod tests {
         use crate::interfaces::Contact;
         let f = map();
         let grid = LandGrid::from_bytes(&f).unwrap();
-        let shield = TrafficShield {
-            own_radius_m: 10.0,
-            speed_mps: 5.0,
-            horizon_s: 40.0,
-            margin_m: 20.0,
-            turn_rate: 0.35,
-            turn_lookahead_s: 0.0,
-            turn_horizon_s: 0.0,
-        };
-        let mut s = 0x9E37_79B9_7F4A_7C15u64;
-        let mut rnd = move || {
-            s ^= s << 13;
-            s ^= s >> 7;
-            s ^= s << 17;
-            s
-        };
+        let shield = straight_shield();
+        let mut rnd = xorshift(0x9E37_79B9_7F4A_7C15);
         let mut boxed_in = 0;
         for _ in 0..3_000 {
             let p = [(rnd() % 600) as f32, (rnd() % 600) as f32];
