@@ -211,6 +211,17 @@ pub fn map_files(map: &Path) -> Vec<PathBuf> {
         .collect()
 }
 
+/// The files a run of `policy` (a file, or `greedy` / `random`) on map folder `map`, with
+/// traffic from `ais`, reads: those its picture may not replace.
+pub fn run_inputs(map: &Path, policy: &PolicyChoice, ais: Option<&Path>) -> Vec<PathBuf> {
+    let mut inputs = map_files(map);
+    if let PolicyChoice::File(f) = policy {
+        inputs.push(f.clone());
+    }
+    inputs.extend(ais.map(Path::to_path_buf));
+    inputs
+}
+
 /// Draws `results` over the map in folder `map` into `png`. Called once the report is out, so
 /// a picture that cannot be written loses nothing sailed.
 pub fn draw_results(map: &Path, results: &[MissionResult], png: &Path) -> Result<(), EvalCmdError> {

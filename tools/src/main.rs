@@ -508,13 +508,7 @@ fn check_output_file(path: &Path, option: &str, inputs: &[&Path]) -> Result<()> 
 
 fn eval(a: Eval) -> Result<()> {
     if let Some(p) = &a.png {
-        let policy = match &a.policy {
-            eval_cmd::PolicyChoice::File(f) => Some(f.as_path()),
-            _ => None,
-        };
-        let mut inputs = eval_cmd::map_files(&a.map);
-        inputs.extend(policy.map(Path::to_path_buf));
-        inputs.extend(a.ais.clone());
+        let inputs = eval_cmd::run_inputs(&a.map, &a.policy, a.ais.as_deref());
         let inputs: Vec<&Path> = inputs.iter().map(PathBuf::as_path).collect();
         check_output_file(p, "--png", &inputs)?;
     }

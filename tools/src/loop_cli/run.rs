@@ -14,7 +14,7 @@ use vnplv_simulator::mission::parse_missions_per_bin;
 use vnplv_simulator::scene::MapData;
 use vnplv_tools::child::NodeChild;
 use vnplv_tools::cpu_pin::{NodeCpus, check_cpu};
-use vnplv_tools::eval_cmd::{ObstacleMode, draw_results};
+use vnplv_tools::eval_cmd::{ObstacleMode, PolicyChoice, draw_results};
 
 use super::node::ModeArg;
 
@@ -444,11 +444,8 @@ pub fn check(a: &RunArgs, policy: &str) -> Result<()> {
         bail!("--ais is only read with --obstacles ais");
     }
     if let Some(p) = &a.png {
-        let mut inputs = vnplv_tools::eval_cmd::map_files(&a.map);
-        if !matches!(policy, "greedy" | "random") {
-            inputs.push(policy.into());
-        }
-        inputs.extend(a.ais.clone());
+        let choice: PolicyChoice = policy.parse().map_err(anyhow::Error::msg)?;
+        let inputs = vnplv_tools::eval_cmd::run_inputs(&a.map, &choice, a.ais.as_deref());
         let inputs: Vec<&Path> = inputs.iter().map(PathBuf::as_path).collect();
         crate::check_output_file(p, "--png", &inputs)?;
     }
