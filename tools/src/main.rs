@@ -151,7 +151,8 @@ struct Eval {
     #[arg(long, value_name = "FILE")]
     ais: Option<PathBuf>,
     /// The traffic shield of greedy and controller policies: moves toward other vessels are
-    /// masked out (off: the network alone avoids them, as in the paper).
+    /// masked out (off: the network alone avoids them, as in the paper; random is never
+    /// shielded).
     #[arg(long, value_enum, default_value_t = eval_cmd::Switch::On)]
     shield: eval_cmd::Switch,
     /// Worker threads (0: all cores).

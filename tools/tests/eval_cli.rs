@@ -121,6 +121,15 @@ fn bad_input_gives_one_line_and_a_nonzero_exit() {
         &["run", "--period-ms", "5"],
         "--period-ms is only read with --mode realtime",
     );
+    // `run` refused over a minute while the simulator it starts took up to an hour.
+    for cmd in ["run", "soak"] {
+        for p in ["0", "3600001"] {
+            fails(
+                &[cmd, "--mode", "realtime", "--period-ms", p],
+                "1..=3600000",
+            );
+        }
+    }
     let report = std::env::temp_dir().join(format!("vnplv-chart-in-{}.json", std::process::id()));
     std::fs::write(&report, "{}").unwrap();
     fails(

@@ -114,7 +114,7 @@ fn run(cli: Cli) -> Result<()> {
         }
         Mode::Lockstep => LoopMode::Lockstep,
         Mode::Realtime => LoopMode::Realtime {
-            period: Duration::from_millis(cli.period_ms.unwrap_or(20)),
+            period: Duration::from_millis(cli.period_ms.unwrap_or(LoopMode::DEFAULT_PERIOD_MS)),
         },
     };
     let opts = SimNodeOptions {

@@ -49,6 +49,13 @@ pub enum LoopMode {
     },
 }
 
+impl LoopMode {
+    /// The real-time period the command lines take when none is given, milliseconds: 50 Hz,
+    /// a usual rate for a vessel's control loop, and one `vnplv-sim`, `vnplv run` and
+    /// `vnplv soak` share.
+    pub const DEFAULT_PERIOD_MS: u64 = 20;
+}
+
 /// How the simulator process runs.
 #[derive(Debug, Clone)]
 pub struct SimNodeOptions {

@@ -88,7 +88,7 @@ pub struct SimArgs {
     #[arg(long, value_enum, default_value_t = ModeArg::Lockstep)]
     pub mode: ModeArg,
     /// Real-time period, milliseconds.
-    #[arg(long, default_value_t = 20, value_name = "MS")]
+    #[arg(long, default_value_t = LoopMode::DEFAULT_PERIOD_MS, value_name = "MS")]
     pub period_ms: u64,
     /// Lockstep: wait for a tick's command before sending it again, milliseconds.
     #[arg(long, default_value_t = 200, value_name = "MS")]

@@ -46,8 +46,8 @@ pub struct RunArgs {
     /// lockstep (identical to `vnplv eval`) or realtime (a tick every --period-ms).
     #[arg(long, value_enum, default_value_t = ModeArg::Lockstep)]
     pub mode: ModeArg,
-    /// Real-time period, milliseconds, for --mode realtime [default: 20].
-    #[arg(long, value_name = "MS")]
+    /// Real-time period, milliseconds (1 to an hour), for --mode realtime [default: 20].
+    #[arg(long, value_name = "MS", value_parser = vnplv_controller::ipc::millis_arg())]
     pub period_ms: Option<u64>,
     /// The traffic shield of greedy and controller policies (as `vnplv eval --shield`).
     #[arg(long, value_enum, default_value_t = vnplv_tools::eval_cmd::Switch::On)]
@@ -424,9 +424,6 @@ pub fn check(a: &RunArgs, policy: &str) -> Result<()> {
     }
     if a.paper_data.is_some() && a.obstacles != ObstacleMode::Paper {
         bail!("--paper-data is only read with --obstacles paper");
-    }
-    if a.mode == ModeArg::Realtime && !(1..=60_000).contains(&a.period_ms.unwrap_or(20)) {
-        bail!("--period-ms must be 1..=60000 (a minute)");
     }
     if let Some(c) = a.cpus
         && a.busy_poll

@@ -49,8 +49,8 @@ pub struct SoakArgs {
     /// lockstep or realtime.
     #[arg(long, value_enum, default_value_t = ModeArg::Lockstep)]
     pub mode: ModeArg,
-    /// Real-time period, milliseconds, for --mode realtime [default: 20].
-    #[arg(long, value_name = "MS")]
+    /// Real-time period, milliseconds (1 to an hour), for --mode realtime [default: 20].
+    #[arg(long, value_name = "MS", value_parser = vnplv_controller::ipc::millis_arg())]
     pub period_ms: Option<u64>,
     /// Spin instead of blocking on wake-ups, in both nodes.
     #[arg(long)]
