@@ -4,6 +4,10 @@
 //! AIS CSV: a header line, then `mmsi,event_time,x,y[,…]` with `event_time` ISO 8601 UTC
 //! (`2019-03-07T14:04:56.467Z`), `x` longitude and `y` latitude in degrees; further columns
 //! (sog, cog) are ignored. Static CSV: a header, then `id,lon,lat,radius_deg`.
+//!
+//! A vessel whose reports imply more than [`MAX_AIS_SPEED_MPS`] between two of them is
+//! refused, with the line: such a jump is a position error (a GNSS glitch, two vessels under
+//! one MMSI), and replayed it would put a hull across the harbour between two ticks.
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -38,6 +42,10 @@ pub enum TrafficFileError {
     #[error("{0}: no data rows")]
     Empty(PathBuf),
 }
+
+/// The fastest a vessel's reports may imply, m/s: about 58 knots, above any harbour craft's
+/// speed (fast ferries sail 35–40 knots) and far below a position error's.
+pub const MAX_AIS_SPEED_MPS: f64 = 30.0;
 
 /// One vessel's reports, in the local frame, ordered by time.
 #[derive(Debug, Clone, PartialEq)]
@@ -175,7 +183,8 @@ pub fn read_ais(
         line,
         reason: reason.to_string(),
     };
-    let mut rows: BTreeMap<u32, Vec<(f64, [f32; 2])>> = BTreeMap::new();
+    // Each report keeps its line, so that a jump can be named.
+    let mut rows: BTreeMap<u32, Vec<(f64, [f32; 2], usize)>> = BTreeMap::new();
     let (mut any, mut inside) = (false, false);
     for (i, line) in text.lines().enumerate().skip(1) {
         if line.trim().is_empty() {
@@ -214,7 +223,7 @@ pub fn read_ais(
         let l = frame.to_local(LonLat { lon, lat });
         rows.entry(mmsi)
             .or_default()
-            .push((t, [l.x as f32, l.y as f32]));
+            .push((t, [l.x as f32, l.y as f32], i + 1));
     }
     if !any {
         return Err(TrafficFileError::Empty(path.to_path_buf()));
@@ -227,17 +236,33 @@ pub fn read_ais(
         .flatten()
         .map(|p| p.0)
         .fold(f64::INFINITY, f64::min);
-    Ok(rows
-        .into_iter()
-        .map(|(mmsi, mut pts)| {
-            pts.sort_by(|a, b| a.0.total_cmp(&b.0));
-            pts.dedup_by(|b, a| b.0 <= a.0);
-            Track {
-                mmsi,
-                points: pts.into_iter().map(|(t, p)| (t - t0, p)).collect(),
+    let mut tracks = Vec::with_capacity(rows.len());
+    for (mmsi, mut pts) in rows {
+        pts.sort_by(|a, b| a.0.total_cmp(&b.0));
+        pts.dedup_by(|b, a| b.0 <= a.0);
+        for w in pts.windows(2) {
+            let (a, b) = (w[0], w[1]);
+            let metres = f64::from(b.1[0] - a.1[0]).hypot(f64::from(b.1[1] - a.1[1]));
+            let speed = metres / (b.0 - a.0);
+            if speed > MAX_AIS_SPEED_MPS {
+                return Err(bad(
+                    b.2,
+                    &format!(
+                        "mmsi {mmsi} is {metres:.0} m from its report at line {} in {:.1} s \
+                         ({speed:.0} m/s; no vessel here sails faster than \
+                         {MAX_AIS_SPEED_MPS} m/s): a position error?",
+                        a.2,
+                        b.0 - a.0
+                    ),
+                ));
             }
-        })
-        .collect())
+        }
+        tracks.push(Track {
+            mmsi,
+            points: pts.into_iter().map(|(t, p, _)| (t - t0, p)).collect(),
+        });
+    }
+    Ok(tracks)
 }
 
 /// A vessel that does not move.

@@ -399,6 +399,40 @@ fn an_ais_report_of_position_not_available_is_skipped_not_refused() {
 }
 
 #[test]
+fn an_ais_track_that_jumps_faster_than_any_vessel_is_refused_with_the_line() {
+    // 0.01° of latitude (1.1 km) in 10 s is 111 m/s: replayed, the hull crossed the harbour
+    // between two ticks. The reports are out of time order in the file, as a feed's can be.
+    let scene = data().scene().unwrap();
+    let bbox = scene.grid.header().bbox;
+    let jump = scratch(
+        "jump.csv",
+        "mmsi,event_time,x,y\n7,2019-03-07T14:05:06Z,-63.57,44.66\n7,2019-03-07T14:04:56Z,-63.57,44.65\n",
+    );
+    let err = read_ais(&jump, &scene.frame, bbox).unwrap_err();
+    assert!(
+        matches!(err, TrafficFileError::BadRow { line: 2, .. }),
+        "{err}"
+    );
+    let msg = err.to_string();
+    assert!(
+        msg.contains("mmsi 7") && msg.contains("line 3") && msg.contains("111 m/s"),
+        "{msg}"
+    );
+    // The same two reports ten minutes apart are a ferry's 1.9 m/s.
+    let slow = scratch(
+        "slow.csv",
+        "mmsi,event_time,x,y\n7,2019-03-07T14:14:56Z,-63.57,44.66\n7,2019-03-07T14:04:56Z,-63.57,44.65\n",
+    );
+    assert_eq!(
+        read_ais(&slow, &scene.frame, bbox).unwrap()[0].points.len(),
+        2
+    );
+    for p in [jump, slow] {
+        let _ = std::fs::remove_file(p);
+    }
+}
+
+#[test]
 fn bad_traffic_files_are_refused_with_the_line() {
     let scene = data().scene().unwrap();
     let bbox = scene.grid.header().bbox;
