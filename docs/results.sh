@@ -26,4 +26,5 @@ row vnplv --policy data/halifax/policies/vnplv.onnx
 row vnplv-off --policy data/halifax/policies/vnplv.onnx --shield off
 row random --policy random --shield off
 $vnplv chart --png docs/ratd.png "$out/greedy-off.json" "$out/greedy.json" "$out/vvn.json" \
-    "$out/vnplv-paper.json" "$out/vnplv.json"
+    "$out/vnplv-paper.json" "$out/vnplv.json" \
+    --names "greedy (no shield),greedy,VVN,VNPLV (paper preset),VNPLV"

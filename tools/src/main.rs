@@ -74,6 +74,10 @@ struct Chart {
     /// Reports (`vnplv eval --json` output), one bar each per bin, in this order.
     #[arg(required = true, value_name = "REPORT.json")]
     reports: Vec<PathBuf>,
+    /// The reports' names in the legend, in their order [default: their file names less
+    /// .json].
+    #[arg(long, value_name = "A,B,…", value_delimiter = ',')]
+    names: Vec<String>,
     /// The picture.
     #[arg(long, value_name = "FILE")]
     png: PathBuf,
@@ -365,14 +369,10 @@ fn policy_blob(a: PolicyBlob) -> Result<()> {
 }
 
 fn chart(a: Chart) -> Result<()> {
-    use vnplv_tools::ratd_chart::{draw, read_ratd};
+    use vnplv_tools::ratd_chart::{draw, read_reports};
     let inputs: Vec<&Path> = a.reports.iter().map(PathBuf::as_path).collect();
     check_output_file(&a.png, "--png", &inputs)?;
-    let reports = a
-        .reports
-        .iter()
-        .map(|p| read_ratd(p))
-        .collect::<Result<Vec<_>, _>>()?;
+    let reports = read_reports(&a.reports, &a.names)?;
     draw(&reports, &a.png)?;
     eprintln!("wrote {}", a.png.display());
     Ok(())

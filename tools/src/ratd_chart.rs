@@ -1,12 +1,18 @@
 //! `vnplv chart`: a grouped bar chart of RATD per distance bin from `vnplv eval --json` reports.
 //!
-//! One group of bars per bin (0.01° … 0.32°, left to right), one bar per report in the order
-//! given, coloured from a fixed palette; grey lines mark every 10%. The picture carries no
-//! text (the renderer has no fonts): the README's caption names the colours.
+//! One group of bars per bin, labelled with the bin (0.01° … 0.32°, left to right), one bar
+//! per report in the order given, coloured from a fixed palette and named in the legend (by
+//! the report's file name, or by `--names`), each bar with its value on top; the y axis is
+//! RATD in percent with a grey line every 10 %. The title gives the seed and missions a bin
+//! when every report shares them.
 
 use std::path::{Path, PathBuf};
 
-use tiny_skia::{Color, Paint, Pixmap, Rect, Transform};
+use tiny_skia::{Color, Pixmap};
+use vnplv_plot::axes::{Axes, fill};
+use vnplv_plot::legend::legend;
+use vnplv_plot::nice_ticks::Ticks;
+use vnplv_plot::text::{Anchor, FontSize, draw_text};
 
 use crate::picture::PictureError;
 
@@ -36,13 +42,46 @@ pub enum ChartError {
     /// No reports, or more than the palette holds.
     #[error("give 1 to {} reports", PALETTE.len())]
     Count,
+    /// `--names` does not name each report once.
+    #[error("--names gives {names} names for {reports} reports")]
+    Names {
+        /// Names given.
+        names: usize,
+        /// Reports given.
+        reports: usize,
+    },
+    /// Two reports have different distance bins: their bars would stand under one label.
+    #[error("{path}: its distance bins {bins:?} differ from the first report's {first:?}")]
+    Bins {
+        /// The report that differs.
+        path: PathBuf,
+        /// Its bins, degrees.
+        bins: Vec<f64>,
+        /// The first report's.
+        first: Vec<f64>,
+    },
     /// The picture failed.
     #[error(transparent)]
     Picture(#[from] PictureError),
 }
 
-/// RATD per bin (percent; `None` for an empty bin) of one `vnplv eval --json` report.
-pub fn read_ratd(path: &Path) -> Result<Vec<Option<f64>>, ChartError> {
+/// What a chart shows of one `vnplv eval --json` report.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RatdReport {
+    /// Its name in the legend: the file's name less `.json`.
+    pub name: String,
+    /// The distance bins, degrees.
+    pub bin_deg: Vec<f64>,
+    /// RATD per bin, percent; `None` for a bin without missions.
+    pub ratd: Vec<Option<f64>>,
+    /// The report's seed.
+    pub seed: Option<u64>,
+    /// The most missions any bin sailed.
+    pub missions_per_bin: Option<u64>,
+}
+
+/// Reads the RATD of one `vnplv eval --json` report.
+pub fn read_report(path: &Path) -> Result<RatdReport, ChartError> {
     let bad = |why: String| ChartError::Report {
         path: path.to_path_buf(),
         why,
@@ -53,44 +92,223 @@ pub fn read_ratd(path: &Path) -> Result<Vec<Option<f64>>, ChartError> {
         .get("ratd_by_bin")
         .and_then(|b| b.as_array())
         .ok_or_else(|| bad("no ratd_by_bin: not a `vnplv eval --json` report".into()))?;
-    Ok(bins
+    let bin_deg = bins
         .iter()
-        .map(|b| b.get("ratd").and_then(serde_json::Value::as_f64))
-        .collect())
+        .map(|b| b.get("bin_deg").and_then(serde_json::Value::as_f64))
+        .collect::<Option<Vec<f64>>>()
+        .ok_or_else(|| bad("a bin of ratd_by_bin has no bin_deg".into()))?;
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy())
+        .map(|n| n.strip_suffix(".json").unwrap_or(&n).to_string())
+        .unwrap_or_default();
+    Ok(RatdReport {
+        name,
+        bin_deg,
+        ratd: bins
+            .iter()
+            .map(|b| b.get("ratd").and_then(serde_json::Value::as_f64))
+            .collect(),
+        seed: v.get("seed").and_then(serde_json::Value::as_u64),
+        missions_per_bin: bins
+            .iter()
+            .filter_map(|b| b.get("missions").and_then(serde_json::Value::as_u64))
+            .max(),
+    })
 }
 
-/// Draws the reports' RATD into `png`.
-pub fn draw(reports: &[Vec<Option<f64>>], png: &Path) -> Result<(), ChartError> {
-    if reports.is_empty() || reports.len() > PALETTE.len() {
+/// Reads the reports at `paths`, named by `names` if any are given, and checks that they can
+/// share one chart.
+pub fn read_reports(paths: &[PathBuf], names: &[String]) -> Result<Vec<RatdReport>, ChartError> {
+    if paths.is_empty() || paths.len() > PALETTE.len() {
         return Err(ChartError::Count);
     }
-    let bins = reports.iter().map(Vec::len).max().unwrap_or(0).max(1);
-    let (w, h) = (900u32, 360u32);
-    let mut pm = Pixmap::new(w, h).ok_or(PictureError::Size(w, h))?;
-    pm.fill(Color::WHITE);
-    let (l, r, t, b) = (20.0f32, w as f32 - 20.0, 20.0f32, h as f32 - 20.0);
-    let mut grey = Paint::default();
-    grey.set_color_rgba8(210, 210, 210, 255);
-    for g in 0..=10 {
-        let y = b - (b - t) * g as f32 / 10.0;
-        if let Some(rect) = Rect::from_xywh(l, y, r - l, 1.0) {
-            pm.fill_rect(rect, &grey, Transform::identity(), None);
-        }
+    if !names.is_empty() && names.len() != paths.len() {
+        return Err(ChartError::Names {
+            names: names.len(),
+            reports: paths.len(),
+        });
     }
-    let group = (r - l) / bins as f32;
-    let bar = group * 0.8 / reports.len() as f32;
-    for (k, report) in reports.iter().enumerate() {
-        let mut paint = Paint::default();
-        let c = PALETTE[k];
-        paint.set_color_rgba8(c[0], c[1], c[2], 255);
-        for (bin, ratd) in report.iter().enumerate() {
-            let Some(v) = ratd else { continue };
-            let height = (b - t) * (*v as f32 / 100.0).clamp(0.0, 1.0);
-            let x = l + group * bin as f32 + group * 0.1 + bar * k as f32;
-            if let Some(rect) = Rect::from_xywh(x, b - height, bar * 0.9, height.max(1.0)) {
-                pm.fill_rect(rect, &paint, Transform::identity(), None);
+    let mut reports = paths
+        .iter()
+        .map(|p| read_report(p))
+        .collect::<Result<Vec<_>, _>>()?;
+    for (r, n) in reports.iter_mut().zip(names) {
+        r.name.clone_from(n);
+    }
+    if let Some((first, rest)) = reports.split_first() {
+        for (r, path) in rest.iter().zip(&paths[1..]) {
+            if r.bin_deg != first.bin_deg {
+                return Err(ChartError::Bins {
+                    path: path.clone(),
+                    bins: r.bin_deg.clone(),
+                    first: first.bin_deg.clone(),
+                });
             }
         }
     }
+    Ok(reports)
+}
+
+const INK: [u8; 3] = [60, 60, 60];
+
+/// Draws the reports' RATD into `png`.
+pub fn draw(reports: &[RatdReport], png: &Path) -> Result<(), ChartError> {
+    let Some(first) = reports.first().filter(|_| reports.len() <= PALETTE.len()) else {
+        return Err(ChartError::Count);
+    };
+    let (w, h) = (900u32, 400u32);
+    let mut pm = Pixmap::new(w, h).ok_or(PictureError::Size(w, h))?;
+    pm.fill(Color::WHITE);
+    // Above the plot: the title, the legend, then room for a full bar's value.
+    let area = [50.0f32, 66.0, w as f32 - 20.0, h as f32 - 40.0];
+    let [l, _, r, b] = area;
+    let groups = Ticks::covering(0.0, first.bin_deg.len().max(1) as f64, 2);
+    let percent = Ticks::covering(0.0, 100.0, 10);
+    let axes = Axes::new(area, &groups, &percent);
+    let same = |f: fn(&RatdReport) -> Option<u64>| {
+        f(first).filter(|v| reports.iter().all(|r| f(r) == Some(*v)))
+    };
+    let title = match (same(|r| r.seed), same(|r| r.missions_per_bin)) {
+        (Some(seed), Some(n)) => {
+            format!("RATD (% of missions arrived) by distance bin: {n} missions a bin, seed {seed}")
+        }
+        _ => "RATD (% of missions arrived) by distance bin".to_string(),
+    };
+    axes.draw(&mut pm, "", None, None);
+    draw_text(&mut pm, &title, l, 14.0, Anchor::Left, FontSize::Title, INK);
+    let items: Vec<(&str, [u8; 3])> = reports
+        .iter()
+        .map(|r| r.name.as_str())
+        .zip(PALETTE)
+        .collect();
+    legend(&mut pm, &items, l, 36.0);
+    let group = (r - l) / first.bin_deg.len().max(1) as f32;
+    let bar = group * 0.8 / reports.len() as f32;
+    for (bin, deg) in first.bin_deg.iter().enumerate() {
+        let centre = l + group * (bin as f32 + 0.5);
+        let label = format!("{deg}°");
+        draw_text(
+            &mut pm,
+            &label,
+            centre,
+            b + 12.0,
+            Anchor::Centre,
+            FontSize::Label,
+            INK,
+        );
+    }
+    for (k, report) in reports.iter().enumerate() {
+        for (bin, ratd) in report.ratd.iter().enumerate() {
+            let Some(v) = ratd else { continue };
+            let x = l + group * bin as f32 + group * 0.1 + bar * k as f32;
+            let (_, top) = axes.to_px(0.0, *v);
+            fill(&mut pm, x, top, bar * 0.9, (b - top).max(1.0), PALETTE[k]);
+            let value = format!("{v:.0}");
+            let y = top - FontSize::Label.height() * 0.6;
+            draw_text(
+                &mut pm,
+                &value,
+                x + bar * 0.45,
+                y,
+                Anchor::Centre,
+                FontSize::Label,
+                INK,
+            );
+        }
+    }
     crate::picture::save_png(&pm, png).map_err(ChartError::Picture)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn report(dir: &Path, name: &str, bins: &[(f64, Option<f64>)]) -> PathBuf {
+        let bins: Vec<serde_json::Value> = bins
+            .iter()
+            .map(|(deg, ratd)| serde_json::json!({"bin_deg": deg, "missions": 10, "ratd": ratd}))
+            .collect();
+        let path = dir.join(format!("{name}.json"));
+        let json = serde_json::json!({"seed": 3, "ratd_by_bin": bins});
+        std::fs::write(&path, json.to_string()).unwrap();
+        path
+    }
+
+    fn scratch(name: &str) -> PathBuf {
+        let dir = std::env::temp_dir().join(format!("vnplv-chart-{name}-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        dir
+    }
+
+    #[test]
+    fn reports_are_named_by_their_files_or_by_names_and_must_share_their_bins() {
+        let dir = scratch("names");
+        let a = report(&dir, "greedy", &[(0.01, Some(50.0)), (0.02, None)]);
+        let b = report(&dir, "vnplv", &[(0.01, Some(90.0)), (0.02, Some(80.0))]);
+        let odd = report(&dir, "odd", &[(0.01, Some(90.0)), (0.04, Some(80.0))]);
+        let r = read_reports(&[a.clone(), b.clone()], &[]).unwrap();
+        assert_eq!(r[0].name, "greedy");
+        assert_eq!(r[1].ratd, [Some(90.0), Some(80.0)]);
+        assert_eq!((r[0].seed, r[0].missions_per_bin), (Some(3), Some(10)));
+        let named = read_reports(&[a.clone(), b.clone()], &["G".into(), "V".into()]).unwrap();
+        assert_eq!([&named[0].name, &named[1].name], ["G", "V"]);
+        assert!(matches!(
+            read_reports(&[a.clone(), b], &["G".into()]),
+            Err(ChartError::Names {
+                names: 1,
+                reports: 2
+            })
+        ));
+        // Bars of 0.04° stood under the first report's 0.02° label.
+        assert!(matches!(
+            read_reports(&[a, odd], &[]),
+            Err(ChartError::Bins { .. })
+        ));
+        std::fs::remove_dir_all(dir).unwrap();
+    }
+
+    #[test]
+    fn the_chart_names_its_bins_and_reports_and_stands_each_bar_at_its_value() {
+        let dir = scratch("draw");
+        let bins = [(0.01, Some(100.0)), (0.02, Some(50.0)), (0.04, None)];
+        let path = report(&dir, "only", &bins);
+        let reports = read_reports(&[path], &[]).unwrap();
+        let png = dir.join("chart.png");
+        draw(&reports, &png).unwrap();
+        let pm = Pixmap::load_png(&png).unwrap();
+        let is = |x: u32, y: u32, c: [u8; 3]| {
+            pm.pixel(x, y)
+                .is_some_and(|p| [p.red(), p.green(), p.blue()] == c)
+        };
+        // The bars of 100 % and 50 %: the second half as tall as the first.
+        let column = |x: u32| (0..pm.height()).filter(|&y| is(x, y, PALETTE[0])).count();
+        let group = (900.0 - 20.0 - 50.0) / 3.0;
+        let (full, half) = (
+            column((50.0 + group * 0.3) as u32),
+            column((50.0 + group * 1.3) as u32),
+        );
+        assert!(full > 200 && half.abs_diff(full / 2) <= 2, "{full} {half}");
+        assert_eq!(
+            column((50.0 + group * 2.3) as u32),
+            0,
+            "an empty bin has no bar"
+        );
+        // Text in the title row, the legend's row and under each group.
+        let ink = |ys: std::ops::Range<u32>, xs: std::ops::Range<u32>| {
+            ys.clone().any(|y| {
+                xs.clone().any(|x| {
+                    pm.pixel(x, y)
+                        .is_some_and(|p| p.red() < 80 && p.blue() < 80)
+                })
+            })
+        };
+        assert!(ink(5..25, 50..400), "title");
+        assert!(ink(28..44, 60..120), "legend");
+        for g in 0..3 {
+            let x = (50.0 + group * (g as f32 + 0.5)) as u32;
+            assert!(ink(365..375, x - 20..x + 20), "bin {g}");
+        }
+        std::fs::remove_dir_all(dir).unwrap();
+    }
 }

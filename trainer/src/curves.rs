@@ -3,7 +3,11 @@
 use std::io::Write;
 use std::path::Path;
 
-use tiny_skia::{Color, Paint, PathBuilder, Pixmap, Rect, Stroke, Transform};
+use tiny_skia::{Color, Paint, PathBuilder, Pixmap, Stroke, Transform};
+use vnplv_plot::axes::Axes;
+use vnplv_plot::legend::legend;
+use vnplv_plot::nice_ticks::Ticks;
+use vnplv_plot::text::FontSize;
 
 use vnplv_simulator::mission::BINS_DEG;
 
@@ -124,7 +128,7 @@ pub fn read(path: &Path) -> std::io::Result<Vec<Row>> {
 }
 
 const W: u32 = 900;
-const PANEL_H: u32 = 220;
+const PANEL_H: u32 = 230;
 const BIN_COLOURS: [[u8; 3]; 6] = [
     [31, 119, 180],
     [255, 127, 14],
@@ -133,89 +137,102 @@ const BIN_COLOURS: [[u8; 3]; 6] = [
     [148, 103, 189],
     [140, 86, 75],
 ];
+const LINE: [u8; 3] = [20, 20, 20];
 
-/// Draws three panels, top to bottom: the mission return, the loss (log scale), and the
-/// recent arrival rate of each bin (0 to 1; bins 0.01° … 0.32° in blue, orange, green, red,
-/// purple, brown), all against environment steps. Grey lines mark a tenth of each range.
+/// Draws three panels, top to bottom, against environment steps: the mission return, the
+/// loss (log10), and the recent arrival rate of each bin (0 to 1, one colour a bin, named in
+/// the panel's legend). Each panel has its title, its axes' tick labels and a grey line at
+/// each y tick.
 pub fn draw(rows: &[Row], png: &Path) -> Result<(), String> {
     let mut pm = Pixmap::new(W, 3 * PANEL_H).ok_or("cannot make the picture")?;
     pm.fill(Color::WHITE);
-    let max_step = rows.iter().map(|r| r.step).max().unwrap_or(1).max(1) as f32;
-    let finite = |v: f64| v.is_finite().then_some(v as f32);
-    let returns: Vec<(f32, f32)> = rows
+    let max_step = rows.iter().map(|r| r.step).max().unwrap_or(1).max(1);
+    let steps = Ticks::covering(0.0, max_step as f64, 8);
+    let finite = |v: f64| v.is_finite().then_some(v);
+    let returns: Vec<(f64, f64)> = rows
         .iter()
-        .filter_map(|r| Some((r.step as f32, finite(r.mission_return)?)))
+        .filter_map(|r| Some((r.step as f64, finite(r.mission_return)?)))
         .collect();
-    let losses: Vec<(f32, f32)> = rows
+    let losses: Vec<(f64, f64)> = rows
         .iter()
-        .filter_map(|r| Some((r.step as f32, finite(r.loss)?.max(1e-9).log10())))
+        .filter_map(|r| Some((r.step as f64, finite(r.loss)?.max(1e-9).log10())))
         .collect();
-    panel(&mut pm, 0, max_step, &[(returns, [20, 20, 20])], None);
-    panel(&mut pm, 1, max_step, &[(losses, [20, 20, 20])], None);
     let bins: Vec<Series> = (0..BINS_DEG.len())
         .map(|b| {
             (
                 rows.iter()
-                    .filter_map(|r| Some((r.step as f32, finite(r.ratd[b])?)))
+                    .filter_map(|r| Some((r.step as f64, finite(r.ratd[b])?)))
                     .collect(),
                 BIN_COLOURS[b],
             )
         })
         .collect();
-    panel(&mut pm, 2, max_step, &bins, Some((0.0, 1.0)));
+    let panels: [(&str, Vec<Series>, Option<Ticks>); 3] = [
+        (
+            "Return of the missions ended in each report interval",
+            vec![(returns, LINE)],
+            None,
+        ),
+        ("Loss, log10", vec![(losses, LINE)], None),
+        (
+            "Recent arrival rate, by distance bin",
+            bins,
+            Some(Ticks::covering(0.0, 1.0, 5)),
+        ),
+    ];
+    for (k, (title, series, y)) in panels.iter().enumerate() {
+        let top = (k as u32 * PANEL_H) as f32;
+        let area = [
+            60.0,
+            top + 30.0,
+            W as f32 - 20.0,
+            top + PANEL_H as f32 - 42.0,
+        ];
+        let y = y.clone().unwrap_or_else(|| {
+            let ys = series.iter().flat_map(|s| s.0.iter().map(|p| p.1));
+            let (lo, hi) = ys.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), y| {
+                (a.min(y), b.max(y))
+            });
+            Ticks::covering(lo, hi, 5)
+        });
+        let axes = Axes::new(area, &steps, &y);
+        axes.draw(&mut pm, title, Some(&steps), Some("environment steps"));
+        for (points, rgb) in series {
+            stroke(&mut pm, &axes, points, *rgb);
+        }
+    }
+    let names: Vec<String> = BINS_DEG.iter().map(|b| format!("{b}°")).collect();
+    let items: Vec<(&str, [u8; 3])> = names.iter().map(String::as_str).zip(BIN_COLOURS).collect();
+    let width = items
+        .iter()
+        .map(|(n, _)| FontSize::Label.width(n) + 28.0)
+        .sum::<f32>();
+    let title_y = (2 * PANEL_H) as f32 + 30.0 - FontSize::Title.height() * 0.8;
+    legend(&mut pm, &items, W as f32 - 20.0 - width, title_y);
     pm.save_png(png).map_err(|e| e.to_string())
 }
 
-type Series = (Vec<(f32, f32)>, [u8; 3]);
+type Series = (Vec<(f64, f64)>, [u8; 3]);
 
-fn panel(pm: &mut Pixmap, k: u32, max_x: f32, series: &[Series], range: Option<(f32, f32)>) {
-    let top = (k * PANEL_H) as f32;
-    let (l, r, t, b) = (
-        40.0,
-        W as f32 - 10.0,
-        top + 10.0,
-        top + PANEL_H as f32 - 20.0,
-    );
-    let (lo, hi) = range.unwrap_or_else(|| {
-        let ys = series.iter().flat_map(|s| s.0.iter().map(|p| p.1));
-        let (lo, hi) = ys.fold((f32::INFINITY, f32::NEG_INFINITY), |(a, b), y| {
-            (a.min(y), b.max(y))
-        });
-        if lo.is_finite() && hi > lo {
-            (lo, hi)
+fn stroke(pm: &mut Pixmap, axes: &Axes, points: &[(f64, f64)], rgb: [u8; 3]) {
+    let mut pb = PathBuilder::new();
+    for (i, &(x, y)) in points.iter().enumerate() {
+        let (px, py) = axes.to_px(x, y);
+        if i == 0 {
+            pb.move_to(px, py);
         } else {
-            (lo.min(0.0), lo.max(0.0) + 1.0)
-        }
-    });
-    let mut grid = Paint::default();
-    grid.set_color_rgba8(200, 200, 200, 255);
-    for g in 0..=10 {
-        let y = b - (b - t) * g as f32 / 10.0;
-        if let Some(rect) = Rect::from_xywh(l, y, r - l, 1.0) {
-            pm.fill_rect(rect, &grid, Transform::identity(), None);
+            pb.line_to(px, py);
         }
     }
-    for (points, rgb) in series {
-        let mut pb = PathBuilder::new();
-        for (i, &(x, y)) in points.iter().enumerate() {
-            let px = l + (r - l) * x / max_x;
-            let py = b - (b - t) * ((y - lo) / (hi - lo)).clamp(0.0, 1.0);
-            if i == 0 {
-                pb.move_to(px, py);
-            } else {
-                pb.line_to(px, py);
-            }
-        }
-        if let Some(path) = pb.finish() {
-            let mut paint = Paint::default();
-            paint.set_color_rgba8(rgb[0], rgb[1], rgb[2], 255);
-            paint.anti_alias = true;
-            let stroke = Stroke {
-                width: 1.5,
-                ..Stroke::default()
-            };
-            pm.stroke_path(&path, &paint, &stroke, Transform::identity(), None);
-        }
+    if let Some(path) = pb.finish() {
+        let mut paint = Paint::default();
+        paint.set_color_rgba8(rgb[0], rgb[1], rgb[2], 255);
+        paint.anti_alias = true;
+        let stroke = Stroke {
+            width: 1.5,
+            ..Stroke::default()
+        };
+        pm.stroke_path(&path, &paint, &stroke, Transform::identity(), None);
     }
 }
 
@@ -240,6 +257,53 @@ mod tests {
         assert_eq!(back.ratd[1], 0.5);
         assert!(back.ratd[2].is_nan());
         assert_eq!(header().split(',').count(), row.csv().split(',').count());
+    }
+
+    #[test]
+    fn the_curves_carry_their_labels_and_legend_and_an_empty_log_still_draws() {
+        let dir = std::env::temp_dir().join(format!("vnplv-curves-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let png = dir.join("curves.png");
+        let rows: Vec<Row> = (1..=20u32)
+            .map(|k| Row {
+                step: u64::from(k) * 1000,
+                updates: u64::from(k) * 250,
+                epsilon: 0.5,
+                loss: 0.5 / f64::from(k),
+                mission_return: f64::from(k) - 5.0,
+                ratd: [f64::from(k) / 20.0; BINS_DEG.len()],
+                steps_per_s: 1.0,
+                elapsed_s: 1.0,
+            })
+            .collect();
+        draw(&rows, &png).unwrap();
+        let pm = Pixmap::load_png(&png).unwrap();
+        let dark = |x: u32, y: u32| pm.pixel(x, y).is_some_and(|p| p.red() < 128);
+        for k in 0..3 {
+            let top = k * PANEL_H;
+            // The y tick labels, left of the plot area, and the x ones below it.
+            assert!(
+                (top..top + PANEL_H).any(|y| (0..55).any(|x| dark(x, y))),
+                "panel {k}"
+            );
+            let below = top + PANEL_H - 35..top + PANEL_H - 20;
+            assert!(
+                below.clone().any(|y| (60..W).any(|x| dark(x, y))),
+                "panel {k}"
+            );
+        }
+        let legend_rows = 2 * PANEL_H + 10..2 * PANEL_H + 30;
+        for c in BIN_COLOURS {
+            assert!(
+                legend_rows.clone().any(|y| (W / 2..W).any(|x| {
+                    pm.pixel(x, y)
+                        .is_some_and(|p| [p.red(), p.green(), p.blue()] == c)
+                })),
+                "{c:?}"
+            );
+        }
+        draw(&[], &png).unwrap();
+        std::fs::remove_dir_all(dir).unwrap();
     }
 
     #[test]
