@@ -2,17 +2,23 @@
 //! so that its peer notices its death or silence within a bounded time even when no tick is
 //! due (a controller waiting for a mission, a simulator waiting for a controller).
 //!
-//! # `Heartbeat` (16 bytes, align 8)
+//! # `Heartbeat` (24 bytes, align 8)
 //!
 //! | offset | field | type | meaning |
 //! | ---: | --- | --- | --- |
 //! | 0 | `seq` | `u64` | counts up from 0 in each process's life |
-//! | 8 | `pid` | `u32` | the sender's process id (a restart shows as a new pid) |
-//! | 12 | `role` | `u8` | [`NodeRole`]: 0 simulator, 1 controller |
-//! | 13 | `health` | `u8` | [`NodeHealth`]: 0 running, 1 its peer is lost, 2 stopping (its last) |
-//! | 14 | `reserved` | `[u8; 2]` | 0 |
+//! | 8 | `started_ns` | `u64` | when the sender started, ns since the Unix epoch |
+//! | 16 | `pid` | `u32` | the sender's process id |
+//! | 20 | `role` | `u8` | [`NodeRole`]: 0 simulator, 1 controller |
+//! | 21 | `health` | `u8` | [`NodeHealth`]: 0 running, 1 its peer is lost, 2 stopping (its last) |
+//! | 22 | `reserved` | `[u8; 2]` | 0 |
 //!
-//! With the `ipc` feature it implements iceoryx2's `ZeroCopySend` as `vnplv.Heartbeat.v1`.
+//! A process is `pid` and `started_ns` together: a pid alone repeats when a process restarts
+//! in its own pid namespace (a container's pid 1), and the restart then looked like stale
+//! heartbeats of the process before it. Of two processes, the later `started_ns` is the newer.
+//!
+//! With the `ipc` feature it implements iceoryx2's `ZeroCopySend` as `vnplv.Heartbeat.v2`
+//! (v1 had no `started_ns`).
 
 #[cfg(feature = "ipc")]
 use iceoryx2_bb_derive_macros::ZeroCopySend;
@@ -47,12 +53,14 @@ pub enum NodeHealth {
 // checked by `validate` on receipt), so another process reading it in shared memory sees the
 // same value.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-#[cfg_attr(feature = "ipc", derive(ZeroCopySend), type_name("vnplv.Heartbeat.v1"))]
+#[cfg_attr(feature = "ipc", derive(ZeroCopySend), type_name("vnplv.Heartbeat.v2"))]
 #[cfg_attr(feature = "ipc", allow(unsafe_code))]
 #[repr(C)]
 pub struct Heartbeat {
     /// Counts up from 0 in each process's life.
     pub seq: u64,
+    /// When the sender started, nanoseconds since the Unix epoch.
+    pub started_ns: u64,
     /// The sender's process id.
     pub pid: u32,
     /// A [`NodeRole`].
@@ -87,14 +95,29 @@ impl core::fmt::Display for HeartbeatError {
 impl core::error::Error for HeartbeatError {}
 
 impl Heartbeat {
-    /// Heartbeat number `seq` of process `pid`.
+    /// Heartbeat number `seq` of process `pid`, started at 0 ns (see [`Heartbeat::started_at`]).
     pub fn new(seq: u64, pid: u32, role: NodeRole, health: NodeHealth) -> Self {
         Self {
             seq,
+            started_ns: 0,
             pid,
             role: role as u8,
             health: health as u8,
             reserved: [0; 2],
+        }
+    }
+
+    /// The same heartbeat from a process started at `ns` since the Unix epoch.
+    ///
+    /// ```
+    /// use vnplv_interfaces::heartbeat::{Heartbeat, NodeHealth, NodeRole};
+    /// let h = Heartbeat::new(0, 1, NodeRole::Controller, NodeHealth::Running).started_at(5);
+    /// assert_eq!((h.pid, h.started_ns), (1, 5));
+    /// ```
+    pub fn started_at(self, ns: u64) -> Self {
+        Self {
+            started_ns: ns,
+            ..self
         }
     }
 
@@ -132,11 +155,13 @@ mod tests {
 
     #[test]
     fn layout_is_the_spec() {
-        assert_eq!(size_of::<Heartbeat>(), 16);
+        assert_eq!(size_of::<Heartbeat>(), 24);
         assert_eq!(align_of::<Heartbeat>(), 8);
-        assert_eq!(offset_of!(Heartbeat, pid), 8);
-        assert_eq!(offset_of!(Heartbeat, role), 12);
-        assert_eq!(offset_of!(Heartbeat, health), 13);
+        assert_eq!(offset_of!(Heartbeat, started_ns), 8);
+        assert_eq!(offset_of!(Heartbeat, pid), 16);
+        assert_eq!(offset_of!(Heartbeat, role), 20);
+        assert_eq!(offset_of!(Heartbeat, health), 21);
+        assert_eq!(offset_of!(Heartbeat, reserved), 22);
     }
 
     #[test]

@@ -214,7 +214,9 @@ impl FakeRun {
     }
 
     fn beat_as(&mut self, health: NodeHealth) {
-        let h = Heartbeat::new(self.seq, self.pid, NodeRole::Controller, health);
+        // A later pid is a later process here (a restart is both).
+        let h = Heartbeat::new(self.seq, self.pid, NodeRole::Controller, health)
+            .started_at(u64::from(self.pid));
         self.link.send_heartbeat(&h).unwrap();
         self.seq += 1;
     }
@@ -384,36 +386,134 @@ fn malformed_commands_are_rejected_by_the_simulator() {
 }
 
 #[test]
-fn a_controller_heard_back_in_the_mission_after_a_loss_is_not_waited_for_again() {
-    // A loss whose all-stop tick also ended the mission (here its step limit) left the
-    // controller lost into the next mission. Heard back in that mission's first exchange, it
-    // was forgotten by the wait for a controller that followed, which then waited for a new
-    // one until `controller_wait` ran out (stop 13 fixed it; this is its test).
-    let mut f = FakeRun::start("back-next-mission", &["--controller-wait-s", "5"]);
-    // All-stops keep the vessel at its origin, so the first mission ends at its 100th tick
-    // (tick 99) by the step limit; the controller falls silent there.
-    let last_tick_of_first = 99;
-    let mut silent = false;
+fn a_lockstep_tick_unanswered_three_times_stops_the_vessel_at_that_tick() {
+    // Every lockstep loss the suite made was a heartbeat timeout or a stopping heartbeat: the
+    // count of unanswered sends (3) was never reached, and any count passed. Here the
+    // controller keeps beating but never answers tick 10.
+    let mut f = FakeRun::start(
+        "failsafe-lockstep",
+        &[
+            "--lockstep-timeout-ms",
+            "100",
+            "--controller-timeout-ms",
+            "60000",
+            "--total-missions",
+            "2",
+        ],
+    );
+    let unanswered = 10;
+    let mut sends_of_it = 0;
     let until = Instant::now() + Duration::from_secs(60);
     while f.sailing() && Instant::now() < until {
         f.link.wait(Duration::from_millis(5)).unwrap();
-        if !silent {
+        f.beat();
+        while let Some(obs) = f.link.receive_observation().unwrap() {
+            if obs.tick == unanswered {
+                sends_of_it += 1;
+                continue;
+            }
+            f.answer(&Cmd::all_stop(obs.tick, obs.mission, ControllerStatus::Ok));
+        }
+    }
+    let status = run_ends(&mut f.sim, &f.progress, Duration::from_secs(5));
+    assert!(status.success(), "{}", f.progress.log_tail());
+    let r = record(&f.rec);
+    assert_eq!(sends_of_it, 3);
+    assert_eq!(r["ipc"]["deadline_misses"], 3, "{}", r["ipc"]);
+    assert_eq!(r["ipc"]["controller_lost"], 1, "{}", r["ipc"]);
+    assert_eq!(r["ipc"]["lost_ticks"], 1, "{}", r["ipc"]);
+    let lost = events(&r, "controller_lost");
+    assert_eq!(lost[0]["last_answered"], unanswered - 1, "{}", r["events"]);
+    assert_eq!(
+        events(&r, "all_stop")[0]["tick"],
+        unanswered,
+        "{}",
+        r["events"]
+    );
+    // Still beating, it is the controller found again at once, and given the mission back.
+    assert_eq!(events(&r, "resumed").len(), 1, "{}", r["events"]);
+    let _ = std::fs::remove_dir_all(&f.dir);
+}
+
+#[test]
+fn a_malformed_late_answer_leaves_its_tick_lost_not_settled() {
+    // Real time: a late command for the missed tick settled it before it was validated, so
+    // an answer with an action byte of 9 was neither refused nor its tick counted lost.
+    let mut f = FakeRun::start(
+        "bad-late-answer",
+        &[
+            "--mode",
+            "realtime",
+            "--period-ms",
+            "30",
+            "--total-missions",
+            "1",
+        ],
+    );
+    let late = 10;
+    let mut owed: Option<Cmd> = None;
+    let until = Instant::now() + Duration::from_secs(120);
+    while f.sailing() && Instant::now() < until {
+        f.link.wait(Duration::from_millis(5)).unwrap();
+        f.beat();
+        while let Some(obs) = f.link.receive_observation().unwrap() {
+            let stop = Cmd::all_stop(obs.tick, obs.mission, ControllerStatus::Ok);
+            if obs.tick == late {
+                owed = Some(Cmd { action: 9, ..stop });
+                continue;
+            }
+            if let Some(bad) = owed.take() {
+                f.answer(&bad);
+            }
+            f.answer(&stop);
+        }
+    }
+    let status = run_ends(&mut f.sim, &f.progress, Duration::from_secs(5));
+    assert!(status.success(), "{}", f.progress.log_tail());
+    let r = record(&f.rec);
+    assert!(r["ipc"]["rejected"].as_u64().unwrap() >= 1, "{}", r["ipc"]);
+    assert!(
+        r["ipc"]["lost_ticks"].as_u64().unwrap() >= 1,
+        "{}",
+        r["ipc"]
+    );
+    let refused = events(&r, "rejected");
+    assert!(
+        refused
+            .iter()
+            .any(|e| e["why"].as_str().unwrap().contains("action")),
+        "{}",
+        r["events"]
+    );
+    let _ = std::fs::remove_dir_all(&f.dir);
+}
+
+#[test]
+fn a_controller_lost_at_a_missions_last_tick_is_waited_for_before_the_next_mission() {
+    // A loss whose all-stop tick also ended the mission (here its step limit) left the
+    // controller lost into the next mission, whose first tick then went to it: three timeouts
+    // more and a second tick sailed without a controller. (Stop 13 had fixed the wait that
+    // followed forgetting a controller heard back in that exchange.)
+    let mut f = FakeRun::start("back-next-mission", &["--controller-wait-s", "5"]);
+    // All-stops keep the vessel at its origin, so the first mission ends at its 100th tick
+    // (tick 99) by the step limit; the controller falls silent there for 1.5 s.
+    let last_tick_of_first = 99;
+    let mut silent_since: Option<Instant> = None;
+    let until = Instant::now() + Duration::from_secs(60);
+    while f.sailing() && Instant::now() < until {
+        f.link.wait(Duration::from_millis(5)).unwrap();
+        if silent_since.is_some_and(|t| t.elapsed() > Duration::from_millis(1_500)) {
+            silent_since = None;
+        }
+        if silent_since.is_none() {
             f.beat();
         }
         while let Some(obs) = f.link.receive_observation().unwrap() {
-            if obs.mission == 1 && obs.tick == last_tick_of_first {
-                silent = true;
+            if obs.mission == 1 && obs.tick == last_tick_of_first && silent_since.is_none() {
+                silent_since = Some(Instant::now());
             }
-            if silent && obs.mission == 1 {
+            if silent_since.is_some() {
                 continue;
-            }
-            if silent {
-                // Back in the next mission's first exchange: heard before it answers.
-                silent = false;
-                for _ in 0..10 {
-                    f.beat();
-                    std::thread::sleep(Duration::from_millis(5));
-                }
             }
             f.answer(&Cmd::all_stop(obs.tick, obs.mission, ControllerStatus::Ok));
         }
@@ -422,7 +522,10 @@ fn a_controller_heard_back_in_the_mission_after_a_loss_is_not_waited_for_again()
     assert!(status.success(), "{}", f.progress.log_tail());
     let r = record(&f.rec);
     assert_eq!(r["ipc"]["controller_lost"], 1, "{}", r["ipc"]);
-    assert_eq!(events(&r, "resumed").len(), 1, "{}", r["events"]);
+    assert_eq!(r["ipc"]["lost_ticks"], 1, "{}", r["ipc"]);
+    let found = events(&r, "controller_found");
+    assert_eq!(found.len(), 2, "{}", r["events"]);
+    assert_eq!(found[1]["tick"], last_tick_of_first + 1, "{}", r["events"]);
     let _ = std::fs::remove_dir_all(&f.dir);
 }
 
@@ -1237,7 +1340,8 @@ fn malformed_orders_and_heartbeats_are_rejected_by_both_nodes() {
         while let Some(obs) = f.link.receive_observation().unwrap() {
             if first.is_none() {
                 // The simulator is up (it sails): a heartbeat with a reserved byte set.
-                let h = Heartbeat::new(f.seq, f.pid, NodeRole::Controller, NodeHealth::Running);
+                let h = Heartbeat::new(f.seq, f.pid, NodeRole::Controller, NodeHealth::Running)
+                    .started_at(u64::from(f.pid));
                 let bad = Heartbeat {
                     reserved: [1, 0],
                     ..h

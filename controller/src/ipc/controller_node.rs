@@ -8,10 +8,10 @@ use std::prelude::rust_2024::*;
 use std::time::{Duration, Instant};
 
 use super::link::{CommandStamp, ControllerLink, LinkError, Waiting, clean_dead_nodes};
-use super::liveness::{Heard, Liveness};
+use super::liveness::{Heard, Liveness, own_heartbeat};
 use super::pilot::Pilot;
 use super::run_id::RunId;
-use crate::interfaces::{Command, ControllerStatus, Heartbeat, NodeHealth, NodeRole, Observation};
+use crate::interfaces::{Command, ControllerStatus, NodeHealth, NodeRole, Observation};
 
 /// What the controller does when the simulator falls silent.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -163,7 +163,6 @@ pub fn run_controller_node(
     let link = ControllerLink::open(&opts.run, opts.waiting)?;
     let mut stats = ControllerStats::default();
     let mut sim = Liveness::new(NodeRole::Simulator, opts.sim_timeout);
-    let pid = std::process::id();
     let started = Instant::now();
     let mut next_beat = started;
     let mut seq = 0u64;
@@ -257,7 +256,7 @@ pub fn run_controller_node(
         }
         let stop = link.stop_requested();
         let h = if stop { NodeHealth::Stopping } else { health };
-        link.send_heartbeat(&Heartbeat::new(seq, pid, NodeRole::Controller, h))?;
+        link.send_heartbeat(&own_heartbeat(seq, NodeRole::Controller, h))?;
         seq += 1;
         if stop {
             return Ok((ControllerExit::Stopped, stats));
@@ -269,7 +268,7 @@ pub fn run_controller_node(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::interfaces::{MissionKind, MissionMessage};
+    use crate::interfaces::{Heartbeat, MissionKind, MissionMessage};
     use crate::ipc::SimLink;
 
     /// A pilot that logs what it is given and, while it steps one mission's observation,

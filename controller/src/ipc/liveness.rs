@@ -3,9 +3,22 @@
 // The crate is `no_std`; this module is `std` (feature `ipc`).
 use std::prelude::rust_2024::*;
 
-use std::time::{Duration, Instant};
+use std::sync::OnceLock;
+use std::time::{Duration, Instant, SystemTime};
 
 use crate::interfaces::{Heartbeat, HeartbeatError, NodeHealth, NodeRole};
+
+/// Heartbeat `seq` of this process, as `role`, saying `health`: this process's pid and
+/// start time ([`Heartbeat::started_ns`], the first call's clock) filled in.
+pub fn own_heartbeat(seq: u64, role: NodeRole, health: NodeHealth) -> Heartbeat {
+    static STARTED_NS: OnceLock<u64> = OnceLock::new();
+    let started = *STARTED_NS.get_or_init(|| {
+        SystemTime::now()
+            .duration_since(SystemTime::UNIX_EPOCH)
+            .map_or(0, |d| u64::try_from(d.as_nanos()).unwrap_or(u64::MAX))
+    });
+    Heartbeat::new(seq, std::process::id(), role, health).started_at(started)
+}
 
 /// What one heartbeat told.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -38,7 +51,8 @@ pub struct Liveness {
     role: NodeRole,
     timeout: Duration,
     last: Option<Instant>,
-    pid: Option<u32>,
+    /// The process followed: its pid and start time.
+    peer: Option<(u32, u64)>,
     seq: u64,
     lost: bool,
     /// It said it is stopping, and `just_lost` has not told that yet.
@@ -52,7 +66,7 @@ impl Liveness {
             role,
             timeout,
             last: None,
-            pid: None,
+            peer: None,
             seq: 0,
             lost: false,
             stopping: false,
@@ -65,7 +79,7 @@ impl Liveness {
         if role != self.role {
             return Err(LivenessError::WrongRole(role));
         }
-        let same_process = self.pid == Some(h.pid);
+        let same_process = self.peer == Some((h.pid, h.started_ns));
         if health == NodeHealth::Stopping {
             // Only the peer followed can stop: the last words of one it has replaced (read
             // after the new one's first heartbeat) would mark the new one lost.
@@ -80,9 +94,18 @@ impl Liveness {
             // Left in the buffer from before: says nothing about now.
             return Ok(Heard::Same);
         }
+        if let Some((_, followed_ns)) = self.peer
+            && !same_process
+            && h.started_ns <= followed_ns
+            && self.alive(now)
+        {
+            // An older process than the one followed, beating again (one that stalled, was
+            // replaced, and woke): followed, the two took turns every heartbeat.
+            return Ok(Heard::Same);
+        }
         let new = self.lost || !same_process || self.last.is_none();
         self.last = Some(now);
-        self.pid = Some(h.pid);
+        self.peer = Some((h.pid, h.started_ns));
         self.seq = h.seq;
         self.lost = false;
         self.stopping = false;
@@ -123,7 +146,7 @@ impl Liveness {
 
     /// The peer's process id, once heard.
     pub fn pid(&self) -> Option<u32> {
-        self.pid
+        self.peer.map(|p| p.0)
     }
 }
 
@@ -136,7 +159,11 @@ mod tests {
         let t0 = Instant::now();
         let ms = Duration::from_millis;
         let mut l = Liveness::new(NodeRole::Simulator, ms(50));
-        let hb = |seq, pid| Heartbeat::new(seq, pid, NodeRole::Simulator, NodeHealth::Running);
+        // A later pid is a later process here.
+        let hb = |seq, pid: u32| {
+            Heartbeat::new(seq, pid, NodeRole::Simulator, NodeHealth::Running)
+                .started_at(u64::from(pid))
+        };
         assert!(!l.alive(t0) && !l.just_lost(t0 + ms(500)));
         assert_eq!(l.heard(&hb(0, 7), t0), Ok(Heard::New { pid: 7 }));
         assert_eq!(l.heard(&hb(1, 7), t0 + ms(10)), Ok(Heard::Same));
@@ -161,13 +188,69 @@ mod tests {
             Err(LivenessError::Malformed(_))
         ));
         // A replaced peer's last heartbeat says nothing of the one followed now.
-        let old = Heartbeat::new(3, 7, NodeRole::Simulator, NodeHealth::Stopping);
+        let old = Heartbeat::new(3, 7, NodeRole::Simulator, NodeHealth::Stopping).started_at(7);
         assert_eq!(l.heard(&old, t0 + ms(72)), Ok(Heard::Same));
         assert!(l.alive(t0 + ms(72)));
-        let stop = Heartbeat::new(1, 8, NodeRole::Simulator, NodeHealth::Stopping);
+        let stop = Heartbeat::new(1, 8, NodeRole::Simulator, NodeHealth::Stopping).started_at(8);
         assert_eq!(l.heard(&stop, t0 + ms(72)), Ok(Heard::Stopping));
         // Saying so is a loss at once, told once.
         assert!(l.just_lost(t0 + ms(73)) && !l.just_lost(t0 + ms(74)));
         assert_eq!(l.heard(&hb(2, 8), t0 + ms(75)), Ok(Heard::New { pid: 8 }));
+    }
+
+    #[test]
+    fn a_peer_restarted_under_its_old_pid_is_heard_at_once() {
+        // A controller in its own pid namespace is pid 1 in every life: its restart, counting
+        // from 0 again, was taken for stale beats of the one before until it passed the old
+        // count (a minute of beats) or never, and the loop gave up.
+        let t0 = Instant::now();
+        let ms = Duration::from_millis;
+        let hb = |seq, started| {
+            Heartbeat::new(seq, 1, NodeRole::Controller, NodeHealth::Running).started_at(started)
+        };
+        let mut l = Liveness::new(NodeRole::Controller, ms(500));
+        assert_eq!(l.heard(&hb(6_000, 100), t0), Ok(Heard::New { pid: 1 }));
+        // Killed and restarted within the timeout, and after it.
+        assert_eq!(
+            l.heard(&hb(0, 200), t0 + ms(100)),
+            Ok(Heard::New { pid: 1 })
+        );
+        assert!(l.alive(t0 + ms(550)) && l.just_lost(t0 + ms(601)));
+        assert_eq!(
+            l.heard(&hb(0, 300), t0 + ms(700)),
+            Ok(Heard::New { pid: 1 })
+        );
+        assert_eq!(l.heard(&hb(1, 300), t0 + ms(710)), Ok(Heard::Same));
+        assert!(l.alive(t0 + ms(710)));
+    }
+
+    #[test]
+    fn an_older_process_beating_again_does_not_take_over_from_its_successor() {
+        // A stalled, a supervisor started B, A woke: each beat switched between them (a
+        // resume and a replan every tick).
+        let t0 = Instant::now();
+        let ms = Duration::from_millis;
+        let hb = |seq, pid, started| {
+            Heartbeat::new(seq, pid, NodeRole::Controller, NodeHealth::Running).started_at(started)
+        };
+        let mut l = Liveness::new(NodeRole::Controller, ms(500));
+        assert_eq!(l.heard(&hb(0, 10, 100), t0), Ok(Heard::New { pid: 10 }));
+        assert!(l.just_lost(t0 + ms(501)));
+        assert_eq!(
+            l.heard(&hb(0, 20, 200), t0 + ms(600)),
+            Ok(Heard::New { pid: 20 })
+        );
+        for k in 1..20 {
+            let now = t0 + ms(600 + 10 * k);
+            assert_eq!(l.heard(&hb(k + 50, 10, 100), now), Ok(Heard::Same));
+            assert_eq!(l.heard(&hb(k, 20, 200), now), Ok(Heard::Same));
+        }
+        assert_eq!(l.pid(), Some(20));
+        // Once the newer one falls silent, the older one is the controller there is.
+        assert!(l.just_lost(t0 + ms(1_300)));
+        assert_eq!(
+            l.heard(&hb(99, 10, 100), t0 + ms(1_310)),
+            Ok(Heard::New { pid: 10 })
+        );
     }
 }

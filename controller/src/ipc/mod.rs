@@ -41,7 +41,7 @@ pub use controller_node::{
 };
 pub use latency::{Latencies, LatencySummary};
 pub use link::{CommandStamp, ControllerLink, LinkError, SimLink, Waiting, clean_dead_nodes};
-pub use liveness::Liveness;
+pub use liveness::{Liveness, own_heartbeat};
 pub use millis_arg::{MAX_MS, millis_arg};
 pub use pilot::Pilot;
 pub use run_id::{RunId, RunIdError};

@@ -10,12 +10,14 @@ use crate::policy::Policy;
 /// A policy behind the controller process's [`Pilot`] trait.
 pub struct PolicyPilot<P: Policy> {
     policy: P,
+    /// The last answer: a tick sent again (lockstep, after a timeout) gets it again.
+    last: Option<Command>,
 }
 
 impl<P: Policy> PolicyPilot<P> {
     /// Wraps `policy`.
     pub fn new(policy: P) -> Self {
-        Self { policy }
+        Self { policy, last: None }
     }
 }
 
@@ -33,12 +35,56 @@ impl<P: Policy> Pilot for PolicyPilot<P> {
     }
 
     fn step(&mut self, obs: &Observation) -> Command {
-        match self.policy.act(obs) {
+        // Acting again on a tick sent again drew the random policy's next move for it, and
+        // every move after was one draw off what `vnplv eval` sails.
+        if let Some(last) = self
+            .last
+            .filter(|c| (c.mission, c.tick) == (obs.mission, obs.tick))
+        {
+            return last;
+        }
+        let c = match self.policy.act(obs) {
             Some(a) => Command {
                 action: a as u8,
                 ..Command::all_stop(obs.tick, obs.mission, ControllerStatus::Ok)
             },
             None => Command::all_stop(obs.tick, obs.mission, ControllerStatus::NoSafeAction),
-        }
+        };
+        self.last = Some(c);
+        c
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::policy::RandomPolicy;
+    use vnplv_interfaces::MissionKind;
+
+    #[test]
+    fn a_tick_sent_again_gets_the_same_answer_and_draws_nothing() {
+        let order = MissionMessage::new(3, MissionKind::Start, 0, [0.0, 0.0], [500.0, 0.0]);
+        let obs = |tick| Observation {
+            tick,
+            mission: 3,
+            ..Observation::default()
+        };
+        // What a command says (its goal and q are NaN for a policy without them).
+        let sail = |ticks: &[u64]| {
+            let mut p = PolicyPilot::new(RandomPolicy::new(7));
+            p.start(&order);
+            let said = |c: Command| (c.mission, c.tick, c.action, c.status);
+            ticks
+                .iter()
+                .map(|&t| said(p.step(&obs(t))))
+                .collect::<Vec<_>>()
+        };
+        let once = sail(&(0..40).collect::<Vec<_>>());
+        let mut resent: Vec<u64> = (0..40).collect();
+        resent.insert(12, 11);
+        let mut twice = sail(&resent);
+        assert_eq!(twice[12], twice[11]);
+        twice.remove(12);
+        assert_eq!(twice, once);
     }
 }

@@ -26,10 +26,11 @@ use serde::{Deserialize, Serialize};
 use vnplv_controller::ipc::liveness::Heard;
 use vnplv_controller::ipc::{
     Latencies, LatencySummary, LinkError, Liveness, RunId, SimLink, Waiting, clean_dead_nodes,
+    own_heartbeat,
 };
 use vnplv_interfaces::{
-    Action, ControllerStatus, EpisodeEnd, Heartbeat, MissionKind, MissionMessage, NodeHealth,
-    NodeRole, Observation, Order,
+    Action, ControllerStatus, EpisodeEnd, MissionKind, MissionMessage, NodeHealth, NodeRole,
+    Observation, Order,
 };
 
 use super::kept_events::KeptEvents;
@@ -264,16 +265,11 @@ impl Loop<'_> {
         }
         self.next_beat = now + self.opts.heartbeat;
         if self.link.stop_requested() {
-            let h = Heartbeat::new(
-                self.seq,
-                std::process::id(),
-                NodeRole::Simulator,
-                NodeHealth::Stopping,
-            );
+            let h = own_heartbeat(self.seq, NodeRole::Simulator, NodeHealth::Stopping);
             self.link.send_heartbeat(&h)?;
             return Err(SimNodeError::Stopped);
         }
-        let h = Heartbeat::new(self.seq, std::process::id(), NodeRole::Simulator, health);
+        let h = own_heartbeat(self.seq, NodeRole::Simulator, health);
         self.link.send_heartbeat(&h)?;
         self.seq += 1;
         while let Some(h) = self.link.receive_heartbeat()? {
@@ -284,13 +280,7 @@ impl Loop<'_> {
                 }
                 // A controller stopping on SIGTERM is lost at once (`just_lost` tells it).
                 Ok(Heard::Same | Heard::Stopping) => {}
-                Err(e) => {
-                    self.stats.rejected += 1;
-                    self.emit(SimEvent::Rejected {
-                        tick,
-                        why: e.to_string(),
-                    });
-                }
+                Err(e) => self.reject(tick, e.to_string()),
             }
         }
         Ok(())
@@ -348,17 +338,27 @@ impl Loop<'_> {
     ) -> Result<(), SimNodeError> {
         while let Some((c, stamp)) = self.link.receive_command()? {
             if Some((c.mission, c.tick)) == self.overdue {
-                self.overdue = None;
+                // A late answer settles its tick only if it is one: a malformed one is
+                // refused like any other, and the tick stays owed (then lost).
+                match c.validate() {
+                    Ok(_) => self.overdue = None,
+                    Err(e) => self.reject(obs.tick, e.to_string()),
+                }
                 continue;
             }
             if c.tick != obs.tick || c.mission != obs.mission {
+                // Ticks count across missions: one asked now belongs to this mission alone.
                 if c.tick > obs.tick {
-                    self.stats.rejected += 1;
-                    let why = format!("command for tick {} not yet asked", c.tick);
-                    self.emit(SimEvent::Rejected {
-                        tick: obs.tick,
-                        why,
-                    });
+                    self.reject(
+                        obs.tick,
+                        format!("command for tick {} not yet asked", c.tick),
+                    );
+                } else if c.tick == obs.tick {
+                    let why = format!(
+                        "command for tick {} of mission {}, which is mission {}'s",
+                        c.tick, c.mission, obs.mission
+                    );
+                    self.reject(obs.tick, why);
                 }
                 continue;
             }
@@ -383,16 +383,16 @@ impl Loop<'_> {
                         Order::AllStop => None,
                     });
                 }
-                Err(e) => {
-                    self.stats.rejected += 1;
-                    self.emit(SimEvent::Rejected {
-                        tick: obs.tick,
-                        why: e.to_string(),
-                    });
-                }
+                Err(e) => self.reject(obs.tick, e.to_string()),
             }
         }
         Ok(())
+    }
+
+    /// Counts and tells a message refused at `tick`.
+    fn reject(&mut self, tick: u64, why: String) {
+        self.stats.rejected += 1;
+        self.emit(SimEvent::Rejected { tick, why });
     }
 
     /// Real time: gives the run's last missed tick one period to be answered late, as every
@@ -412,7 +412,10 @@ impl Loop<'_> {
             self.link.wait_precisely(left)?;
             while let Some((c, _)) = self.link.receive_command()? {
                 if (c.mission, c.tick) == late {
-                    self.overdue = None;
+                    match c.validate() {
+                        Ok(_) => self.overdue = None,
+                        Err(e) => self.reject(c.tick, e.to_string()),
+                    }
                 }
             }
         }
@@ -589,6 +592,12 @@ pub fn run_sim_node(
             if opts.max_duration.is_some_and(|d| began.elapsed() >= d) {
                 break;
             }
+            if lp.lost() && lp.opts.mode == LoopMode::Lockstep {
+                // Lost at the tick that ended the last mission: virtual time waits here too,
+                // or this mission's first tick went to the lost controller (three timeouts
+                // more, and a tick sailed without it).
+                lp.await_controller(tick)?;
+            }
             let mut obs = env.reset(&m, mission_seed(seed, m.id))?;
             lp.link.send_mission(&MissionMessage::new(
                 m.id,
@@ -698,12 +707,7 @@ pub fn run_sim_node(
         lp.stats.sailing_ns = began.elapsed().as_nanos() as u64;
         lp.settle_overdue()
     })();
-    let stopping = Heartbeat::new(
-        lp.seq,
-        std::process::id(),
-        NodeRole::Simulator,
-        NodeHealth::Stopping,
-    );
+    let stopping = own_heartbeat(lp.seq, NodeRole::Simulator, NodeHealth::Stopping);
     let _ = lp.link.send_heartbeat(&stopping);
     if let (Err(_), Some(began), 0) = (&result, began, lp.stats.sailing_ns) {
         lp.stats.sailing_ns = began.elapsed().as_nanos() as u64;
