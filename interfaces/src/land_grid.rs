@@ -125,9 +125,11 @@ impl<'a> LandGrid<'a> {
     }
 
     /// Whether every point within `margin_m` of the segment from `a` to `b` — a corridor with
-    /// rounded-off ends — stays in water, as far as the raster can tell: the segment, lengthened
-    /// by the margin at both ends, and its parallels at offsets up to ±`margin_m`, spaced at most
-    /// a cell apart so that no land cell fits between two of them, are all water. This is the
+    /// rounded-off ends — stays in water, as far as the raster can tell: the rectangle that
+    /// holds it (the segment lengthened by the margin at both ends, `margin_m` to either side)
+    /// is water along its two ends and along parallels to the segment at offsets up to
+    /// ±`margin_m`, spaced at most a cell apart, so that a land cell inside the rectangle
+    /// meets a parallel and one reaching into it from outside meets its edge. This is the
     /// check for a hull that cannot follow a straight line exactly. A margin of more than 64
     /// cells is refused (`false`): its parallels would be spaced wider than a cell.
     ///
@@ -159,7 +161,13 @@ impl<'a> LandGrid<'a> {
         let a = (a.0 - ux * margin_m, a.1 - uy * margin_m);
         let b = (b.0 + ux * margin_m, b.1 + uy * margin_m);
         let lines = libm::ceilf(margin_m / self.header.cell_m).clamp(0.0, 64.0) as i32;
-        (-lines..=lines).all(|k| {
+        // The ends: a cell's corner could reach in across one between two parallels' ends
+        // (at 45°, land 14.5 m from an end with a 20 m margin on 20 m cells).
+        let (sx, sy) = (vx * margin_m, vy * margin_m);
+        let ends = [a, b]
+            .iter()
+            .all(|e| self.segment_is_water((e.0 - sx, e.1 - sy), (e.0 + sx, e.1 + sy)));
+        ends && (-lines..=lines).all(|k| {
             let off = if lines == 0 {
                 0.0
             } else {
@@ -223,6 +231,72 @@ mod tests {
         let (a, b) = ((2000.0, 2000.0), (2100.0, 2000.0));
         assert!(grid.corridor_is_water(a, b, 640.0));
         assert!(!grid.corridor_is_water(a, b, 641.0));
+    }
+
+    #[test]
+    fn a_land_corner_reaching_across_a_corridors_end_is_seen() {
+        // At 45° a cell's corner reached in across the corridor's end between two parallels:
+        // land 7.2 m from the segment's end passed a 10 m margin (10 m cells).
+        let map = crate::fixtures::map(50, 50, |c, r| (c, r) == (10, 10));
+        let grid = LandGrid::from_bytes(&map).unwrap();
+        assert!(!grid.corridor_is_water((78.255, 71.54), (99.47, 92.75), 10.0));
+        let map = crate::fixtures::map(50, 50, |c, r| (c, r) == (3, 4));
+        let grid = LandGrid::from_bytes(&map).unwrap();
+        assert!(!grid.corridor_is_water((43.89, 52.475), (93.89, 102.475), 5.0));
+    }
+
+    /// Distance from the segment `a`–`b` to the square cell `(c, r)` of side `s`.
+    fn distance_to_cell(a: (f64, f64), b: (f64, f64), c: u32, r: u32, s: f64) -> f64 {
+        let (x0, y0) = (f64::from(c) * s, f64::from(r) * s);
+        let to_rect = |p: (f64, f64)| {
+            let dx = (x0 - p.0).max(p.0 - (x0 + s)).max(0.0);
+            let dy = (y0 - p.1).max(p.1 - (y0 + s)).max(0.0);
+            dx.hypot(dy)
+        };
+        let to_seg = |p: (f64, f64)| {
+            let (dx, dy) = (b.0 - a.0, b.1 - a.1);
+            let t = (((p.0 - a.0) * dx + (p.1 - a.1) * dy) / (dx * dx + dy * dy).max(1e-12))
+                .clamp(0.0, 1.0);
+            (a.0 + t * dx - p.0).hypot(a.1 + t * dy - p.1)
+        };
+        // Apart, the nearest pair has an end of the segment or a corner of the square in it;
+        // crossing, sampled points of the segment inside the square say so.
+        let crossing = (0..=200).any(|k| {
+            let t = f64::from(k) / 200.0;
+            to_rect((a.0 + t * (b.0 - a.0), a.1 + t * (b.1 - a.1))) == 0.0
+        });
+        if crossing {
+            return 0.0;
+        }
+        let corners = [(x0, y0), (x0 + s, y0), (x0, y0 + s), (x0 + s, y0 + s)];
+        corners
+            .iter()
+            .map(|&p| to_seg(p))
+            .chain([to_rect(a), to_rect(b)])
+            .fold(f64::INFINITY, f64::min)
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(3000))]
+        #[test]
+        fn a_corridor_called_water_keeps_its_margin_from_land(
+            ax in 100.0f32..300.0, ay in 100.0f32..300.0,
+            bx in 100.0f32..300.0, by in 100.0f32..300.0,
+            c in 0u32..40, r in 0u32..40, margin in 0.0f32..30.0,
+        ) {
+            let map = crate::fixtures::map(40, 40, |x, y| (x, y) == (c, r));
+            let grid = LandGrid::from_bytes(&map).unwrap();
+            if grid.corridor_is_water((ax, ay), (bx, by), margin) {
+                let d = distance_to_cell(
+                    (f64::from(ax), f64::from(ay)),
+                    (f64::from(bx), f64::from(by)),
+                    c,
+                    r,
+                    10.0,
+                );
+                prop_assert!(d >= f64::from(margin) - 1e-3, "land {d} m from the segment");
+            }
+        }
     }
 
     /// A 12 × 4 grid of 10 m cells, origin (−60, −20): a land column at col 6, open in row 3.

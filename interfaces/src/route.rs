@@ -8,7 +8,8 @@
 //! 3. The path — origin, nodes, destination — is simplified by land-safe
 //!    Ramer–Douglas–Peucker ([`crate::rdp`]) with the table's ε, keeping a chord only if half a
 //!    map cell of water lies either side of it ([`CLEARANCE_CELLS`]): a hull does not hold a
-//!    line exactly, and the planner's own edges keep the same clearance.
+//!    line exactly. The planner's edges without that clearance are not refused but cost three
+//!    times their length (`vnplv plan`), so its paths keep it wherever the water allows.
 //!
 //! The offline `vnplv route` and the onboard controller both call [`RoutePlanner::route`].
 

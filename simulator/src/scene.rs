@@ -66,6 +66,20 @@ pub enum SceneError {
         "{0} names no map_checksum, so it cannot be checked against map.bin: rebuild the folder with vnplv map build"
     )]
     LandUnnamed(PathBuf),
+    /// `land.geojson`'s polygons are not those `vnplv map build` wrote (`land_checksum`):
+    /// with polygons cut out, and its `map_checksum` kept, hulls sailed through shores the
+    /// controller's raster has.
+    #[error(
+        "{path}: its polygons are not the ones map build wrote (land_checksum {named:#010x}, they give {found:#010x}): rebuild the folder with vnplv map build"
+    )]
+    LandAltered {
+        /// The file.
+        path: PathBuf,
+        /// The `land_checksum` it names (0 for none).
+        named: u32,
+        /// The checksum of the polygons it holds.
+        found: u32,
+    },
     /// `land.geojson` is not GeoJSON land polygons.
     #[error("{path}: {reason}")]
     Land {
@@ -123,16 +137,28 @@ impl MapData {
         // The colliders and the raster must be one map: another folder's land.geojson would
         // put the simulator's shores where the controller's map has none.
         // A layer that names no map was accepted beside any: an empty collection, or one with
-        // polygons cut out, sailed hulls through shores the controller's raster has.
+        // polygons cut out, sailed hulls through shores the controller's raster has; and one
+        // naming the right map, its polygons cut out, did the same.
         let map_checksum = scene.grid.checksum();
         match layer.map_checksum {
-            None => Err(SceneError::LandUnnamed(land_path)),
-            Some(land) if land != map_checksum => Err(SceneError::LandMismatch {
+            None => return Err(SceneError::LandUnnamed(land_path)),
+            Some(land) if land != map_checksum => {
+                return Err(SceneError::LandMismatch {
+                    path: land_path,
+                    land,
+                    map: map_checksum,
+                });
+            }
+            Some(_) => {}
+        }
+        let found = rings_checksum(&data.land);
+        match layer.land_checksum {
+            Some(named) if named == found => Ok(data),
+            named => Err(SceneError::LandAltered {
                 path: land_path,
-                land,
-                map: map_checksum,
+                named: named.unwrap_or(0),
+                found,
             }),
-            Some(_) => Ok(data),
         }
     }
 
@@ -180,6 +206,26 @@ impl MapData {
     }
 }
 
+/// The CRC-32 of a land layer's rings as [`land_checksum`] reads them: each ring's length,
+/// then its vertices, as little-endian `u64` and `f64`.
+fn rings_checksum(rings: &[Vec<[f64; 2]>]) -> u32 {
+    let mut bytes = Vec::new();
+    for ring in rings {
+        bytes.extend_from_slice(&(ring.len() as u64).to_le_bytes());
+        for p in ring {
+            bytes.extend_from_slice(&p[0].to_le_bytes());
+            bytes.extend_from_slice(&p[1].to_le_bytes());
+        }
+    }
+    vnplv_interfaces::checksum::crc32(&[&bytes])
+}
+
+/// The `land_checksum` of a GeoJSON land layer's text: what `vnplv map build` writes into
+/// the collection, and loading a map folder checks.
+pub fn land_checksum(text: &str) -> Result<u32, String> {
+    Ok(rings_checksum(&land_rings(text)?.rings))
+}
+
 /// The rings of every polygon of a GeoJSON land layer, closing vertex dropped, and the
 /// `map_checksum` the collection and its features name (`vnplv map build` writes it on both; a
 /// layer from elsewhere may have none). Names that disagree are refused.
@@ -189,6 +235,15 @@ fn land_rings(text: &str) -> Result<LandLayer, String> {
         geojson::GeoJson::FeatureCollection(fc) => (fc.features, fc.foreign_members),
         geojson::GeoJson::Feature(f) => (vec![f], None),
         geojson::GeoJson::Geometry(g) => (vec![geojson::Feature::from(g)], None),
+    };
+    let land_checksum = match members.as_ref().and_then(|m| m.get("land_checksum")) {
+        None => None,
+        Some(v) => Some(
+            v.as_str()
+                .and_then(|s| s.strip_prefix("0x"))
+                .and_then(|h| u32::from_str_radix(h, 16).ok())
+                .ok_or_else(|| format!("land_checksum {v} is not a 0x-prefixed hex u32"))?,
+        ),
     };
     let on_collection = members.as_ref().and_then(|m| m.get("map_checksum"));
     let mut checksum = None;
@@ -242,6 +297,7 @@ fn land_rings(text: &str) -> Result<LandLayer, String> {
     Ok(LandLayer {
         rings,
         map_checksum: checksum,
+        land_checksum,
     })
 }
 
@@ -249,6 +305,7 @@ fn land_rings(text: &str) -> Result<LandLayer, String> {
 struct LandLayer {
     rings: Vec<Vec<[f64; 2]>>,
     map_checksum: Option<u32>,
+    land_checksum: Option<u32>,
 }
 
 /// A loaded map, borrowed from its [`MapData`].

@@ -211,9 +211,9 @@ fn the_shield_keeps_clear_of_vessels_turning_at_the_shore() {
 }
 
 /// Digest of `trajectories_are_deterministic_across_runs_and_threads`' evaluation (last changed
-/// on purpose when hits were told on the step that makes them, traffic was spread past a
-/// short route's end and missions were drawn once each from the evaluation half).
-const GOLDEN: &str = "3267d6711ec1b678";
+/// on purpose when the mask's corridor check came to look across its ends, where a shore
+/// cell's corner could reach in unseen).
+const GOLDEN: &str = "f377c4d05c7c7944";
 
 /// Golden: the digest of a fixed evaluation, the same in two runs and on one or two workers.
 #[test]

@@ -143,17 +143,29 @@ fn read_geojson(path: &Path) -> Result<(Vec<Polygon<f64>>, Option<BBox>), Coastl
         }
     };
     let mut out = Vec::new();
-    for g in geometries {
-        match g.value {
+    // A stack, reversed so that polygons come out in the file's order.
+    let mut values: Vec<GeometryValue> = geometries.into_iter().rev().map(|g| g.value).collect();
+    while let Some(value) = values.pop() {
+        match value {
             GeometryValue::Polygon { .. } => {
-                out.push(Polygon::try_from(&g.value).map_err(|e| bad(e.to_string()))?)
+                out.push(Polygon::try_from(&value).map_err(|e| bad(e.to_string()))?)
             }
             GeometryValue::MultiPolygon { .. } => out.extend(
-                MultiPolygon::try_from(&g.value)
+                MultiPolygon::try_from(&value)
                     .map_err(|e| bad(e.to_string()))?
                     .0,
             ),
-            _ => {}
+            // Skipped, a collection's polygons were charted as water.
+            GeometryValue::GeometryCollection { geometries } => {
+                values.extend(geometries.into_iter().rev().map(|g| g.value));
+            }
+            // A shoreline drawn as lines or points encloses no land: skipped, it was open sea.
+            other => {
+                return Err(bad(format!(
+                    "a {} geometry: a land layer holds polygons only",
+                    other.type_name()
+                )));
+            }
         }
     }
     Ok((out, coverage))
@@ -167,9 +179,10 @@ fn read_coverage(path: &Path, v: &geojson::JsonValue) -> Result<BBox, CoastlineE
         path: path.to_path_buf(),
         reason,
     };
+    // Every member a number: one that is not was dropped, and [w, "x", s, e, n] read as a box.
     let a: Vec<f64> = v
         .as_array()
-        .map(|a| a.iter().filter_map(|x| x.as_f64()).collect())
+        .and_then(|a| a.iter().map(geojson::JsonValue::as_f64).collect())
         .unwrap_or_default();
     let a: [f64; 4] = a.try_into().map_err(|_| bad(format!("got {v}")))?;
     BBox::covered(a).map_err(|e| bad(e.to_string()))
@@ -280,4 +293,45 @@ fn round_coords(p: &Polygon<f64>) -> Polygon<f64> {
         x: (c.x * 1e7).round() / 1e7,
         y: (c.y * 1e7).round() / 1e7,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn layer(name: &str, text: &str) -> Result<LandLayer, CoastlineError> {
+        let path =
+            std::env::temp_dir().join(format!("vnplv-coast-{}-{name}.geojson", std::process::id()));
+        std::fs::write(&path, text).unwrap();
+        let l = read_land(&path);
+        std::fs::remove_file(path).unwrap();
+        l
+    }
+
+    const SQUARE: &str = r#"{"type":"Polygon","coordinates":[[[0,0],[1,0],[1,1],[0,1],[0,0]]]}"#;
+
+    #[test]
+    fn polygons_in_a_geometry_collection_are_land() {
+        let text = format!(
+            r#"{{"type":"FeatureCollection","coverage":[-1,-1,2,2],"features":[{{"type":"Feature","properties":{{}},"geometry":{{"type":"GeometryCollection","geometries":[{SQUARE},{SQUARE}]}}}}]}}"#
+        );
+        assert_eq!(layer("collection", &text).unwrap().polygons.len(), 2);
+    }
+
+    #[test]
+    fn a_shoreline_of_lines_and_a_coverage_with_a_non_number_are_refused() {
+        let lines = r#"{"type":"FeatureCollection","coverage":[-1,-1,2,2],"features":[{"type":"Feature","properties":{},"geometry":{"type":"LineString","coordinates":[[0,0],[1,1]]}}]}"#;
+        let e = layer("lines", lines).unwrap_err().to_string();
+        assert!(
+            e.contains("LineString") && e.contains("polygons only"),
+            "{e}"
+        );
+        let text = format!(
+            r#"{{"type":"FeatureCollection","coverage":[-1,"x",-1,2,2],"features":[{{"type":"Feature","properties":{{}},"geometry":{SQUARE}}}]}}"#
+        );
+        assert!(matches!(
+            layer("coverage", &text),
+            Err(CoastlineError::BadCoverage { .. })
+        ));
+    }
 }

@@ -24,6 +24,16 @@ pub enum CrsError {
     /// The spheroid's numbers are missing or absurd.
     #[error("WKT SPHEROID is missing or invalid")]
     BadSpheroid,
+    /// Grid coordinates in a unit other than the metre (US survey feet, say): read as metres,
+    /// the layer landed degrees away, still inside lon/lat range.
+    #[error("linear unit {0} is not the metre (only metre grids are supported)")]
+    NotMetres(String),
+    /// Angles in a unit other than the degree.
+    #[error("angular unit {0} is not the degree")]
+    NotDegrees(String),
+    /// Longitudes counted from a meridian other than Greenwich.
+    #[error("prime meridian {0}° is not Greenwich")]
+    NotGreenwich(f64),
 }
 
 /// A coordinate reference system this module can invert to lon/lat.
@@ -39,11 +49,31 @@ impl Crs {
     /// Reads the CRS from the WKT text of a `.prj` file.
     pub fn from_wkt(wkt: &str) -> Result<Crs, CrsError> {
         let t = wkt.trim();
+        if !t.starts_with("GEOGCS[") && !t.starts_with("PROJCS[") {
+            return Err(CrsError::NotWkt);
+        }
+        // The geographic part (all of a GEOGCS, the first UNIT of a PROJCS's GEOGCS) counts
+        // in degrees from Greenwich; a PROJCS's own UNIT, its last, in metres.
+        if let Some(meridian) = list_after(t, "PRIMEM[").and_then(|l| number_at(l, 1))
+            && meridian != 0.0
+        {
+            return Err(CrsError::NotGreenwich(meridian));
+        }
+        if let Some(angle) = list_after(t, "UNIT[")
+            && number_at(angle, 1).is_none_or(|r| (r - 1f64.to_radians()).abs() > 1e-12)
+        {
+            return Err(CrsError::NotDegrees(angle.to_string()));
+        }
         if t.starts_with("GEOGCS[") {
             return Ok(Crs::Geographic);
         }
-        if !t.starts_with("PROJCS[") {
-            return Err(CrsError::NotWkt);
+        if let Some(linear) = t
+            .rfind("UNIT[")
+            .map(|i| &t[i..])
+            .and_then(|u| list_after(u, "UNIT["))
+            && number_at(linear, 1).is_none_or(|m| (m - 1.0).abs() > 1e-12)
+        {
+            return Err(CrsError::NotMetres(linear.to_string()));
         }
         let projection = quoted_after(t, "PROJECTION[").ok_or(CrsError::NotWkt)?;
         if !projection.eq_ignore_ascii_case("Transverse_Mercator") {
@@ -91,6 +121,11 @@ fn quoted_after<'a>(t: &'a str, key: &str) -> Option<&'a str> {
 fn list_after<'a>(t: &'a str, key: &str) -> Option<&'a str> {
     let rest = &t[t.find(key)? + key.len()..];
     Some(&rest[..rest.find(']')?])
+}
+
+/// The number in field `k` (from 0) of a comma-separated WKT list.
+fn number_at(list: &str, k: usize) -> Option<f64> {
+    list.split(',').nth(k)?.trim().parse().ok()
 }
 
 /// `PARAMETER["name",value]`, matching the name without regard to case.
@@ -261,6 +296,27 @@ mod tests {
             (e - 1_000.0).abs() < 1e-3 && (n - 2_000.0).abs() < 1e-3,
             "{e} {n}"
         );
+    }
+
+    #[test]
+    fn a_grid_in_feet_or_from_another_meridian_is_refused_not_read_as_metres() {
+        let feet = PAPER_PRJ.replace(
+            r#"UNIT["Meter",1.0]]"#,
+            r#"UNIT["Foot_US",0.3048006096012192]]"#,
+        );
+        assert!(matches!(Crs::from_wkt(&feet), Err(CrsError::NotMetres(_))));
+        let paris = PAPER_PRJ.replace(
+            r#"PRIMEM["Greenwich",0.0]"#,
+            r#"PRIMEM["Paris",2.33722917]"#,
+        );
+        assert_eq!(
+            Crs::from_wkt(&paris),
+            Err(CrsError::NotGreenwich(2.33722917))
+        );
+        let grads = r#"GEOGCS["NTF",DATUM["x",SPHEROID["Clarke",6378249.2,293.46]],PRIMEM["Greenwich",0.0],UNIT["Grad",0.01570796326794897]]"#;
+        assert!(matches!(Crs::from_wkt(grads), Err(CrsError::NotDegrees(_))));
+        let wgs84 = r#"GEOGCS["GCS_WGS_1984",DATUM["D_WGS_1984",SPHEROID["WGS_1984",6378137.0,298.257223563]],PRIMEM["Greenwich",0.0],UNIT["Degree",0.0174532925199433]]"#;
+        assert_eq!(Crs::from_wkt(wgs84), Ok(Crs::Geographic));
     }
 
     #[test]

@@ -41,6 +41,23 @@ pub enum GshhsError {
         /// What is wrong with it.
         reason: &'static str,
     },
+    /// The meta file's lines do not account for the whole point file: one of the two is cut
+    /// short or from another package, and the land it leaves out would be charted as water.
+    #[error(
+        "{meta}: its {lines} lines describe {described} bytes of the {data_len} in {data}: not one package (a file cut short?)"
+    )]
+    Incomplete {
+        /// The meta file.
+        meta: PathBuf,
+        /// The point file.
+        data: PathBuf,
+        /// Its polygon lines.
+        lines: usize,
+        /// The bytes they describe.
+        described: u64,
+        /// The point file's size.
+        data_len: u64,
+    },
     /// A polygon's bytes lie past the end of the point file.
     #[error("{path}: polygon at byte {offset} (+{count}) runs past the end of the file")]
     OutOfFile {
@@ -78,7 +95,7 @@ fn parse_meta(line: &str) -> Result<Meta, &'static str> {
     let north: f64 = f[4].parse().map_err(|_| "north is not a number")?;
     let offset: u64 = f[5].parse().map_err(|_| "byte offset is not an integer")?;
     let count: u64 = f[6].parse().map_err(|_| "byte count is not an integer")?;
-    if count != npts * 8 {
+    if npts.checked_mul(8) != Some(count) {
         return Err("byte count is not 8 bytes per point");
     }
     Ok(Meta {
@@ -96,7 +113,8 @@ fn parse_meta(line: &str) -> Result<Meta, &'static str> {
 pub struct Shoreline {
     /// Land within the box, lakes as holes, lon/lat degrees.
     pub land: MultiPolygon<f64>,
-    /// How many GSHHG polygons of each level (1..=6) touched the box.
+    /// How many GSHHG polygons of each level (1..=6) have land in the box (a polygon the box
+    /// cuts in pieces counts once).
     pub polygons_by_level: [usize; 6],
 }
 
@@ -113,6 +131,8 @@ pub fn land_in_box(dir: &Path, bbox: BBox) -> Result<Shoreline, GshhsError> {
     let data_len = data.metadata().map_err(io(&data_path))?.len();
     let clip = bbox.to_polygon();
     let mut levels: [Vec<Polygon<f64>>; 6] = Default::default();
+    let mut polygons_by_level = [0usize; 6];
+    let (mut lines, mut described) = (0usize, 0u64);
     let mut buf = Vec::new();
     for (i, line) in BufReader::new(meta).lines().enumerate() {
         let line = line.map_err(io(&meta_path))?;
@@ -124,6 +144,9 @@ pub fn land_in_box(dir: &Path, bbox: BBox) -> Result<Shoreline, GshhsError> {
             line: i + 1,
             reason,
         })?;
+        // The package's polygons lie end to end in the point file, every one of them.
+        lines += 1;
+        described = described.saturating_add(m.count);
         if m.north < bbox.south || m.south > bbox.north {
             continue;
         }
@@ -157,14 +180,27 @@ pub fn land_in_box(dir: &Path, bbox: BBox) -> Result<Shoreline, GshhsError> {
         }
         let clipped = Polygon::new(LineString::new(ring), vec![]).intersection(&clip);
         if !clipped.0.is_empty() {
+            polygons_by_level[usize::from(m.level - 1)] += 1;
             levels[usize::from(m.level - 1)].extend(clipped.0);
         }
     }
-    let polygons_by_level = [0, 1, 2, 3, 4, 5].map(|l| levels[l].len());
-    let [mut l1, l2, l3, l4, l5, l6] = levels;
-    l1.extend(l5);
-    l1.extend(l6);
-    let [l1, l2, l3, l4] = [l1, l2, l3, l4].map(MultiPolygon::new);
+    if lines == 0 || described != data_len {
+        return Err(GshhsError::Incomplete {
+            meta: meta_path,
+            data: data_path,
+            lines,
+            described,
+            data_len,
+        });
+    }
+    let [l1, l2, l3, l4, l5, l6] = levels.map(MultiPolygon::new);
+    // Antarctica's grounding line (6) lies inside its ice front (5): pieces of both in one
+    // operand cancelled where they overlap (a boolean operand is read even-odd).
+    let l1 = if l5.0.is_empty() && l6.0.is_empty() {
+        l1
+    } else {
+        l1.union(&l5.union(&l6))
+    };
     let land = l1.difference(&l2).union(&l3.difference(&l4));
     Ok(Shoreline {
         land,
@@ -227,6 +263,39 @@ mod tests {
     }
 
     #[test]
+    fn an_ice_front_with_its_grounding_line_inside_is_all_land() {
+        let dir = std::env::temp_dir().join(format!("vnplv-gshhs-ice-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let square = |w: f32, s: f32, e: f32, n: f32| -> Vec<u8> {
+            [(w, s), (e, s), (e, n), (w, n), (w, s)]
+                .iter()
+                .flat_map(|(x, y)| x.to_le_bytes().into_iter().chain(y.to_le_bytes()))
+                .collect()
+        };
+        let front = square(10.0, -70.0, 11.0, -69.0);
+        let grounding = square(10.25, -69.75, 10.75, -69.25);
+        let mut data = front.clone();
+        data.extend_from_slice(&grounding);
+        std::fs::write(dir.join(DATA_FILE), &data).unwrap();
+        let meta = format!(
+            "5 1.0 5 -70 -69 0 {} 1\n6 0.25 5 -69.75 -69.25 {} {} 2\n",
+            front.len(),
+            front.len(),
+            grounding.len()
+        );
+        std::fs::write(dir.join(META_FILE), meta).unwrap();
+        let s = land_in_box(&dir, BBox::new(9.5, -70.5, 11.5, -68.5).unwrap()).unwrap();
+        use geo::Area;
+        assert!(
+            (s.land.unsigned_area() - 1.0).abs() < 1e-6,
+            "{}",
+            s.land.unsigned_area()
+        );
+        assert_eq!(s.polygons_by_level, [0, 0, 0, 0, 1, 1]);
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
     fn lakes_become_holes_and_the_box_clips() {
         let dir = std::env::temp_dir().join(format!("vnplv-gshhs-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
@@ -243,6 +312,27 @@ mod tests {
         );
         let none = land_in_box(&dir, BBox::new(20.0, 20.0, 21.0, 21.0).unwrap()).unwrap();
         assert!(none.land.0.is_empty());
+        // The meta file cut short by its last line, or both files empty: land left out.
+        let whole = std::fs::read_to_string(dir.join(META_FILE)).unwrap();
+        let first = whole.lines().next().unwrap();
+        std::fs::write(dir.join(META_FILE), format!("{first}\n")).unwrap();
+        assert!(matches!(
+            land_in_box(&dir, b),
+            Err(GshhsError::Incomplete { lines: 1, .. })
+        ));
+        std::fs::write(dir.join(META_FILE), "").unwrap();
+        std::fs::write(dir.join(DATA_FILE), "").unwrap();
+        assert!(matches!(
+            land_in_box(&dir, b),
+            Err(GshhsError::Incomplete { lines: 0, .. })
+        ));
+        write_package(&dir);
+        // A count of points whose bytes overflow: a panic in debug, 0 bytes in release.
+        std::fs::write(dir.join(META_FILE), "1 0 2305843009213693952 44 45 0 0 x\n").unwrap();
+        assert!(matches!(
+            land_in_box(&dir, b),
+            Err(GshhsError::Meta { line: 1, .. })
+        ));
         std::fs::write(dir.join(META_FILE), "1 4.0 5 10 12 0 4000 1\n").unwrap();
         assert!(matches!(
             land_in_box(&dir, b),

@@ -10,8 +10,11 @@
 //! `land.geojson` is a FeatureCollection of Polygons in WGS84 lon/lat (7 decimals), each
 //! feature with the properties `kind` (`"land+buffer"`), `buffer_m` and `map_checksum`: the
 //! checksum field of the `map.bin` written beside it, as `"0x%08x"`, and the map's box as its
-//! `coverage` (see [`crate::coastline`]). Loading a map folder refuses a layer whose
-//! `map_checksum` is another map's, or that names none, or whose vertices are not lon/lat.
+//! `coverage` (see [`crate::coastline`]). The collection carries `map_checksum` too, and
+//! `land_checksum`: the CRC-32 of its rings as loading reads them
+//! (`vnplv_simulator::scene::land_checksum`), as `"0x%08x"`. Loading a map folder refuses a
+//! layer whose `map_checksum` is another map's, or that names none, whose `land_checksum` is
+//! missing or not its polygons', or whose vertices are not lon/lat.
 //!
 //! A box that reaches past the coverage a coastline file declares is refused: with no data
 //! there, its land would be charted as water and planned across.
@@ -194,10 +197,13 @@ pub fn build(
     let frame = LocalFrame::new(bbox.centre())?;
     let spec = grid_spec(&frame, bbox, opts.cell_m)?;
 
-    // Land this far outside the box can still buffer into the grid.
+    // Land this far outside the grid can still buffer into it. The grid, not the box: the
+    // grid is the metre rectangle around the box, and its corners lie past the box by more
+    // than this pad once the box is wider than Halifax's (0.065° at 2° a side), where land
+    // clipped to the box alone was charted as water.
     let metres_per_deg = 111_000.0 * bbox.centre().lat.to_radians().cos();
     let pad = (opts.buffer_m + 4.0 * opts.cell_m) / metres_per_deg + 0.002;
-    let reach = bbox.padded(pad);
+    let reach = grid_extent(&frame, &spec)?.padded(pad);
     if let Some(coverage) = layer.coverage.filter(|c| !c.holds(reach)) {
         progress(&format!(
             "note: the land layer covers {coverage}, not {pad:.4}° around the box: land just outside it, which the buffer would reach into the edge cells, is unknown (import with a --margin-deg)"
@@ -287,6 +293,15 @@ pub fn build(
     // accepted beside any map.bin.
     let mut members = geojson::JsonObject::new();
     members.insert("map_checksum".into(), named.into());
+    // And a checksum of the polygons as loading reads them back, so that a layer edited
+    // after (polygons cut out, its map_checksum kept) is refused too.
+    let unsealed = geojson_text(&buffered_geo, props.clone(), bbox, members.clone());
+    let sealed =
+        vnplv_simulator::scene::land_checksum(&unsealed).map_err(|reason| MapBuildError::Io {
+            path: opts.out.join("land.geojson"),
+            err: std::io::Error::new(std::io::ErrorKind::InvalidData, reason),
+        })?;
+    members.insert("land_checksum".into(), format!("{sealed:#010x}").into());
     let land = geojson_text(&buffered_geo, props, bbox, members);
     stage(&mut files, &opts.out.join("land.geojson"), land.as_bytes())?;
     let picture = map_picture(&land_bits, &buffered_bits)?;
@@ -364,6 +379,39 @@ pub fn grid_spec(frame: &LocalFrame, bbox: BBox, cell_m: f64) -> Result<GridSpec
         width: width as u32,
         height: height as u32,
     })
+}
+
+/// The lon/lat box of the grid's rectangle, from points along its edges (a meridian bows
+/// across the rectangle, so its corners alone are not enough).
+pub fn grid_extent(frame: &LocalFrame, spec: &GridSpec) -> Result<BBox, FrameError> {
+    const SAMPLES: u32 = 64;
+    let (w, h) = (
+        f64::from(spec.width) * spec.cell_m,
+        f64::from(spec.height) * spec.cell_m,
+    );
+    let [x0, y0] = spec.origin;
+    let mut b = BBox {
+        west: f64::INFINITY,
+        south: f64::INFINITY,
+        east: f64::NEG_INFINITY,
+        north: f64::NEG_INFINITY,
+    };
+    for i in 0..=SAMPLES {
+        let t = f64::from(i) / f64::from(SAMPLES);
+        for (x, y) in [(t * w, 0.0), (t * w, h), (0.0, t * h), (w, t * h)] {
+            let g = frame.to_geo(Local {
+                x: x0 + x,
+                y: y0 + y,
+            })?;
+            b = BBox {
+                west: b.west.min(g.lon),
+                south: b.south.min(g.lat),
+                east: b.east.max(g.lon),
+                north: b.north.max(g.lat),
+            };
+        }
+    }
+    Ok(b)
 }
 
 /// Metres back to lon/lat.

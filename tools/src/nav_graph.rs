@@ -23,6 +23,11 @@ use crate::bbox::BBox;
 /// carry; the table format itself would allow 65534.
 pub const MAX_PLAN_NODES: usize = 8192;
 
+/// The most cells a lattice may have: 512 for each node a table holds, so a box of 0.2 %
+/// water still plans, while the lattice's own arrays (3 bytes a cell) stay under 13 MB
+/// instead of gigabytes allocated before the node count refused them.
+pub const MAX_LATTICE_CELLS: u64 = 512 * MAX_PLAN_NODES as u64;
+
 /// How the lattice and its edge weights are made.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct GraphOptions {
@@ -50,8 +55,11 @@ pub enum GraphError {
     /// The spacing is not a usable number.
     #[error("--grid-deg must be a positive number of degrees (got {0})")]
     BadSpacing(f64),
-    /// The lattice has more cells a side than a table can index.
-    #[error("a {cols} x {rows} lattice is too large for a waypoint table (at most 65535 a side)")]
+    /// The lattice has more cells a side than a table can index, or more cells than could
+    /// hold a plannable graph.
+    #[error(
+        "a {cols} x {rows} lattice is too large for a waypoint table (at most 65535 a side and {MAX_LATTICE_CELLS} cells); use a coarser --grid-deg"
+    )]
     LatticeTooLarge {
         /// Columns.
         cols: u64,
@@ -132,7 +140,7 @@ impl NavGraph {
         }
         let cols = ((bbox.east - bbox.west) / g).round().max(1.0) as u64;
         let rows = ((bbox.north - bbox.south) / g).round().max(1.0) as u64;
-        if cols > 65_535 || rows > 65_535 {
+        if cols > 65_535 || rows > 65_535 || cols * rows > MAX_LATTICE_CELLS {
             return Err(GraphError::LatticeTooLarge { cols, rows });
         }
         let (w, h) = (cols as usize, rows as usize);

@@ -131,6 +131,16 @@ fn another_maps_land_layer_is_refused_not_sailed() {
         &land.replace("\"map_checksum\":", "\"was\":"),
         "names no map_checksum",
     );
+    // Nor one naming the right map with its polygons cut out: it sailed through those shores.
+    let mut v: serde_json::Value = serde_json::from_str(&land).unwrap();
+    v["features"].as_array_mut().unwrap().remove(0);
+    let cut = v.to_string();
+    assert!(cut.contains("map_checksum") && cut.len() < land.len());
+    refused(&cut, "its polygons are not the ones map build wrote");
+    refused(
+        &land.replace("\"land_checksum\":", "\"was\":"),
+        "its polygons are not the ones map build wrote",
+    );
     // Nor a vertex that is no lon/lat.
     let far = land.replacen("[-63.", "[-963.", 1);
     assert_ne!(far, land);
@@ -267,6 +277,43 @@ fn a_layer_imported_for_a_box_wider_than_a_map_builds_a_map_inside_it() {
 }
 
 #[test]
+fn land_past_the_box_inside_the_grids_corner_is_charted() {
+    // The grid is the metre rectangle around the box; at 1° a side its north-east corner
+    // reaches about 0.009° east of the box, past the pad land was clipped to, and land there
+    // was charted as water. A square of it, 0.0075° to 0.0085° east of the box.
+    let dir = scratch("grid-corner");
+    let layer = dir.join("corner.geojson");
+    let square = "[[-62.9925,44.9955],[-62.9915,44.9955],[-62.9915,44.9995],[-62.9925,44.9995],[-62.9925,44.9955]]";
+    let text = format!(
+        r#"{{"type":"FeatureCollection","coverage":[-64.02,43.98,-62.98,45.02],"features":[{{"type":"Feature","properties":{{}},"geometry":{{"type":"Polygon","coordinates":[{square}]}}}}]}}"#
+    );
+    std::fs::write(&layer, text).unwrap();
+    let out = dir.join("map");
+    let o = vnplv(&[
+        "map",
+        "build",
+        "--coastline",
+        layer.to_str().unwrap(),
+        "--bbox",
+        "-64,44,-63,45",
+        "--buffer-m",
+        "0",
+        "--cell-m",
+        "100",
+        "--out",
+        out.to_str().unwrap(),
+        "--json",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let summary: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert!(
+        summary["water_fraction"].as_f64().unwrap() < 1.0,
+        "{summary}"
+    );
+    std::fs::remove_dir_all(dir).unwrap();
+}
+
+#[test]
 fn a_build_into_the_folder_of_its_own_land_layer_is_refused() {
     // `--coastline DIR/land.geojson --out DIR` replaced the layer it read with its buffered
     // land, exiting 0.
@@ -389,6 +436,25 @@ fn bad_input_gives_one_line_and_a_nonzero_exit() {
         out,
     ]);
     assert_clean_failure(&o, "gshhs_f.dat");
+    // `--out` onto the package's own point file replaced it (85 MB) with the GeoJSON.
+    let package = dir.join("package");
+    std::fs::create_dir_all(&package).unwrap();
+    for f in ["gshhs_f.dat", "gshhsmeta_f.dat"] {
+        std::fs::write(package.join(f), b"x").unwrap();
+    }
+    let data = package.join("gshhs_f.dat");
+    let o = vnplv(&[
+        "map",
+        "import-gshhs",
+        "--gshhs",
+        package.to_str().unwrap(),
+        "--bbox",
+        "-63.69,44.58,-63.49,44.73",
+        "--out",
+        data.to_str().unwrap(),
+    ]);
+    assert_clean_failure(&o, "is an input");
+    assert_eq!(std::fs::read(&data).unwrap(), b"x");
     std::fs::remove_dir_all(dir).unwrap();
 }
 

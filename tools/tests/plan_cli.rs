@@ -74,6 +74,12 @@ fn bad_input_gives_one_line_and_a_nonzero_exit() {
         one_error_line(&vnplv(&["plan", "--map", h, "--grid-deg", "0.000001"]))
             .contains("too large")
     );
+    // 50,000 x 37,500 cells, within 65,535 a side: 5.6 GB were allocated before the node
+    // count refused it.
+    assert!(
+        one_error_line(&vnplv(&["plan", "--map", h, "--grid-deg", "0.000004"]))
+            .contains("4194304 cells")
+    );
     // A lattice so coarse that one cell is water wrote a table no route can use.
     let coarse = scratch("coarse");
     std::fs::copy(halifax().join("map.bin"), coarse.join("map.bin")).unwrap();
