@@ -24,7 +24,7 @@ row vvn --policy data/halifax/policies/vvn.onnx
 row vnplv-paper --policy "$out/paper/policy.onnx"
 row vnplv --policy data/halifax/policies/vnplv.onnx
 row vnplv-off --policy data/halifax/policies/vnplv.onnx --shield off
-row random --policy random --shield off
+row random --policy random
 $vnplv chart --png docs/ratd.png "$out/greedy-off.json" "$out/greedy.json" "$out/vvn.json" \
     "$out/vnplv-paper.json" "$out/vnplv.json" \
     --names "greedy (no shield),greedy,VVN,VNPLV (paper preset),VNPLV"

@@ -682,6 +682,9 @@ fn a_run_whose_controller_dies_reports_and_fails() {
         report["ipc"]["controller_lost"].as_u64().unwrap() >= 1,
         "{report}"
     );
+    // The report says itself that it is of a run cut short.
+    let why = report["ended_early"].as_str().unwrap_or_default();
+    assert!(why.contains("controller process died"), "{report}");
 }
 
 #[test]

@@ -37,6 +37,16 @@ pub enum Switch {
     Off,
 }
 
+/// Whether `policy` sails shielded, given `--shield` or not (on by default); `--shield` given
+/// for `random`, which has no shield, is refused, as it would be ignored.
+pub fn shield_of(policy: &PolicyChoice, shield: Option<Switch>) -> Result<bool, EvalCmdError> {
+    match (policy, shield) {
+        (PolicyChoice::Random, Some(_)) => Err(EvalCmdError::ShieldUnused),
+        (PolicyChoice::Random, None) => Ok(false),
+        (_, s) => Ok(s != Some(Switch::Off)),
+    }
+}
+
 /// Which policy sails.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub enum PolicyChoice {
@@ -102,6 +112,9 @@ pub enum EvalCmdError {
     /// `--obstacles ais` without `--ais FILE`.
     #[error("--obstacles ais needs --ais FILE")]
     NoAisFile,
+    /// `--shield` with the random policy, which has none.
+    #[error("--shield is not read with --policy random (its moves are never shielded)")]
+    ShieldUnused,
     /// `--ais FILE` with other obstacles, where it would be silently ignored.
     #[error("--ais is only read with --obstacles ais")]
     AisUnused,

@@ -155,10 +155,10 @@ struct Eval {
     #[arg(long, value_name = "FILE")]
     ais: Option<PathBuf>,
     /// The traffic shield of greedy and controller policies: moves toward other vessels are
-    /// masked out (off: the network alone avoids them, as in the paper; random is never
-    /// shielded).
-    #[arg(long, value_enum, default_value_t = eval_cmd::Switch::On)]
-    shield: eval_cmd::Switch,
+    /// masked out (off: the network alone avoids them, as in the paper) [default: on; not
+    /// read with --policy random, which is never shielded].
+    #[arg(long, value_enum)]
+    shield: Option<eval_cmd::Switch>,
     /// Worker threads (0: all cores).
     #[arg(long, default_value_t = 0)]
     threads: usize,
@@ -355,6 +355,12 @@ fn run(cli: Cli) -> Result<()> {
 }
 
 fn policy_blob(a: PolicyBlob) -> Result<()> {
+    // Before the shared hint of eval and run, which names greedy and random too.
+    anyhow::ensure!(
+        a.policy.is_file(),
+        "--policy {}: no such file (policy blob takes an ONNX policy file)",
+        a.policy.display()
+    );
     check_output_file(&a.out, "--out", &[&a.policy])?;
     let policy = vnplv_tools::controller_policy::load_policy_file(&a.policy)?;
     let blob = policy.weights_blob();
@@ -392,9 +398,10 @@ fn bench_controller(a: BenchController) -> Result<()> {
         .with_context(|| format!("{}", a.map.join("map.bin").display()))?;
     let table = std::fs::read(a.map.join("waypoints.bin"))
         .with_context(|| format!("{}", a.map.join("waypoints.bin").display()))?;
-    let grid = LandGrid::from_bytes(&map).map_err(|e| anyhow::anyhow!("map.bin: {e}"))?;
-    let table =
-        WaypointTable::from_bytes(&table).map_err(|e| anyhow::anyhow!("waypoints.bin: {e}"))?;
+    let grid = LandGrid::from_bytes(&map)
+        .map_err(|e| anyhow::anyhow!("{}: {e}", a.map.join("map.bin").display()))?;
+    let table = WaypointTable::from_bytes(&table)
+        .map_err(|e| anyhow::anyhow!("{}: {e}", a.map.join("waypoints.bin").display()))?;
     let planner = RoutePlanner::new(table, grid).map_err(|e| anyhow::anyhow!("{e}"))?;
     let policy = if a.policy == "random" {
         let family = vnplv_controller::Family::Vnplv;
@@ -513,6 +520,7 @@ fn eval(a: Eval) -> Result<()> {
         let inputs: Vec<&Path> = inputs.iter().map(PathBuf::as_path).collect();
         check_output_file(p, "--png", &inputs)?;
     }
+    let shield = eval_cmd::shield_of(&a.policy, a.shield)?;
     let req = eval_cmd::EvalRequest {
         map: a.map,
         policy: a.policy,
@@ -521,7 +529,7 @@ fn eval(a: Eval) -> Result<()> {
         obstacles: a.obstacles,
         paper_data: a.paper_data,
         ais: a.ais,
-        shield: a.shield == eval_cmd::Switch::On,
+        shield,
         threads: a.threads,
         png: a.png.clone(),
     };
@@ -742,6 +750,9 @@ fn gshhs_folder(dir: &Path) -> Result<PathBuf> {
 
 fn import_gshhs(a: ImportGshhs) -> Result<()> {
     let dir = gshhs_folder(&a.gshhs)?;
+    let inputs = [dir.join(gshhs::META_FILE), dir.join(gshhs::DATA_FILE)];
+    let inputs: Vec<&Path> = inputs.iter().map(PathBuf::as_path).collect();
+    check_output_file(&a.out, "--out", &inputs)?;
     eprintln!("reading GSHHG full resolution from {}", dir.display());
     let covered = a.bbox.padded_within_globe(a.margin_deg);
     let shore = gshhs::land_in_box(&dir, covered)?;

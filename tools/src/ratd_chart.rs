@@ -102,13 +102,24 @@ pub fn read_report(path: &Path) -> Result<RatdReport, ChartError> {
         .map(|n| n.to_string_lossy())
         .map(|n| n.strip_suffix(".json").unwrap_or(&n).to_string())
         .unwrap_or_default();
+    let ratd: Vec<Option<f64>> = bins
+        .iter()
+        .map(|b| b.get("ratd").and_then(serde_json::Value::as_f64))
+        .collect();
+    if let Some((k, v)) = ratd
+        .iter()
+        .enumerate()
+        .find_map(|(k, v)| v.filter(|v| !(0.0..=100.0).contains(v)).map(|v| (k, v)))
+    {
+        return Err(bad(format!(
+            "bin {}'s ratd {v} is not a percentage",
+            bin_deg[k]
+        )));
+    }
     Ok(RatdReport {
         name,
         bin_deg,
-        ratd: bins
-            .iter()
-            .map(|b| b.get("ratd").and_then(serde_json::Value::as_f64))
-            .collect(),
+        ratd,
         seed: v.get("seed").and_then(serde_json::Value::as_u64),
         missions_per_bin: bins
             .iter()
@@ -260,6 +271,9 @@ mod tests {
                 reports: 2
             })
         ));
+        let over = report(&dir, "over", &[(0.01, Some(250.0)), (0.02, Some(80.0))]);
+        let e = read_reports(&[over], &[]).unwrap_err().to_string();
+        assert!(e.contains("0.01's ratd 250 is not a percentage"), "{e}");
         // Bars of 0.04° stood under the first report's 0.02° label.
         assert!(matches!(
             read_reports(&[a, odd], &[]),

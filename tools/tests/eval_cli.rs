@@ -121,6 +121,35 @@ fn bad_input_gives_one_line_and_a_nonzero_exit() {
         &["run", "--period-ms", "5"],
         "--period-ms is only read with --mode realtime",
     );
+    // Taken and ignored: random has no shield.
+    for cmd in ["eval", "run"] {
+        fails(
+            &[cmd, "--policy", "random", "--shield", "off"],
+            "--shield is not read with --policy random",
+        );
+    }
+    // The hint was eval's, naming greedy and random, which a blob cannot be made of.
+    fails(
+        &[
+            "policy",
+            "blob",
+            "--policy",
+            "random",
+            "--out",
+            "/tmp/x.blob",
+        ],
+        "policy blob takes an ONNX policy file",
+    );
+    // Read only by the simulator, once both processes had started ("the simulator process
+    // failed … vnplv node: error: …").
+    let line = common::one_error_line(&common::vnplv(&[
+        "run",
+        "--obstacles",
+        "ais",
+        "--ais",
+        "/nonexistent.csv",
+    ]));
+    assert!(line.starts_with("vnplv: error: /nonexistent.csv"), "{line}");
     // `run` refused over a minute while the simulator it starts took up to an hour.
     for cmd in ["run", "soak"] {
         for p in ["0", "3600001"] {

@@ -118,13 +118,27 @@ impl CsvLog {
     }
 }
 
-/// Reads the rows of a log.
+/// Reads the rows of a log: its header must be [`header`], and each row a row, but for the
+/// last, which a crash while writing it may have cut (it is dropped).
 pub fn read(path: &Path) -> std::io::Result<Vec<Row>> {
-    Ok(std::fs::read_to_string(path)?
-        .lines()
-        .skip(1)
-        .filter_map(Row::parse)
-        .collect())
+    let text = std::fs::read_to_string(path)?;
+    let bad = |why: String| std::io::Error::new(std::io::ErrorKind::InvalidData, why);
+    let mut lines = text.lines();
+    if lines.next() != Some(header().as_str()) {
+        return Err(bad(
+            "its first line is not the vnplv-train log's header".into()
+        ));
+    }
+    let lines: Vec<&str> = lines.collect();
+    let mut rows = Vec::with_capacity(lines.len());
+    for (i, line) in lines.iter().enumerate() {
+        match Row::parse(line) {
+            Some(r) => rows.push(r),
+            None if i + 1 == lines.len() => {}
+            None => return Err(bad(format!("line {} is not a log row", i + 2))),
+        }
+    }
+    Ok(rows)
 }
 
 const W: u32 = 900;
@@ -303,6 +317,34 @@ mod tests {
             );
         }
         draw(&[], &png).unwrap();
+        std::fs::remove_dir_all(dir).unwrap();
+    }
+
+    #[test]
+    fn a_log_is_read_strictly_but_for_a_last_row_cut_by_a_crash() {
+        let dir = std::env::temp_dir().join(format!("vnplv-csv-strict-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("train.csv");
+        let row = Row {
+            step: 1000,
+            updates: 250,
+            epsilon: 0.5,
+            loss: 0.1,
+            mission_return: 0.0,
+            ratd: [0.0; BINS_DEG.len()],
+            steps_per_s: 1.0,
+            elapsed_s: 1.0,
+        };
+        let whole = format!("{}\n{}\n{}\n", header(), row.csv(), row.csv());
+        std::fs::write(&path, &whole).unwrap();
+        assert_eq!(read(&path).unwrap().len(), 2);
+        std::fs::write(&path, &whole[..whole.len() - 9]).unwrap();
+        assert_eq!(read(&path).unwrap().len(), 1, "the cut last row is dropped");
+        let inner = format!("{}\n1,2\n{}\n", header(), row.csv());
+        for text in [String::new(), "step,x\n".to_string(), inner] {
+            std::fs::write(&path, text).unwrap();
+            assert!(read(&path).is_err());
+        }
         std::fs::remove_dir_all(dir).unwrap();
     }
 

@@ -37,12 +37,12 @@ pub enum ExportError {
         argmax_equal: bool,
     },
     /// Writing the file failed.
-    #[error("{path}: {source}")]
+    #[error("{path}: {err}")]
     Io {
         /// The file.
         path: String,
-        /// Why.
-        source: std::io::Error,
+        /// Why (not named `source`: as the error's source, `{e:#}` printed it twice).
+        err: std::io::Error,
     },
 }
 
@@ -182,9 +182,9 @@ pub fn export_checked<M: QNetwork>(
 
 /// Writes `bytes` to `path` through a temporary file, so a crash never leaves half a policy.
 pub fn write_atomically(path: &Path, bytes: &[u8]) -> Result<(), ExportError> {
-    let io = |source| ExportError::Io {
+    let io = |err| ExportError::Io {
         path: path.display().to_string(),
-        source,
+        err,
     };
     let tmp = path.with_extension("tmp");
     let written = std::fs::File::create(&tmp)

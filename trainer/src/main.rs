@@ -101,6 +101,12 @@ fn run(a: Args) -> Result<()> {
         let csv = a.out.join("train.csv");
         let rows = vnplv_trainer::curves::read(&csv)
             .with_context(|| format!("reading {}", csv.display()))?;
+        // An empty or cut log drew a blank chart over the run's curves.
+        anyhow::ensure!(
+            !rows.is_empty(),
+            "{}: no rows to draw (not a vnplv-train log, or one cut short)",
+            csv.display()
+        );
         let png = a.out.join("curves.png");
         vnplv_trainer::curves::draw(&rows, &png).map_err(anyhow::Error::msg)?;
         eprintln!("wrote {} from {} rows", png.display(), rows.len());
@@ -116,6 +122,13 @@ fn run(a: Args) -> Result<()> {
     ] {
         anyhow::ensure!(v >= 1, "{name} must be at least 1");
     }
+    // As `vnplv eval`'s bound: more threads than any machine here has only thrash, and a
+    // hundred thousand of them filled 31 GB of address space before the first step.
+    anyhow::ensure!(
+        a.threads <= 1024,
+        "--threads {} is more than 1024",
+        a.threads
+    );
     if a.threads > 0 {
         rayon::ThreadPoolBuilder::new()
             .num_threads(a.threads)

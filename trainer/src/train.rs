@@ -87,12 +87,12 @@ pub struct TrainSummary {
 #[derive(Debug, thiserror::Error)]
 pub enum TrainError {
     /// A file could not be written or read.
-    #[error("{path}: {source}")]
+    #[error("{path}: {err}")]
     Io {
         /// The file.
         path: PathBuf,
-        /// Why.
-        source: std::io::Error,
+        /// Why (not named `source`: as the error's source, `{e:#}` printed it twice).
+        err: std::io::Error,
     },
     /// The checkpoint is unusable.
     #[error("checkpoint {path}: {why}")]
@@ -120,6 +120,9 @@ pub enum TrainError {
         "{0} already holds a run (checkpoint/state.json): pass --resume to continue it, or another --out"
     )]
     WouldOverwrite(PathBuf),
+    /// `--out` names a file, not a folder.
+    #[error("--out {0}: is a file; the run's outputs go in a folder")]
+    OutIsAFile(PathBuf),
     /// `--resume` with no checkpoint to resume from.
     #[error("nothing to resume: {0} does not exist")]
     NothingToResume(PathBuf),
@@ -153,9 +156,9 @@ fn summary_steps(out: &Path) -> Option<u64> {
 }
 
 pub(crate) fn io(path: &Path) -> impl FnOnce(std::io::Error) -> TrainError + '_ {
-    move |source| TrainError::Io {
+    move |err| TrainError::Io {
         path: path.to_path_buf(),
-        source,
+        err,
     }
 }
 
@@ -245,6 +248,9 @@ fn run<M: QNetwork>(
     progress: &dyn Fn(u64, u64, &str),
 ) -> Result<TrainSummary, TrainError> {
     let out = &req.out;
+    if out.exists() && !out.is_dir() {
+        return Err(TrainError::OutIsAFile(out.clone()));
+    }
     let map_checksum = scene.grid.checksum();
     let found = checkpoint::find(out);
     let dir = match (&found, req.resume) {

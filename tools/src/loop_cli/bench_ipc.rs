@@ -200,7 +200,7 @@ pub fn bench_ipc(a: BenchIpcArgs) -> Result<BenchIpc> {
         ais: None,
         mode: ModeArg::Lockstep,
         period_ms: None,
-        shield: vnplv_tools::eval_cmd::Switch::On,
+        shield: None,
         run_id: None,
         json: false,
         png: None,

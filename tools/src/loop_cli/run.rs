@@ -49,9 +49,10 @@ pub struct RunArgs {
     /// Real-time period, milliseconds (1 to an hour), for --mode realtime [default: 20].
     #[arg(long, value_name = "MS", value_parser = vnplv_controller::ipc::millis_arg())]
     pub period_ms: Option<u64>,
-    /// The traffic shield of greedy and controller policies (as `vnplv eval --shield`).
-    #[arg(long, value_enum, default_value_t = vnplv_tools::eval_cmd::Switch::On)]
-    pub shield: vnplv_tools::eval_cmd::Switch,
+    /// The traffic shield of greedy and controller policies (as `vnplv eval --shield`)
+    /// [default: on; not read with --policy random].
+    #[arg(long, value_enum)]
+    pub shield: Option<vnplv_tools::eval_cmd::Switch>,
     /// Run id (services vnplv/RUN/...); default: a fresh one.
     #[arg(long, value_name = "RUN")]
     pub run_id: Option<RunId>,
@@ -354,8 +355,8 @@ pub fn node_args(a: &RunArgs, policy: &str) -> (Vec<String>, Vec<String>) {
         ModeArg::Realtime => "realtime",
     };
     let shield = match a.shield {
-        vnplv_tools::eval_cmd::Switch::On => "on",
-        vnplv_tools::eval_cmd::Switch::Off => "off",
+        Some(vnplv_tools::eval_cmd::Switch::Off) => "off",
+        _ => "on",
     };
     let map = a.map.display().to_string();
     let mut sim = vec![
@@ -433,15 +434,15 @@ pub fn check(a: &RunArgs, policy: &str) -> Result<()> {
             "--busy-poll needs two CPUs in --cpus (two spinners on one take turns by time slice)"
         );
     }
-    MapData::load(&a.map)?;
     if !matches!(policy, "greedy" | "random") {
         vnplv_tools::controller_policy::load_policy_file(Path::new(policy))?;
     }
     if a.ais.is_some() && a.obstacles != ObstacleMode::Ais {
         bail!("--ais is only read with --obstacles ais");
     }
+    let choice: PolicyChoice = policy.parse().map_err(anyhow::Error::msg)?;
+    vnplv_tools::eval_cmd::shield_of(&choice, a.shield)?;
     if let Some(p) = &a.png {
-        let choice: PolicyChoice = policy.parse().map_err(anyhow::Error::msg)?;
         let inputs = vnplv_tools::eval_cmd::run_inputs(&a.map, &choice, a.ais.as_deref());
         let inputs: Vec<&Path> = inputs.iter().map(PathBuf::as_path).collect();
         crate::check_output_file(p, "--png", &inputs)?;
@@ -449,6 +450,17 @@ pub fn check(a: &RunArgs, policy: &str) -> Result<()> {
     if a.obstacles == ObstacleMode::Ais && a.ais.is_none() {
         bail!("--obstacles ais needs --ais FILE");
     }
+    // Read here as the simulator will: a bad traffic file failed only once both processes
+    // had started, through the simulator's log, and left the run's folder behind.
+    let data = MapData::load(&a.map)?;
+    let scene = data.scene()?;
+    vnplv_tools::eval_cmd::traffic_source(
+        a.obstacles,
+        a.paper_data.as_deref(),
+        a.ais.as_deref(),
+        &scene,
+        &vnplv_simulator::config::SimConfig::default(),
+    )?;
     if let Some(c) = a.cpus {
         check_cpu(c.sim).context("--cpus")?;
         check_cpu(c.controller).context("--cpus")?;
@@ -490,6 +502,14 @@ pub fn run(a: RunArgs) -> Result<()> {
         let mut v = serde_json::to_value(&record.report)?;
         v["ipc"] = serde_json::to_value(record.ipc)?;
         v["policy"] = policy.clone().into();
+        // As `soak --json`: a report of a run that stopped early says so itself, not only
+        // through the exit status (its bins just looked short).
+        let early = failure.clone().or_else(|| {
+            controller_crash
+                .as_ref()
+                .map(|why| format!("the controller process died during the run ({why})"))
+        });
+        v["ended_early"] = early.into();
         println!("{v}");
     } else {
         println!("policy: {policy}");

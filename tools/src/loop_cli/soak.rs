@@ -22,7 +22,8 @@ const MAX_MINUTES: f64 = 525_600.0;
 /// `vnplv soak`.
 #[derive(Debug, Args)]
 pub struct SoakArgs {
-    /// Missions to sail (cycling through those drawn, under new numbers).
+    /// Missions to sail: 20 are drawn a bin, sailed bin by bin from the shortest (0.01°) and
+    /// then cycled under new numbers, so fewer than 120 leave the longest bins unsailed.
     #[arg(long, value_name = "N", conflicts_with = "minutes")]
     pub missions: Option<usize>,
     /// Or: sail for this many minutes (fractions allowed); the mission under way ends first.
@@ -113,7 +114,7 @@ pub fn soak(a: SoakArgs, progress: &mut dyn FnMut(usize, usize)) -> Result<Soak>
         ais: a.ais.clone(),
         mode: a.mode,
         period_ms: a.period_ms,
-        shield: vnplv_tools::eval_cmd::Switch::On,
+        shield: None,
         run_id: None,
         json: false,
         png: None,
