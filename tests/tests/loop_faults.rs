@@ -978,7 +978,10 @@ fn a_controller_that_says_it_is_stopping_is_lost_at_once_not_three_ticks_later()
     let h = hand_over_at("ctl-stopping", 10, |f| {
         f.beat_as(NodeHealth::Stopping);
         f.link.wake_peer().unwrap();
-        std::thread::sleep(Duration::from_millis(100));
+        // The new process's first heartbeat waits until the simulator has read this one
+        // alone (it looks every 10 ms): read in one batch, the return hid the loss. 300 ms
+        // rather than 100 for a loaded machine (the simulator waits 5 s for a controller).
+        std::thread::sleep(Duration::from_millis(300));
         false
     });
     let r = &h.record;
@@ -1351,9 +1354,10 @@ fn malformed_orders_and_heartbeats_are_rejected_by_both_nodes() {
                 };
                 f.link.send_heartbeat(&bad).unwrap();
                 first = Some(obs);
-                // No heartbeat after it until the simulator's next look (every 10 ms): it
-                // keeps only the newest 4.
-                std::thread::sleep(Duration::from_millis(30));
+                // No heartbeat after it until the simulator has looked (every 10 ms; 150 ms
+                // for a loaded machine, within the 500 ms heartbeat timeout): it keeps only
+                // the newest 4.
+                std::thread::sleep(Duration::from_millis(150));
             }
             let status = if obs.mission == 1 && obs.tick < 3 {
                 ControllerStatus::OrderRefused
