@@ -7,7 +7,7 @@
 //! | offset | field | type | meaning |
 //! | ---: | --- | --- | --- |
 //! | 0 | `seq` | `u64` | counts up from 0 in each process's life |
-//! | 8 | `started_ns` | `u64` | when the sender started, ns since the Unix epoch |
+//! | 8 | `started_ns` | `u64` | when the sender started (its first heartbeat), ns since the Unix epoch |
 //! | 16 | `pid` | `u32` | the sender's process id |
 //! | 20 | `role` | `u8` | [`NodeRole`]: 0 simulator, 1 controller |
 //! | 21 | `health` | `u8` | [`NodeHealth`]: 0 running, 1 its peer is lost, 2 stopping (its last) |
@@ -59,7 +59,8 @@ pub enum NodeHealth {
 pub struct Heartbeat {
     /// Counts up from 0 in each process's life.
     pub seq: u64,
-    /// When the sender started, nanoseconds since the Unix epoch.
+    /// When the sender started (the clock at its first heartbeat), nanoseconds since the
+    /// Unix epoch.
     pub started_ns: u64,
     /// The sender's process id.
     pub pid: u32,

@@ -15,8 +15,8 @@ pub struct Ticks {
 impl Ticks {
     /// At most `max` + 1 ticks (`max` at least 2: a range across 0 needs two intervals), the
     /// first at or below `lo` and the last at or above `hi`. A range that is empty, reversed
-    /// or not finite is read as a unit one about what is finite of it, so that a run with no
-    /// data yet still gets an axis.
+    /// or not finite is read as a unit one (or a billionth of its magnitude, if more) about
+    /// what is finite of it, so that a run with no data yet still gets an axis.
     ///
     /// ```
     /// use vnplv_plot::nice_ticks::Ticks;
@@ -28,26 +28,46 @@ impl Ticks {
     /// ```
     pub fn covering(lo: f64, hi: f64, max: usize) -> Self {
         let (lo, hi) = match (lo.is_finite(), hi.is_finite()) {
-            (true, true) if hi > lo && (hi - lo).is_finite() => (lo, hi),
-            (true, _) => (lo - 0.5, lo + 0.5),
-            (false, true) => (hi - 0.5, hi + 0.5),
+            (true, true) if hi >= lo => (lo, hi),
+            (true, _) => (lo, lo),
+            (false, true) => (hi, hi),
             (false, false) => (0.0, 1.0),
+        };
+        // A range too narrow for its magnitude (a point, 1e17 ± 0.5 being 1e17) or too wide
+        // for an f64 is widened or narrowed about its middle, so that a step exists.
+        let (lo, hi) = if (hi - lo).is_finite()
+            && hi - lo >= lo.abs().max(hi.abs()) * 1e-9
+            && hi - lo >= 1e-300
+        {
+            (lo, hi)
+        } else {
+            // Within half the f64 range, so that the axis's ends are finite too.
+            let mid = if (hi - lo).is_finite() {
+                lo / 2.0 + hi / 2.0
+            } else {
+                0.0
+            }
+            .clamp(-f64::MAX / 4.0, f64::MAX / 4.0);
+            let half = (mid.abs() * 1e-9).max(0.5);
+            (mid - half, mid + half)
         };
         let intervals = max.max(2) as f64;
         let fits = |s: f64| (hi / s).ceil() - (lo / s).floor() <= intervals;
         // The smallest round step that fits, from one at or below the range's share of an
-        // interval: the loop ends, as a step past the whole range spans two intervals at most.
+        // interval: a step past the whole range spans two intervals at most, a few decades up.
         let mut power = 10f64.powf(((hi - lo) / intervals).log10().floor());
-        let step = loop {
+        let mut step = hi - lo;
+        for _ in 0..32 {
             if let Some(s) = [1.0, 2.0, 5.0]
                 .map(|m| m * power)
                 .into_iter()
                 .find(|&s| fits(s))
             {
-                break s;
+                step = s;
+                break;
             }
             power *= 10.0;
-        };
+        }
         let (first, last) = ((lo / step).floor() as i64, (hi / step).ceil() as i64);
         // Multiples of the step, not sums of it: 0.1 + 0.2 would print 0.30000000000000004.
         let values = (first..=last).map(|k| k as f64 * step + 0.0).collect();
@@ -125,5 +145,24 @@ mod tests {
         assert_eq!(t.label(0.0), "0");
         assert_eq!(Ticks::covering(f64::NAN, f64::NAN, 4).range(), [0.0, 1.0]);
         assert_eq!(Ticks::covering(7.0, 7.0, 4).range(), [6.5, 7.5]);
+    }
+
+    #[test]
+    fn ranges_too_narrow_or_too_wide_for_an_f64_still_get_an_axis() {
+        // Each looped for ever: a step of 0 (1e17 ± 0.5 is 1e17; 5e-324 wide) or a range
+        // past the largest f64.
+        for (lo, hi) in [
+            (1e17, 1e17),
+            (0.0, 5e-324),
+            (-1e308, 1e308),
+            (f64::MAX, f64::MAX),
+        ] {
+            let t = Ticks::covering(lo, hi, 5);
+            assert!(
+                t.values.len() >= 2 && t.values.len() <= 6,
+                "{lo} {hi}: {t:?}"
+            );
+            assert!(t.values.iter().all(|v| v.is_finite()), "{lo} {hi}: {t:?}");
+        }
     }
 }

@@ -5,9 +5,11 @@
 //! (`2019-03-07T14:04:56.467Z`), `x` longitude and `y` latitude in degrees; further columns
 //! (sog, cog) are ignored. Static CSV: a header, then `id,lon,lat,radius_deg`.
 //!
-//! A vessel whose reports imply more than [`MAX_AIS_SPEED_MPS`] between two of them is
-//! refused, with the line: such a jump is a position error (a GNSS glitch, two vessels under
-//! one MMSI), and replayed it would put a hull across the harbour between two ticks.
+//! A vessel whose reports lie farther apart than [`MAX_AIS_SPEED_MPS`] allows in the time
+//! between them, by more than [`AIS_JITTER_M`], is refused, with the line: such a jump is a
+//! position error (a GNSS glitch, two vessels under one MMSI), and replayed it would put a hull
+//! across the harbour between two ticks. The allowance keeps the jitter of reports a fraction
+//! of a second apart (several receivers) from reading as speed.
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -46,6 +48,10 @@ pub enum TrafficFileError {
 /// The fastest a vessel's reports may imply, m/s: about 58 knots, above any harbour craft's
 /// speed (fast ferries sail 35–40 knots) and far below a position error's.
 pub const MAX_AIS_SPEED_MPS: f64 = 30.0;
+
+/// How far two reports may lie apart beyond what [`MAX_AIS_SPEED_MPS`] allows, metres: GNSS
+/// and receiver jitter, which over a fraction of a second between reports is no speed at all.
+pub const AIS_JITTER_M: f64 = 100.0;
 
 /// One vessel's reports, in the local frame, ordered by time.
 #[derive(Debug, Clone, PartialEq)]
@@ -244,7 +250,7 @@ pub fn read_ais(
             let (a, b) = (w[0], w[1]);
             let metres = f64::from(b.1[0] - a.1[0]).hypot(f64::from(b.1[1] - a.1[1]));
             let speed = metres / (b.0 - a.0);
-            if speed > MAX_AIS_SPEED_MPS {
+            if metres > MAX_AIS_SPEED_MPS * (b.0 - a.0) + AIS_JITTER_M {
                 return Err(bad(
                     b.2,
                     &format!(

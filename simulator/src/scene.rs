@@ -75,11 +75,16 @@ pub enum SceneError {
     LandAltered {
         /// The file.
         path: PathBuf,
-        /// The `land_checksum` it names (0 for none).
+        /// The `land_checksum` it names.
         named: u32,
         /// The checksum of the polygons it holds.
         found: u32,
     },
+    /// `land.geojson` names no `land_checksum`, so its polygons cannot be checked.
+    #[error(
+        "{0} names no land_checksum, so its polygons cannot be checked: rebuild the folder with vnplv map build"
+    )]
+    LandUnsealed(PathBuf),
     /// `land.geojson` is not GeoJSON land polygons.
     #[error("{path}: {reason}")]
     Land {
@@ -154,11 +159,12 @@ impl MapData {
         let found = rings_checksum(&data.land);
         match layer.land_checksum {
             Some(named) if named == found => Ok(data),
-            named => Err(SceneError::LandAltered {
+            Some(named) => Err(SceneError::LandAltered {
                 path: land_path,
-                named: named.unwrap_or(0),
+                named,
                 found,
             }),
+            None => Err(SceneError::LandUnsealed(land_path)),
         }
     }
 

@@ -427,7 +427,14 @@ fn an_ais_track_that_jumps_faster_than_any_vessel_is_refused_with_the_line() {
         read_ais(&slow, &scene.frame, bbox).unwrap()[0].points.len(),
         2
     );
-    for p in [jump, slow] {
+    // Two receivers' reports 0.2 s and 11 m apart are jitter, not 55 m/s.
+    let jitter = scratch(
+        "jitter.csv",
+        "mmsi,event_time,x,y\n7,2019-03-07T14:04:56.0Z,-63.57,44.65\n7,2019-03-07T14:04:56.2Z,-63.57,44.6501\n",
+    );
+    let tracks = read_ais(&jitter, &scene.frame, bbox).unwrap();
+    assert_eq!(tracks[0].points.len(), 2);
+    for p in [jump, slow, jitter] {
         let _ = std::fs::remove_file(p);
     }
 }

@@ -682,9 +682,9 @@ fn a_run_whose_controller_dies_reports_and_fails() {
         report["ipc"]["controller_lost"].as_u64().unwrap() >= 1,
         "{report}"
     );
-    // The report says itself that it is of a run cut short.
-    let why = report["ended_early"].as_str().unwrap_or_default();
-    assert!(why.contains("controller process died"), "{report}");
+    // Every mission was sailed (on all-stops): the run did not end early, the exit says why
+    // it failed.
+    assert!(report["ended_early"].is_null(), "{report}");
 }
 
 #[test]
@@ -692,14 +692,18 @@ fn a_realtime_run_whose_controller_dies_gives_up_after_the_controller_wait() {
     // Real time never applied `--controller-wait-s`: every remaining mission drifted
     // all-stop to its step limit, one period a tick (here 300 missions of up to a second).
     let run = run_id("ctl-dies-realtime");
-    let extra = ["--missions-per-bin", "100", "--period-ms", "10"];
+    let extra = ["--missions-per-bin", "100", "--period-ms", "10", "--json"];
     let mut parent = realtime_run(
         &run,
         &[&extra[..], &["--controller-wait-s", "2"]].concat(),
         true,
     );
-    let (status, _, err) = signal_the_controller_mid_run(&run, &mut parent, "-KILL");
+    let (status, out, err) = signal_the_controller_mid_run(&run, &mut parent, "-KILL");
     assert_blames_the_controller(status, &err, "died");
+    // The report says itself that it is of a run cut short.
+    let report: Value = serde_json::from_str(&out).expect("the report is still printed");
+    let why = report["ended_early"].as_str().unwrap_or_default();
+    assert!(why.contains("no controller"), "{report}");
 }
 
 /// `vnplv run --json` of greedy in lockstep without traffic under `run`, giving up 2 s after
@@ -978,10 +982,9 @@ fn a_controller_that_says_it_is_stopping_is_lost_at_once_not_three_ticks_later()
     let h = hand_over_at("ctl-stopping", 10, |f| {
         f.beat_as(NodeHealth::Stopping);
         f.link.wake_peer().unwrap();
-        // The new process's first heartbeat waits until the simulator has read this one
-        // alone (it looks every 10 ms): read in one batch, the return hid the loss. 300 ms
-        // rather than 100 for a loaded machine (the simulator waits 5 s for a controller).
-        std::thread::sleep(Duration::from_millis(300));
+        // No wait for the simulator to read it alone: read in one batch with the new
+        // process's first heartbeat, it is a loss all the same (`Liveness` keeps a stop told
+        // by the process it followed).
         false
     });
     let r = &h.record;

@@ -8,7 +8,10 @@
 //! [`crate::map_build`]), and a covered box with no land at all is a layer of open water.
 //! `land.geojson` also names the `map.bin` it was built with, as the member
 //! `"map_checksum": "0x…"` (hex of that file's checksum field) and as the same property on
-//! each feature; the simulator refuses a layer that names another map, or none.
+//! each feature; the simulator refuses a layer that names another map, or none. It carries
+//! `"land_checksum": "0x…"` too, the CRC-32 of its own rings as the simulator reads them
+//! (`vnplv_simulator::scene::land_checksum`), and a layer whose polygons no longer give it, or
+//! that names none, is refused as well.
 
 use std::path::{Path, PathBuf};
 

@@ -754,6 +754,15 @@ fn import_gshhs(a: ImportGshhs) -> Result<()> {
     let inputs: Vec<&Path> = inputs.iter().map(PathBuf::as_path).collect();
     check_output_file(&a.out, "--out", &inputs)?;
     eprintln!("reading GSHHG full resolution from {}", dir.display());
+    // A box much wider than Halifax's needs more than the default: map build's grid, the
+    // metre rectangle around it, reaches past its corners.
+    let needed = map_build::import_margin_deg(a.bbox, 50.0, 20.0)?;
+    if a.margin_deg < needed {
+        eprintln!(
+            "note: map build's grid for this box (50 m buffer, 20 m cells) takes land from {needed:.4}° around it; past --margin-deg {} its land will be unknown (give --margin-deg {needed:.4} or more)",
+            a.margin_deg
+        );
+    }
     let covered = a.bbox.padded_within_globe(a.margin_deg);
     let shore = gshhs::land_in_box(&dir, covered)?;
     let [l1, l2, l3, l4, l5, l6] = shore.polygons_by_level;

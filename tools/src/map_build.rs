@@ -201,12 +201,11 @@ pub fn build(
     // grid is the metre rectangle around the box, and its corners lie past the box by more
     // than this pad once the box is wider than Halifax's (0.065° at 2° a side), where land
     // clipped to the box alone was charted as water.
-    let metres_per_deg = 111_000.0 * bbox.centre().lat.to_radians().cos();
-    let pad = (opts.buffer_m + 4.0 * opts.cell_m) / metres_per_deg + 0.002;
-    let reach = grid_extent(&frame, &spec)?.padded(pad);
+    let reach = land_reach(&frame, &spec, bbox, opts.buffer_m)?;
     if let Some(coverage) = layer.coverage.filter(|c| !c.holds(reach)) {
+        let margin = margin_of(bbox, reach);
         progress(&format!(
-            "note: the land layer covers {coverage}, not {pad:.4}° around the box: land just outside it, which the buffer would reach into the edge cells, is unknown (import with a --margin-deg)"
+            "note: the land layer covers {coverage}, not {margin:.4}° around the box: land just outside it, which the buffer would reach into the edge cells, is unknown (import with a --margin-deg of {margin:.4} or more)"
         ));
     }
     progress("clipping and projecting land");
@@ -379,6 +378,39 @@ pub fn grid_spec(frame: &LocalFrame, bbox: BBox, cell_m: f64) -> Result<GridSpec
         width: width as u32,
         height: height as u32,
     })
+}
+
+/// The box of the land that can reach a map of `bbox` on grid `spec`: the grid's lon/lat
+/// extent, padded by the buffer, four cells and 0.002°.
+pub fn land_reach(
+    frame: &LocalFrame,
+    spec: &GridSpec,
+    bbox: BBox,
+    buffer_m: f64,
+) -> Result<BBox, FrameError> {
+    let metres_per_deg = 111_000.0 * bbox.centre().lat.to_radians().cos();
+    let pad = (buffer_m + 4.0 * spec.cell_m) / metres_per_deg + 0.002;
+    Ok(grid_extent(frame, spec)?.padded(pad))
+}
+
+/// How far `outer` reaches past `inner` on its widest side, degrees.
+pub fn margin_of(inner: BBox, outer: BBox) -> f64 {
+    [
+        inner.west - outer.west,
+        inner.south - outer.south,
+        outer.east - inner.east,
+        outer.north - inner.north,
+    ]
+    .into_iter()
+    .fold(0.0, f64::max)
+}
+
+/// The `--margin-deg` a coastline import needs for `map build` of `bbox` with `buffer_m` and
+/// `cell_m` to know all the land that reaches its grid.
+pub fn import_margin_deg(bbox: BBox, buffer_m: f64, cell_m: f64) -> Result<f64, MapBuildError> {
+    let frame = LocalFrame::new(bbox.centre())?;
+    let spec = grid_spec(&frame, bbox, cell_m)?;
+    Ok(margin_of(bbox, land_reach(&frame, &spec, bbox, buffer_m)?))
 }
 
 /// The lon/lat box of the grid's rectangle, from points along its edges (a meridian bows

@@ -139,7 +139,7 @@ fn another_maps_land_layer_is_refused_not_sailed() {
     refused(&cut, "its polygons are not the ones map build wrote");
     refused(
         &land.replace("\"land_checksum\":", "\"was\":"),
-        "its polygons are not the ones map build wrote",
+        "names no land_checksum",
     );
     // Nor a vertex that is no lon/lat.
     let far = land.replacen("[-63.", "[-963.", 1);

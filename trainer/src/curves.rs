@@ -118,8 +118,9 @@ impl CsvLog {
     }
 }
 
-/// Reads the rows of a log: its header must be [`header`], and each row a row, but for the
-/// last, which a crash while writing it may have cut (it is dropped).
+/// Reads the rows of a log: its header must be [`header`], and each row a row. A last line
+/// without its newline was cut by a crash while it was written, and is dropped: it may still
+/// parse, with a number cut short.
 pub fn read(path: &Path) -> std::io::Result<Vec<Row>> {
     let text = std::fs::read_to_string(path)?;
     let bad = |why: String| std::io::Error::new(std::io::ErrorKind::InvalidData, why);
@@ -129,14 +130,15 @@ pub fn read(path: &Path) -> std::io::Result<Vec<Row>> {
             "its first line is not the vnplv-train log's header".into()
         ));
     }
-    let lines: Vec<&str> = lines.collect();
+    let mut lines: Vec<&str> = lines.collect();
+    if !text.ends_with('\n') && !lines.is_empty() {
+        lines.pop();
+    }
     let mut rows = Vec::with_capacity(lines.len());
     for (i, line) in lines.iter().enumerate() {
-        match Row::parse(line) {
-            Some(r) => rows.push(r),
-            None if i + 1 == lines.len() => {}
-            None => return Err(bad(format!("line {} is not a log row", i + 2))),
-        }
+        let row =
+            Row::parse(line).ok_or_else(|| bad(format!("line {} is not a log row", i + 2)))?;
+        rows.push(row);
     }
     Ok(rows)
 }
@@ -339,6 +341,9 @@ mod tests {
         std::fs::write(&path, &whole).unwrap();
         assert_eq!(read(&path).unwrap().len(), 2);
         std::fs::write(&path, &whole[..whole.len() - 9]).unwrap();
+        assert_eq!(read(&path).unwrap().len(), 1, "the cut last row is dropped");
+        // Cut inside its last number it still parses, with elapsed_s "1." for "1.0".
+        std::fs::write(&path, &whole[..whole.len() - 2]).unwrap();
         assert_eq!(read(&path).unwrap().len(), 1, "the cut last row is dropped");
         let inner = format!("{}\n1,2\n{}\n", header(), row.csv());
         for text in [String::new(), "step,x\n".to_string(), inner] {

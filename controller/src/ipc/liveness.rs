@@ -108,7 +108,12 @@ impl Liveness {
         self.peer = Some((h.pid, h.started_ns));
         self.seq = h.seq;
         self.lost = false;
-        self.stopping = false;
+        // A successor heard in the same batch as its predecessor's last words does not take
+        // the loss back: told, the tick owed by the one that stopped is all-stopped at once
+        // instead of waiting out three timeouts, and the successor is found again after it.
+        if same_process {
+            self.stopping = false;
+        }
         Ok(if new {
             Heard::New { pid: h.pid }
         } else {
@@ -196,6 +201,35 @@ mod tests {
         // Saying so is a loss at once, told once.
         assert!(l.just_lost(t0 + ms(73)) && !l.just_lost(t0 + ms(74)));
         assert_eq!(l.heard(&hb(2, 8), t0 + ms(75)), Ok(Heard::New { pid: 8 }));
+    }
+
+    #[test]
+    fn a_stop_read_in_one_batch_with_its_successors_first_beat_is_still_a_loss() {
+        let t0 = Instant::now();
+        let ms = Duration::from_millis;
+        let hb = |seq, pid: u32, health| {
+            Heartbeat::new(seq, pid, NodeRole::Controller, health).started_at(u64::from(pid))
+        };
+        let mut l = Liveness::new(NodeRole::Controller, ms(500));
+        assert_eq!(
+            l.heard(&hb(0, 1, NodeHealth::Running), t0),
+            Ok(Heard::New { pid: 1 })
+        );
+        assert_eq!(
+            l.heard(&hb(1, 1, NodeHealth::Stopping), t0 + ms(10)),
+            Ok(Heard::Stopping)
+        );
+        assert_eq!(
+            l.heard(&hb(0, 2, NodeHealth::Running), t0 + ms(10)),
+            Ok(Heard::New { pid: 2 })
+        );
+        assert!(l.just_lost(t0 + ms(11)) && !l.just_lost(t0 + ms(12)));
+        // The successor, forgotten with the loss by a simulator, is found again.
+        assert_eq!(
+            l.heard(&hb(1, 2, NodeHealth::Running), t0 + ms(20)),
+            Ok(Heard::New { pid: 2 })
+        );
+        assert!(l.alive(t0 + ms(21)) && !l.just_lost(t0 + ms(21)));
     }
 
     #[test]

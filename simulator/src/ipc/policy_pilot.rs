@@ -32,6 +32,9 @@ impl<P: Policy> Pilot for PolicyPilot<P> {
             goals: None,
         };
         self.policy.begin(&mission, &Observation::default());
+        // A new order's first tick is a new question, even if it bears the last one's
+        // numbers (a simulator restarted beside this controller).
+        self.last = None;
     }
 
     fn step(&mut self, obs: &Observation) -> Command {
@@ -86,5 +89,14 @@ mod tests {
         assert_eq!(twice[12], twice[11]);
         twice.remove(12);
         assert_eq!(twice, once);
+        // The same order again (a simulator restarted): its first ticks are answered afresh,
+        // as a new pilot answers them, not with the last answer of the old run.
+        let mut p = PolicyPilot::new(RandomPolicy::new(7));
+        p.start(&order);
+        p.step(&obs(0));
+        p.start(&order);
+        let again: Vec<_> = (0..40).map(|t| p.step(&obs(t))).collect();
+        let said = |c: &Command| (c.mission, c.tick, c.action, c.status);
+        assert_eq!(again.iter().map(said).collect::<Vec<_>>(), once);
     }
 }

@@ -502,14 +502,10 @@ pub fn run(a: RunArgs) -> Result<()> {
         let mut v = serde_json::to_value(&record.report)?;
         v["ipc"] = serde_json::to_value(record.ipc)?;
         v["policy"] = policy.clone().into();
-        // As `soak --json`: a report of a run that stopped early says so itself, not only
-        // through the exit status (its bins just looked short).
-        let early = failure.clone().or_else(|| {
-            controller_crash
-                .as_ref()
-                .map(|why| format!("the controller process died during the run ({why})"))
-        });
-        v["ended_early"] = early.into();
+        // As `soak --json`: a report of a run that stopped before its last mission says so
+        // itself, not only through the exit status (its bins just looked short). A controller
+        // that died while the simulator sailed every mission on is the exit status's to tell.
+        v["ended_early"] = failure.clone().into();
         println!("{v}");
     } else {
         println!("policy: {policy}");
