@@ -244,6 +244,22 @@ impl FakeRun {
         self.link.send_command(c, Default::default()).unwrap();
         self.link.wake_peer().unwrap();
     }
+
+    /// Beats and hands each observation to `each` until the simulator's run ends (within
+    /// `secs`), then its record, the run having succeeded.
+    fn sail(&mut self, secs: u64, mut each: impl FnMut(&mut Self, Observation)) -> Value {
+        let until = Instant::now() + Duration::from_secs(secs);
+        while self.sailing() && Instant::now() < until {
+            self.link.wait(Duration::from_millis(5)).unwrap();
+            self.beat();
+            while let Some(obs) = self.link.receive_observation().unwrap() {
+                each(self, obs);
+            }
+        }
+        let status = run_ends(&mut self.sim, &self.progress, Duration::from_secs(5));
+        assert!(status.success(), "{}", self.progress.log_tail());
+        record(&self.rec)
+    }
 }
 
 #[test]
@@ -353,27 +369,16 @@ fn stopped_controller_in_real_time_counts_misses_and_engages_the_failsafe() {
 #[test]
 fn malformed_commands_are_rejected_by_the_simulator() {
     let mut f = FakeRun::start("bad-cmd", &[]);
-    let until = Instant::now() + Duration::from_secs(60);
     let mut bad_sent = 0;
-    while f.sailing() && Instant::now() < until {
-        f.link.wait(Duration::from_millis(5)).unwrap();
-        f.beat();
-        while let Some(obs) = f.link.receive_observation().unwrap() {
-            let stop = Cmd::all_stop(obs.tick, obs.mission, ControllerStatus::Ok);
-            // A bad action byte, then an all-stop: the first is refused, the second sailed.
-            f.link
-                .send_command(&Cmd { action: 9, ..stop }, Default::default())
-                .unwrap();
-            f.answer(&stop);
-            bad_sent += 1;
-        }
-    }
-    let status = f
-        .sim
-        .wait_exit(Duration::from_secs(5))
-        .expect("the run ends");
-    assert!(status.success());
-    let r = record(&f.rec);
+    let r = f.sail(60, |f, obs| {
+        let stop = Cmd::all_stop(obs.tick, obs.mission, ControllerStatus::Ok);
+        // A bad action byte, then an all-stop: the first is refused, the second sailed.
+        f.link
+            .send_command(&Cmd { action: 9, ..stop }, Default::default())
+            .unwrap();
+        f.answer(&stop);
+        bad_sent += 1;
+    });
     assert_eq!(
         r["ipc"]["rejected"].as_u64().unwrap(),
         bad_sent,
@@ -403,21 +408,13 @@ fn a_lockstep_tick_unanswered_three_times_stops_the_vessel_at_that_tick() {
     );
     let unanswered = 10;
     let mut sends_of_it = 0;
-    let until = Instant::now() + Duration::from_secs(60);
-    while f.sailing() && Instant::now() < until {
-        f.link.wait(Duration::from_millis(5)).unwrap();
-        f.beat();
-        while let Some(obs) = f.link.receive_observation().unwrap() {
-            if obs.tick == unanswered {
-                sends_of_it += 1;
-                continue;
-            }
+    let r = f.sail(60, |f, obs| {
+        if obs.tick == unanswered {
+            sends_of_it += 1;
+        } else {
             f.answer(&Cmd::all_stop(obs.tick, obs.mission, ControllerStatus::Ok));
         }
-    }
-    let status = run_ends(&mut f.sim, &f.progress, Duration::from_secs(5));
-    assert!(status.success(), "{}", f.progress.log_tail());
-    let r = record(&f.rec);
+    });
     assert_eq!(sends_of_it, 3);
     assert_eq!(r["ipc"]["deadline_misses"], 3, "{}", r["ipc"]);
     assert_eq!(r["ipc"]["controller_lost"], 1, "{}", r["ipc"]);
@@ -452,25 +449,17 @@ fn a_malformed_late_answer_leaves_its_tick_lost_not_settled() {
     );
     let late = 10;
     let mut owed: Option<Cmd> = None;
-    let until = Instant::now() + Duration::from_secs(120);
-    while f.sailing() && Instant::now() < until {
-        f.link.wait(Duration::from_millis(5)).unwrap();
-        f.beat();
-        while let Some(obs) = f.link.receive_observation().unwrap() {
-            let stop = Cmd::all_stop(obs.tick, obs.mission, ControllerStatus::Ok);
-            if obs.tick == late {
-                owed = Some(Cmd { action: 9, ..stop });
-                continue;
-            }
-            if let Some(bad) = owed.take() {
-                f.answer(&bad);
-            }
-            f.answer(&stop);
+    let r = f.sail(120, |f, obs| {
+        let stop = Cmd::all_stop(obs.tick, obs.mission, ControllerStatus::Ok);
+        if obs.tick == late {
+            owed = Some(Cmd { action: 9, ..stop });
+            return;
         }
-    }
-    let status = run_ends(&mut f.sim, &f.progress, Duration::from_secs(5));
-    assert!(status.success(), "{}", f.progress.log_tail());
-    let r = record(&f.rec);
+        if let Some(bad) = owed.take() {
+            f.answer(&bad);
+        }
+        f.answer(&stop);
+    });
     assert!(r["ipc"]["rejected"].as_u64().unwrap() >= 1, "{}", r["ipc"]);
     assert!(
         r["ipc"]["lost_ticks"].as_u64().unwrap() >= 1,

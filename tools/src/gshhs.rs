@@ -240,14 +240,16 @@ mod tests {
         );
     }
 
+    /// The point-file bytes of a closed square ring.
+    fn square(w: f32, s: f32, e: f32, n: f32) -> Vec<u8> {
+        [(w, s), (e, s), (e, n), (w, n), (w, s)]
+            .iter()
+            .flat_map(|(x, y)| x.to_le_bytes().into_iter().chain(y.to_le_bytes()))
+            .collect()
+    }
+
     /// A tiny package: a square island (level 1) with a lake (level 2) in it.
     fn write_package(dir: &Path) {
-        let square = |w: f32, s: f32, e: f32, n: f32| -> Vec<u8> {
-            [(w, s), (e, s), (e, n), (w, n), (w, s)]
-                .iter()
-                .flat_map(|(x, y)| x.to_le_bytes().into_iter().chain(y.to_le_bytes()))
-                .collect()
-        };
         let island = square(10.0, 10.0, 12.0, 12.0);
         let lake = square(10.5, 10.5, 11.0, 11.0);
         let mut data = island.clone();
@@ -266,12 +268,6 @@ mod tests {
     fn an_ice_front_with_its_grounding_line_inside_is_all_land() {
         let dir = std::env::temp_dir().join(format!("vnplv-gshhs-ice-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
-        let square = |w: f32, s: f32, e: f32, n: f32| -> Vec<u8> {
-            [(w, s), (e, s), (e, n), (w, n), (w, s)]
-                .iter()
-                .flat_map(|(x, y)| x.to_le_bytes().into_iter().chain(y.to_le_bytes()))
-                .collect()
-        };
         let front = square(10.0, -70.0, 11.0, -69.0);
         let grounding = square(10.25, -69.75, 10.75, -69.25);
         let mut data = front.clone();

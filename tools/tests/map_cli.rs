@@ -179,21 +179,8 @@ fn the_papers_shapefile_builds_a_map_too() {
     };
     let out = scratch("paper");
     // The paper's layer is buffered already: no second buffer.
-    let o = vnplv(&[
-        "map",
-        "build",
-        "--coastline",
-        shp.to_str().unwrap(),
-        "--bbox",
-        "-63.69,44.58,-63.49,44.73",
-        "--buffer-m",
-        "0",
-        "--out",
-        out.to_str().unwrap(),
-        "--json",
-    ]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let s: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let bbox = "-63.69,44.58,-63.49,44.73";
+    let s = summary(&map_build_with(&shp, bbox, &out, &["--buffer-m", "0"]));
     let water = s["water_fraction"].as_f64().unwrap();
     assert!((0.10..0.25).contains(&water), "water fraction {water}");
     // Compared with itself (by cell centres), the map's touch rule covers every land cell and
@@ -215,7 +202,17 @@ fn open_sea(dir: &std::path::Path, coverage: &str) -> std::path::PathBuf {
 
 /// `vnplv map build --coastline LAYER --bbox BBOX --out OUT --json`.
 fn map_build(layer: &std::path::Path, bbox: &str, out: &std::path::Path) -> std::process::Output {
-    vnplv(&[
+    map_build_with(layer, bbox, out, &[])
+}
+
+/// The same with `extra` options.
+fn map_build_with(
+    layer: &std::path::Path,
+    bbox: &str,
+    out: &std::path::Path,
+    extra: &[&str],
+) -> std::process::Output {
+    let args = [
         "map",
         "build",
         "--coastline",
@@ -225,7 +222,14 @@ fn map_build(layer: &std::path::Path, bbox: &str, out: &std::path::Path) -> std:
         "--out",
         out.to_str().unwrap(),
         "--json",
-    ])
+    ];
+    vnplv(&[&args[..], extra].concat())
+}
+
+/// The summary a build that succeeded printed.
+fn summary(o: &std::process::Output) -> serde_json::Value {
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    serde_json::from_slice(&o.stdout).unwrap()
 }
 
 #[test]
@@ -288,28 +292,14 @@ fn land_past_the_box_inside_the_grids_corner_is_charted() {
         r#"{{"type":"FeatureCollection","coverage":[-64.02,43.98,-62.98,45.02],"features":[{{"type":"Feature","properties":{{}},"geometry":{{"type":"Polygon","coordinates":[{square}]}}}}]}}"#
     );
     std::fs::write(&layer, text).unwrap();
-    let out = dir.join("map");
-    let o = vnplv(&[
-        "map",
-        "build",
-        "--coastline",
-        layer.to_str().unwrap(),
-        "--bbox",
+    let extra = ["--buffer-m", "0", "--cell-m", "100"];
+    let s = summary(&map_build_with(
+        &layer,
         "-64,44,-63,45",
-        "--buffer-m",
-        "0",
-        "--cell-m",
-        "100",
-        "--out",
-        out.to_str().unwrap(),
-        "--json",
-    ]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let summary: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
-    assert!(
-        summary["water_fraction"].as_f64().unwrap() < 1.0,
-        "{summary}"
-    );
+        &dir.join("map"),
+        &extra,
+    ));
+    assert!(s["water_fraction"].as_f64().unwrap() < 1.0, "{s}");
     std::fs::remove_dir_all(dir).unwrap();
 }
 

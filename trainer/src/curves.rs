@@ -256,6 +256,20 @@ fn stroke(pm: &mut Pixmap, axes: &Axes, points: &[(f64, f64)], rgb: [u8; 3]) {
 mod tests {
     use super::*;
 
+    /// A plain row at `step`.
+    fn row_at(step: u64) -> Row {
+        Row {
+            step,
+            updates: step / 4,
+            epsilon: 0.5,
+            loss: 0.1,
+            mission_return: 0.0,
+            ratd: [0.0; BINS_DEG.len()],
+            steps_per_s: 1.0,
+            elapsed_s: 1.0,
+        }
+    }
+
     #[test]
     fn rows_survive_the_csv() {
         let row = Row {
@@ -327,16 +341,7 @@ mod tests {
         let dir = std::env::temp_dir().join(format!("vnplv-csv-strict-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
         let path = dir.join("train.csv");
-        let row = Row {
-            step: 1000,
-            updates: 250,
-            epsilon: 0.5,
-            loss: 0.1,
-            mission_return: 0.0,
-            ratd: [0.0; BINS_DEG.len()],
-            steps_per_s: 1.0,
-            elapsed_s: 1.0,
-        };
+        let row = row_at(1000);
         let whole = format!("{}\n{}\n{}\n", header(), row.csv(), row.csv());
         std::fs::write(&path, &whole).unwrap();
         assert_eq!(read(&path).unwrap().len(), 2);
@@ -358,23 +363,13 @@ mod tests {
         let dir = std::env::temp_dir().join(format!("vnplv-csv-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
         let path = dir.join("train.csv");
-        let row = |step| Row {
-            step,
-            updates: step / 4,
-            epsilon: 0.5,
-            loss: 0.1,
-            mission_return: 0.0,
-            ratd: [0.0; BINS_DEG.len()],
-            steps_per_s: 1.0,
-            elapsed_s: 1.0,
-        };
         let mut log = CsvLog::open(&path, None).unwrap();
         for step in [1000, 2000, 3000, 4000] {
-            log.write(&row(step)).unwrap();
+            log.write(&row_at(step)).unwrap();
         }
         // Killed at 4000 with its checkpoint at 2000: resumed there, 3000 is sailed again.
         let mut log = CsvLog::open(&path, Some(2000)).unwrap();
-        log.write(&row(3000)).unwrap();
+        log.write(&row_at(3000)).unwrap();
         let steps: Vec<u64> = read(&path).unwrap().iter().map(|r| r.step).collect();
         assert_eq!(steps, [1000, 2000, 3000]);
         std::fs::remove_dir_all(dir).unwrap();
