@@ -433,6 +433,93 @@ fn a_lockstep_tick_unanswered_three_times_stops_the_vessel_at_that_tick() {
 }
 
 #[test]
+fn in_real_time_the_last_command_holds_for_two_missed_periods_and_the_third_stops_the_vessel() {
+    // Every fake controller answered all-stops, so a held command and the failsafe's all-stop
+    // looked alike, and a failsafe at the fourth miss, or the twentieth, passed. Here the
+    // controller follows the planner's route and falls silent for ticks 10, 11 and 12 of the
+    // sixth mission (the 0.32° one, long enough to be under way then).
+    use vnplv_interfaces::{LandGrid, RouteBuffers, RoutePlanner, WaypointTable};
+    let dir = workspace_root().join("data/halifax");
+    let map = std::fs::read(dir.join("map.bin")).unwrap();
+    let table = std::fs::read(dir.join("waypoints.bin")).unwrap();
+    let planner = RoutePlanner::new(
+        WaypointTable::from_bytes(&table).unwrap(),
+        LandGrid::from_bytes(&map).unwrap(),
+    )
+    .unwrap();
+    let mut buf: Box<RouteBuffers<1024>> = Box::new(RouteBuffers::new());
+    let mut route: (u32, Vec<[f32; 2]>) = (0, Vec::new());
+    let mut f = FakeRun::start(
+        "held-realtime",
+        &["--mode", "realtime", "--period-ms", "30"],
+    );
+    let target = 6;
+    let mut first: Option<u64> = None;
+    let mut speed = std::collections::BTreeMap::new();
+    // The compass move toward the first waypoint of the mission's route not yet reached.
+    let mut toward = |obs: &Observation| {
+        if route.0 != obs.mission {
+            planner
+                .route(obs.origin, obs.destination, &mut buf)
+                .unwrap();
+            route = (obs.mission, buf.waypoints().to_vec());
+        }
+        let at = obs.position;
+        let near = |w: &[f32; 2]| (w[0] - at[0]).hypot(w[1] - at[1]) < 60.0;
+        while route.1.len() > 1 && near(&route.1[0]) {
+            route.1.remove(0);
+        }
+        let (dx, dy) = (route.1[0][0] - at[0], route.1[0][1] - at[1]);
+        let best = vnplv_controller::interfaces::Action::ALL
+            .into_iter()
+            .max_by(|a, b| {
+                let along = |x: &vnplv_controller::interfaces::Action| {
+                    let (ux, uy) = x.unit();
+                    ux * dx + uy * dy
+                };
+                along(a).total_cmp(&along(b))
+            })
+            .unwrap();
+        Cmd {
+            action: best as u8,
+            ..Cmd::all_stop(obs.tick, obs.mission, ControllerStatus::Ok)
+        }
+    };
+    let r = f.sail(180, |f, obs| {
+        if obs.mission != target {
+            f.answer(&toward(&obs));
+            return;
+        }
+        let k = obs.tick - *first.get_or_insert(obs.tick);
+        speed.insert(k, obs.velocity[0].hypot(obs.velocity[1]));
+        if !(10..=12).contains(&k) {
+            f.answer(&toward(&obs));
+        }
+    });
+    let base = first.expect("the sixth mission sailed");
+    let stop: Vec<_> = events(&r, "all_stop")
+        .into_iter()
+        .filter(|e| e["mission"] == target)
+        .collect();
+    assert_eq!(stop.len(), 1, "{}", r["events"]);
+    assert_eq!(stop[0]["tick"], base + 12, "{}", r["events"]);
+    let lost: Vec<_> = events(&r, "controller_lost")
+        .into_iter()
+        .filter(|e| e["mission"] == target)
+        .collect();
+    assert_eq!(lost[0]["last_answered"], base + 9, "{}", r["events"]);
+    // Ticks 10 and 11 sailed on tick 9's move: the vessel kept its way; tick 12's all-stop
+    // took it off.
+    let v = |k: u64| {
+        *speed
+            .get(&k)
+            .unwrap_or_else(|| panic!("no tick {k}: {speed:?}"))
+    };
+    assert!(v(11) > 0.8 * v(10) && v(12) > 0.8 * v(10), "{speed:?}");
+    assert!(v(13) < 0.5 * v(12), "{speed:?}");
+}
+
+#[test]
 fn a_malformed_late_answer_leaves_its_tick_lost_not_settled() {
     // Real time: a late command for the missed tick settled it before it was validated, so
     // an answer with an action byte of 9 was neither refused nor its tick counted lost.
