@@ -247,7 +247,18 @@ impl FakeRun {
 
     /// Beats and hands each observation to `each` until the simulator's run ends (within
     /// `secs`), then its record, the run having succeeded.
-    fn sail(&mut self, secs: u64, mut each: impl FnMut(&mut Self, Observation)) -> Value {
+    fn sail(&mut self, secs: u64, each: impl FnMut(&mut Self, Observation)) -> Value {
+        let (status, record) = self.sail_to_the_end(secs, each);
+        assert!(status.success(), "{}", self.progress.log_tail());
+        record
+    }
+
+    /// The same, however the simulator's run ended: its exit status and record.
+    fn sail_to_the_end(
+        &mut self,
+        secs: u64,
+        mut each: impl FnMut(&mut Self, Observation),
+    ) -> (std::process::ExitStatus, Value) {
         let until = Instant::now() + Duration::from_secs(secs);
         while self.sailing() && Instant::now() < until {
             self.link.wait(Duration::from_millis(5)).unwrap();
@@ -257,8 +268,7 @@ impl FakeRun {
             }
         }
         let status = run_ends(&mut self.sim, &self.progress, Duration::from_secs(5));
-        assert!(status.success(), "{}", self.progress.log_tail());
-        record(&self.rec)
+        (status, record(&self.rec))
     }
 }
 
@@ -517,6 +527,31 @@ fn in_real_time_the_last_command_holds_for_two_missed_periods_and_the_third_stop
     };
     assert!(v(11) > 0.8 * v(10) && v(12) > 0.8 * v(10), "{speed:?}");
     assert!(v(13) < 0.5 * v(12), "{speed:?}");
+}
+
+#[test]
+fn a_tick_still_owed_when_a_signal_stops_the_simulator_is_counted_lost() {
+    // Real time: a tick missed just before a SIGTERM was never counted lost (its late answer
+    // is waited for during the next tick, and the stop skipped that wait).
+    let mut f = FakeRun::start(
+        "owed-at-stop",
+        &["--mode", "realtime", "--period-ms", "100"],
+    );
+    let unanswered = 5;
+    let mut stopped = false;
+    let (status, r) = f.sail_to_the_end(60, |f, obs| {
+        if obs.tick == unanswered {
+            return;
+        }
+        if obs.tick == unanswered + 1 && !stopped {
+            // Inside the next period: tick 5's late answer is still awaited.
+            kill("-TERM", f.sim.0.id());
+            stopped = true;
+        }
+        f.answer(&Cmd::all_stop(obs.tick, obs.mission, ControllerStatus::Ok));
+    });
+    assert!(stopped && !status.success(), "{status}");
+    assert_eq!(r["ipc"]["lost_ticks"], 1, "{}", r["ipc"]);
 }
 
 #[test]

@@ -712,6 +712,11 @@ pub fn run_sim_node(
     if let (Err(_), Some(began), 0) = (&result, began, lp.stats.sailing_ns) {
         lp.stats.sailing_ns = began.elapsed().as_nanos() as u64;
     }
+    // A run stopped early (a signal, a controller given up on) has no late answer to wait
+    // for: a tick still owed then was never answered, and is lost.
+    if lp.overdue.take().is_some() {
+        lp.stats.lost_ticks += 1;
+    }
     lp.stats.rtt_ns = lp.rtt.summary();
     lp.stats.compute_ns = lp.compute.summary();
     lp.stats.events_dropped = lp.events.dropped();
