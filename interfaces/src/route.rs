@@ -3,7 +3,9 @@
 //! 1. Each end is snapped to the nearest planner node joined to it by a straight line of water
 //!    (searched over the lattice cells around it); the origin's node must also reach the
 //!    destination's, so a vessel in a pocket of water is told "no route", not given a route
-//!    from a node it cannot get to.
+//!    from a node it cannot get to. If none does, the destination is snapped instead to the
+//!    nearest node it sees that the origin's nearest reaches (its nearest may lie in a pocket
+//!    while other water is in sight).
 //! 2. Next hops are followed from node to node into a fixed-capacity buffer.
 //! 3. The path — origin, nodes, destination — is simplified by land-safe
 //!    Ramer–Douglas–Peucker ([`crate::rdp`]) with the table's ε, keeping a chord only if half a
@@ -252,10 +254,15 @@ impl<'a> RoutePlanner<'a> {
         let dest = self
             .snap(to, None)
             .ok_or(RouteError::DestinationUnreachable)?;
-        let origin = match self.snap(from, Some(dest)) {
-            Some(o) => o,
-            None if self.snap(from, None).is_some() => return Err(RouteError::NoRoute),
-            None => return Err(RouteError::OriginUnreachable),
+        let (origin, dest) = match self.snap(from, Some(dest)) {
+            Some(o) => (o, dest),
+            // The destination's nearest node may lie in a pocket of water while it also sees
+            // a node of the origin's water: snapped from the origin's side, the pair routes
+            // (the graph is undirected, so each end reaches the other).
+            None => match self.snap(from, None) {
+                Some(o) => (o, self.snap(to, Some(o)).ok_or(RouteError::NoRoute)?),
+                None => return Err(RouteError::OriginUnreachable),
+            },
         };
         let hops = self.count_hops(origin, dest)?;
         let needed = hops + 3;
@@ -592,6 +599,29 @@ mod tests {
         assert!(
             tiny.waypoints().is_empty(),
             "a failed route leaves no waypoints"
+        );
+    }
+
+    #[test]
+    fn a_destination_beside_a_pocket_routes_through_the_water_it_shares_with_the_origin() {
+        // Open water; lattice nodes in columns 0..=11 and one lone node at (14, 5), which no
+        // hop reaches. A destination 3 m from it also sees node (11, 5) of the origin's water:
+        // snapped to the lone node alone, it was told "no route".
+        let map = fixtures::map(40, 20, |_, _| false);
+        let table = fixtures::table(&map, 20, 10, |c, r| c <= 11 || (c, r) == (14, 5));
+        let grid = LandGrid::from_bytes(&map).unwrap();
+        let planner = RoutePlanner::new(WaypointTable::from_bytes(&table).unwrap(), grid).unwrap();
+        let mut buf = RouteBuffers::<64>::new();
+        let to = [293.0, 110.0];
+        assert!(planner.route([50.0, 110.0], to, &mut buf).is_ok());
+        assert_eq!(buf.waypoints().last(), Some(&to));
+        // From the pocket's own side, with nothing else in sight, there is still no route.
+        let lone = fixtures::table(&map, 20, 10, |c, r| c <= 3 || (c, r) == (14, 5));
+        let grid = LandGrid::from_bytes(&map).unwrap();
+        let planner = RoutePlanner::new(WaypointTable::from_bytes(&lone).unwrap(), grid).unwrap();
+        assert_eq!(
+            planner.route([50.0, 110.0], to, &mut buf),
+            Err(RouteError::NoRoute)
         );
     }
 
