@@ -272,7 +272,7 @@ struct Build {
     /// Safety buffer around land, metres (the paper's is 50).
     #[arg(
         long,
-        default_value_t = 50.0,
+        default_value_t = map_build::DEFAULT_BUFFER_M,
         value_name = "M",
         allow_negative_numbers = true
     )]
@@ -280,7 +280,7 @@ struct Build {
     /// Raster cell side, metres.
     #[arg(
         long,
-        default_value_t = 20.0,
+        default_value_t = map_build::DEFAULT_CELL_M,
         value_name = "M",
         allow_negative_numbers = true
     )]
@@ -756,10 +756,11 @@ fn import_gshhs(a: ImportGshhs) -> Result<()> {
     eprintln!("reading GSHHG full resolution from {}", dir.display());
     // A box much wider than Halifax's needs more than the default: map build's grid, the
     // metre rectangle around it, reaches past its corners.
-    let needed = map_build::import_margin_deg(a.bbox, 50.0, 20.0)?;
+    let (buffer_m, cell_m) = (map_build::DEFAULT_BUFFER_M, map_build::DEFAULT_CELL_M);
+    let needed = map_build::import_margin_deg(a.bbox, buffer_m, cell_m)?;
     if a.margin_deg < needed {
         eprintln!(
-            "note: map build's grid for this box (50 m buffer, 20 m cells) takes land from {needed:.4}° around it; past --margin-deg {} its land will be unknown (give --margin-deg {needed:.4} or more)",
+            "note: map build's grid for this box ({buffer_m} m buffer, {cell_m} m cells) takes land from {needed:.4}° around it; past --margin-deg {} its land will be unknown (give --margin-deg {needed:.4} or more)",
             a.margin_deg
         );
     }

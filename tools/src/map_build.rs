@@ -380,6 +380,11 @@ pub fn grid_spec(frame: &LocalFrame, bbox: BBox, cell_m: f64) -> Result<GridSpec
     })
 }
 
+/// `map build`'s safety buffer around land when none is given, metres (the paper's).
+pub const DEFAULT_BUFFER_M: f64 = 50.0;
+/// `map build`'s raster cell side when none is given, metres.
+pub const DEFAULT_CELL_M: f64 = 20.0;
+
 /// The box of the land that can reach a map of `bbox` on grid `spec`: the grid's lon/lat
 /// extent, padded by the buffer, four cells and 0.002°.
 pub fn land_reach(
