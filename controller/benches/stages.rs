@@ -1,10 +1,11 @@
-//! Criterion benches of each stage of the step, on realistic Halifax observations:
+//! Criterion benches of each stage of the step, on realistic Halifax observations, for a
+//! network of the default view layout (the v1 view's builder beside it):
 //! `cargo bench -p vnplv-controller --features std --bench stages`.
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use std::hint::black_box;
 use vnplv_controller::action_choice::{choose, safe_actions};
-use vnplv_controller::interfaces::local_view::VIEW_LEN;
+use vnplv_controller::interfaces::local_view::ViewLayout;
 use vnplv_controller::interfaces::{LandGrid, Observation, RoutePlanner, WaypointTable};
 use vnplv_controller::network::Family;
 use vnplv_controller::onnx_writer::{random_tensors, write_onnx};
@@ -30,12 +31,13 @@ fn stages(c: &mut Criterion) {
         .iter()
         .flat_map(|m| m.observations.iter().map(move |_| m.destination))
         .collect();
+    let layout = ViewLayout::DEFAULT;
+    let family = Family::Vnplv(layout);
     let policy =
-        Policy::from_onnx(write_onnx(Family::Vnplv, &random_tensors(Family::Vnplv, 1)).unwrap())
-            .unwrap();
-    let mut views = vec![[0.0f32; VIEW_LEN]; obs.len()];
+        Policy::from_onnx(write_onnx(family, &random_tensors(family, 1)).unwrap()).unwrap();
+    let mut views = vec![vec![0.0f32; layout.len()]; obs.len()];
     for ((o, g), v) in obs.iter().zip(&goals).zip(views.iter_mut()) {
-        build_local_view(&grid, o, *g, v).unwrap();
+        build_local_view(&grid, o, *g, layout, v).unwrap();
     }
     let mut i = 0;
     let mut next = || {
@@ -43,7 +45,7 @@ fn stages(c: &mut Criterion) {
         i
     };
 
-    let mut out = Box::new([0.0f32; VIEW_LEN]);
+    let mut out = vec![0.0f32; layout.len()];
     c.bench_function("shadow_goal", |b| {
         b.iter(|| {
             let k = next();
@@ -56,16 +58,21 @@ fn stages(c: &mut Criterion) {
     c.bench_function("local_view", |b| {
         b.iter(|| {
             let k = next();
-            black_box(build_local_view(&grid, &obs[k], goals[k], &mut out).unwrap())
+            black_box(build_local_view(&grid, &obs[k], goals[k], layout, &mut out).unwrap())
         })
     });
-    let mut bits_out = ViewBits::empty();
-    c.bench_function("local_view_bits", |b| {
-        b.iter(|| {
-            let k = next();
-            black_box(build_view_bits(&grid, &obs[k], goals[k], &mut bits_out).unwrap())
-        })
-    });
+    for (name, l) in [
+        ("local_view_bits", layout),
+        ("local_view_bits_v1", ViewLayout::SNAPSHOT),
+    ] {
+        let mut bits_out = ViewBits::empty(l);
+        c.bench_function(name, |b| {
+            b.iter(|| {
+                let k = next();
+                black_box(build_view_bits(&grid, &obs[k], goals[k], l, &mut bits_out).unwrap())
+            })
+        });
+    }
     c.bench_function("safety_mask", |b| {
         b.iter(|| black_box(safe_actions(&grid, obs[next()].position, 94.0)))
     });
@@ -89,8 +96,8 @@ fn stages(c: &mut Criterion) {
         .iter()
         .zip(&goals)
         .map(|(o, g)| {
-            let mut v = ViewBits::empty();
-            build_view_bits(&grid, o, *g, &mut v).unwrap();
+            let mut v = ViewBits::empty(layout);
+            build_view_bits(&grid, o, *g, layout, &mut v).unwrap();
             v
         })
         .collect();

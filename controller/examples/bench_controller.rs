@@ -18,8 +18,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let policy = match args.first().filter(|a| *a != "-") {
         Some(path) => load_policy(path)?,
         None => Policy::from_onnx(write_onnx(
-            Family::Vnplv,
-            &random_tensors(Family::Vnplv, 1),
+            Family::VNPLV_V1,
+            &random_tensors(Family::VNPLV_V1, 1),
         )?)?,
     };
     let steps = args.get(1).map_or(Ok(100_000), |s| s.parse())?;

@@ -40,7 +40,9 @@ enum Mission {
 ///    ([`way_out`]);
 /// 3. builds the network's input (the local view around the shadow goal for VNPLV, the four
 ///    coordinates for VVN), runs the engine, and picks the best safe action (`NoSafeAction` if
-///    none, or if the engine fails).
+///    none, or if the engine fails). With the traffic shield on, a command whose action is not
+///    the one the network would have taken among land-safe moves says so
+///    ([`Command::SHIELD_OVERRODE`]).
 ///
 /// Every stop is [`Command::all_stop`] with its status. The step allocates nothing, reads no
 /// clock and draws no random number: its output is a function of the observations so far.
@@ -56,6 +58,7 @@ pub struct Controller<'a, E: QEngine, const N: usize = ROUTE_CAPACITY> {
     state: [f32; VVN_INPUTS],
     q: [f32; ACTIONS],
     shadow: Option<ShadowGoal>,
+    overrode: bool,
 }
 
 impl<'a, E: QEngine, const N: usize> Controller<'a, E, N> {
@@ -66,17 +69,19 @@ impl<'a, E: QEngine, const N: usize> Controller<'a, E, N> {
         config: ControllerConfig,
     ) -> Result<Self, ConfigError> {
         config.validate()?;
+        let layout = engine.family().view_layout().unwrap_or_default();
         Ok(Self {
             planner,
-            engine,
             config,
             plan: RollingPlan::new(),
             mission: Mission::None,
             last_tick: None,
-            view: ViewBits::empty(),
+            view: ViewBits::empty(layout),
+            engine,
             state: [0.0; VVN_INPUTS],
             q: [f32::NAN; ACTIONS],
             shadow: None,
+            overrode: false,
         })
     }
 
@@ -124,6 +129,7 @@ impl<'a, E: QEngine, const N: usize> Controller<'a, E, N> {
         }
         self.q = [f32::NAN; ACTIONS];
         self.shadow = None;
+        self.overrode = false;
         if obs.validate().is_err() {
             return stop(ControllerStatus::InvalidObservation);
         }
@@ -139,7 +145,7 @@ impl<'a, E: QEngine, const N: usize> Controller<'a, E, N> {
         }
         let family = self.engine.family();
         let goal = match family {
-            Family::Vnplv => match self.follow_plan(obs, origin) {
+            Family::Vnplv(_) => match self.follow_plan(obs, origin) {
                 Ok(Some(goal)) => goal,
                 Ok(None) => return stop(ControllerStatus::Arrived),
                 Err(status) => return stop(status),
@@ -160,8 +166,8 @@ impl<'a, E: QEngine, const N: usize> Controller<'a, E, N> {
         };
         let mut q = [f32::NAN; ACTIONS];
         let computed = match family {
-            Family::Vnplv => {
-                match build_view_bits(self.planner.grid(), obs, goal, &mut self.view) {
+            Family::Vnplv(layout) => {
+                match build_view_bits(self.planner.grid(), obs, goal, layout, &mut self.view) {
                     Ok(shadow) => self.shadow = Some(shadow),
                     Err(_) => return stop(ControllerStatus::OffMap),
                 }
@@ -177,14 +183,17 @@ impl<'a, E: QEngine, const N: usize> Controller<'a, E, N> {
         }
         self.q = q;
         let choice = if self.config.safety_mask {
+            let grid = self.planner.grid();
+            let decision_m = self.config.decision_m;
             let traffic = self.config.traffic_shield.as_ref().map(|s| (s, obs));
-            choose_safe(
-                &q,
-                self.planner.grid(),
-                pos,
-                self.config.decision_m,
-                traffic,
-            )
+            let shielded = choose_safe(&q, grid, pos, decision_m, traffic);
+            if traffic.is_some() {
+                // The network's own first choice is the best land-safe move: the mask is not
+                // the shield.
+                let own = choose_safe(&q, grid, pos, decision_m, None);
+                self.overrode = shielded.map(|c| c.action) != own.map(|c| c.action);
+            }
+            shielded
         } else {
             choose(&q, &[true; ACTIONS])
         };
@@ -194,13 +203,24 @@ impl<'a, E: QEngine, const N: usize> Controller<'a, E, N> {
                 mission: obs.mission,
                 action: c.action as u8,
                 status: ControllerStatus::Ok as u8,
-                reserved: [0; 2],
+                flags: if self.overrode {
+                    Command::SHIELD_OVERRODE
+                } else {
+                    0
+                },
+                reserved: 0,
                 goal,
                 q: c.q,
                 reserved2: 0,
             },
             None => stop(ControllerStatus::NoSafeAction),
         }
+    }
+
+    /// Whether the last step's action was the traffic shield's, not the network's first
+    /// choice among land-safe moves (false where it stopped, or sailed without the shield).
+    pub fn shield_overrode(&self) -> bool {
+        self.overrode
     }
 
     /// Whether `pos` is within the target radius of `d`: the destination is reached.

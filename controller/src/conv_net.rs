@@ -8,10 +8,11 @@
 //! Two properties of real inputs do most of the work:
 //!
 //! * **A real local view is binary** (every channel is 0 or 1). For a binary view, each
-//!   output's 5 × 5 × 3 window is 15 rows of 5 bits, and the response of one kernel row to each
+//!   output's 5 × 5 × C window is 5·C rows of 5 bits, and the response of one kernel row to each
 //!   of its 32 bit patterns is tabulated at load, so the first layer is look-ups and adds
-//!   instead of 75 multiply-adds an output, and outputs whose window holds no one in a channel
-//!   (all of the goal channel but a few, most of the obstacles') skip that channel. Any other
+//!   instead of 25·C multiply-adds an output, and outputs whose window holds no one in a
+//!   channel (all of the goal channel but a few, most of the obstacles' and the motion
+//!   channels') skip that channel. Any other
 //!   input (the tests feed random values) takes a general path that scatters its non-zero
 //!   values, and for a channel with more ones than zeros uses `conv(x) = Σw + conv(x − 1)`.
 //! * **The activations are mostly zero** after each ReLU (with the shipped policy on the
@@ -24,13 +25,13 @@
 //! is a fixed sequence of operations, so it is deterministic.
 
 use crate::interfaces::WeightsFile;
-use crate::interfaces::local_view::{VIEW_AREA, VIEW_LEN, VIEW_SIZE};
+use crate::interfaces::local_view::{MAX_CHANNELS, VIEW_AREA, VIEW_SIZE, ViewLayout};
 use crate::isa::{Isa, Level};
 use crate::local_view::ViewBits;
 #[cfg(target_arch = "x86_64")]
 use crate::mac::{Fused256, Fused512};
 use crate::mac::{Mac, Plain};
-use crate::network::{ACTIONS, CONV1, CONV2, CONV3, FLAT, Family, HIDDEN, VNPLV_TENSORS};
+use crate::network::{ACTIONS, CONV1, CONV2, CONV3, FLAT, Family, HIDDEN};
 use crate::row_bits::RowBits;
 use crate::static_net::{WeightsError, tensor};
 
@@ -38,33 +39,40 @@ const S1: usize = CONV1.out_side();
 const S2: usize = CONV2.out_side();
 const S3: usize = CONV3.out_side();
 const K1: usize = CONV1.k;
-const T1: usize = CONV1.taps();
+/// Taps of one input channel of the first layer.
+const TAPS1: usize = K1 * K1;
+/// The first layer's taps for the largest view.
+const T1: usize = MAX_CHANNELS * TAPS1;
 const T2: usize = CONV2.taps();
 const T3: usize = CONV3.taps();
 const C1: usize = CONV1.out_c;
 // The binary path sums each kernel row's five look-ups by hand.
-const _: () = assert!(K1 == 5 && CONV1.in_c == 3);
+const _: () = assert!(K1 == 5);
 const C2: usize = CONV2.out_c;
 const C3: usize = CONV3.out_c;
 
 /// What the kernel is given: the spec's tensor, or the same view as bits.
 #[derive(Clone, Copy)]
 enum Input<'a> {
-    Tensor(&'a [f32; VIEW_LEN]),
+    /// The tensor of the network's layout ([`ViewLayout::len`] values).
+    Tensor(&'a [f32]),
     Bits(&'a ViewBits),
 }
 
-/// The VNPLV Q-network with its weights and scratch in fixed-size arrays (about 160 KiB).
+/// The VNPLV Q-network with its weights and scratch in fixed-size arrays (about 180 KiB),
+/// sized for the largest view layout and run for the layout of the weights it loaded.
 #[derive(Clone)]
 pub struct ConvQNet {
     isa: Isa,
-    /// `[ci][ky][kx]` rows of `[co]`.
+    /// The view it reads.
+    layout: ViewLayout,
+    /// `[ci][ky][kx]` rows of `[co]` (the layout's channels; the rest zero).
     w1: [[f32; C1]; T1],
     /// Per input channel, the sum of its taps: the response to a channel of ones.
-    w1_sum: [[f32; C1]; 3],
+    w1_sum: [[f32; C1]; MAX_CHANNELS],
     /// Per input channel and kernel row, the response to each of the 32 binary patterns of
-    /// that row's 5 taps: a binary view's first layer is 15 look-ups per output.
-    lut1: [[[[f32; C1]; 1 << K1]; K1]; 3],
+    /// that row's 5 taps: a binary view's first layer is 5 look-ups per channel and output.
+    lut1: [[[[f32; C1]; 1 << K1]; K1]; MAX_CHANNELS],
     b1: [f32; C1],
     /// `[ky][kx][ci]` rows of `[co]`.
     w2: [[f32; C2]; T2],
@@ -85,6 +93,7 @@ impl core::fmt::Debug for ConvQNet {
     fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
         f.debug_struct("ConvQNet")
             .field("isa", &self.isa)
+            .field("layout", &self.layout)
             .finish_non_exhaustive()
     }
 }
@@ -95,9 +104,10 @@ impl ConvQNet {
     pub const fn zeroed() -> Self {
         Self {
             isa: Isa::portable(),
+            layout: ViewLayout::SNAPSHOT,
             w1: [[0.0; C1]; T1],
-            w1_sum: [[0.0; C1]; 3],
-            lut1: [[[[0.0; C1]; 1 << K1]; K1]; 3],
+            w1_sum: [[0.0; C1]; MAX_CHANNELS],
+            lut1: [[[[0.0; C1]; 1 << K1]; K1]; MAX_CHANNELS],
             b1: [0.0; C1],
             w2: [[0.0; C2]; T2],
             b2: [0.0; C2],
@@ -116,29 +126,36 @@ impl ConvQNet {
     /// Loads the tensors of a VNPLV weights blob and detects the instruction level. On error
     /// the network is left unchanged.
     pub fn load(&mut self, file: &WeightsFile<'_>) -> Result<(), WeightsError> {
-        if file.family() != Family::Vnplv.blob_code() {
+        let code = crate::interfaces::weights_file::FAMILY_VNPLV_CONV;
+        let Some(family @ Family::Vnplv(layout)) =
+            Family::from_blob(file.family(), file.family_parameter())
+        else {
             return Err(WeightsError::Family {
-                expected: Family::Vnplv.blob_code(),
+                expected: code,
                 got: file.family(),
             });
-        }
-        let get = |i: usize| tensor(file, &VNPLV_TENSORS[i]).map(|t| t.values());
+        };
+        let specs = family.tensors();
+        let get = |i: usize| tensor(file, &specs[i]).map(|t| t.values());
         let (w1, b1, w2, b2, w3, b3) = (get(0)?, get(1)?, get(2)?, get(3)?, get(4)?, get(5)?);
         let (f1, f1b, f2, f2b) = (get(6)?, get(7)?, get(8)?, get(9)?);
         let mut w1 = w1;
+        let taps = layout.channels() * TAPS1;
+        self.layout = layout;
+        self.w1 = [[0.0; C1]; T1];
         // ONNX conv weights are [co][ci][ky][kx]; the kernel wants rows of co per tap.
         for co in 0..C1 {
-            for tap in 0..T1 {
-                self.w1[tap][co] = w1.next().unwrap_or(0.0);
+            for row in self.w1.iter_mut().take(taps) {
+                row[co] = w1.next().unwrap_or(0.0);
             }
         }
         for (c, sum) in self.w1_sum.iter_mut().enumerate() {
             for (co, s) in sum.iter_mut().enumerate() {
                 // Summed in tap order, once, so the complement path is deterministic.
-                *s = (0..K1 * K1).fold(0.0, |acc, t| acc + self.w1[c * K1 * K1 + t][co]);
+                *s = (0..TAPS1).fold(0.0, |acc, t| acc + self.w1[c * TAPS1 + t][co]);
             }
         }
-        for c in 0..CONV1.in_c {
+        for c in 0..MAX_CHANNELS {
             for ky in 0..K1 {
                 for (pattern, out) in self.lut1[c][ky].iter_mut().enumerate() {
                     let mut acc = [0.0f32; C1];
@@ -185,15 +202,23 @@ impl ConvQNet {
         self.isa
     }
 
-    /// The eight Q-values of a local view.
-    pub fn forward(&mut self, x: &[f32; VIEW_LEN], q: &mut [f32; ACTIONS]) {
-        self.dispatch(Input::Tensor(x), q);
+    /// The view layout of the weights loaded: what [`Self::forward`] and
+    /// [`Self::forward_bits`] take.
+    pub fn layout(&self) -> ViewLayout {
+        self.layout
+    }
+
+    /// The eight Q-values of a local view's tensor; `None` when `x` is not the layout's
+    /// length.
+    pub fn forward(&mut self, x: &[f32], q: &mut [f32; ACTIONS]) -> Option<()> {
+        (x.len() == self.layout.len()).then(|| self.dispatch(Input::Tensor(x), q))
     }
 
     /// The eight Q-values of a local view given as bits: the same values as [`Self::forward`]
-    /// on its tensor, bit for bit, without reading 31 KiB of `f32`.
-    pub fn forward_bits(&mut self, view: &ViewBits, q: &mut [f32; ACTIONS]) {
-        self.dispatch(Input::Bits(view), q);
+    /// on its tensor, bit for bit, without reading its `f32`; `None` when the view is of
+    /// another layout.
+    pub fn forward_bits(&mut self, view: &ViewBits, q: &mut [f32; ACTIONS]) -> Option<()> {
+        (view.layout() == self.layout).then(|| self.dispatch(Input::Bits(view), q))
     }
 
     fn dispatch(&mut self, x: Input<'_>, q: &mut [f32; ACTIONS]) {
@@ -294,18 +319,19 @@ impl ConvQNet {
     /// `a1 = relu(conv1(x))`: from bits for a binary view (every real one), by scattering
     /// the non-zero inputs otherwise (see the module docs).
     #[inline(always)]
-    fn conv1<M: RowBits>(&mut self, m: M, x: &[f32; VIEW_LEN]) {
-        let mut masks = [[0u64; VIEW_SIZE]; 3];
-        let binary = m.view_bits(x, &mut masks);
+    fn conv1<M: RowBits>(&mut self, m: M, x: &[f32]) {
+        let mut masks = [[0u64; VIEW_SIZE]; MAX_CHANNELS];
+        let masks = &mut masks[..self.layout.channels()];
+        let binary = m.view_bits(x, masks);
         if binary {
-            self.conv1_binary(&masks);
+            self.conv1_binary(masks);
         } else {
             self.conv1_scatter(x);
         }
     }
 
     #[inline(always)]
-    fn conv1_binary(&mut self, masks: &[[u64; VIEW_SIZE]; 3]) {
+    fn conv1_binary(&mut self, masks: &[[u64; VIEW_SIZE]]) {
         for a in self.a1.iter_mut() {
             *a = self.b1;
         }
@@ -356,12 +382,15 @@ impl ConvQNet {
     }
 
     #[inline(always)]
-    fn conv1_scatter(&mut self, x: &[f32; VIEW_LEN]) {
+    fn conv1_scatter(&mut self, x: &[f32]) {
         for a in self.a1.iter_mut() {
             *a = self.b1;
         }
-        for c in 0..CONV1.in_c {
-            let plane = &x[c * VIEW_AREA..(c + 1) * VIEW_AREA];
+        for (c, plane) in x
+            .chunks_exact(VIEW_AREA)
+            .take(self.layout.channels())
+            .enumerate()
+        {
             // 32-bit counts keep the lanes as wide as the values'.
             let non_zero: u32 = plane.iter().map(|&v| u32::from(v != 0.0)).sum();
             let non_one: u32 = plane.iter().map(|&v| u32::from(v != 1.0)).sum();

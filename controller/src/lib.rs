@@ -51,6 +51,7 @@ pub use vnplv_interfaces as interfaces;
 
 pub mod action_choice;
 pub mod config;
+mod contact_marks;
 pub mod controller;
 pub mod conv_net;
 pub mod isa;

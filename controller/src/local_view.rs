@@ -8,11 +8,12 @@
 //! kernel reads the bits directly, which spares the step writing and re-reading 31 KiB. It
 //! never allocates.
 
+use crate::contact_marks::{CellContact, mark_hull, mark_motion};
 use crate::interfaces::local_view::{
-    CHANNEL_GOAL, CHANNEL_LAND, CHANNEL_OBSTACLES, CHANNELS, GOAL, LAND, OBSTACLE, VIEW_CENTRE,
-    VIEW_LEN, VIEW_SIZE,
+    BASE_CHANNELS, CHANNEL_GOAL, CHANNEL_LAND, CHANNEL_OBSTACLES, GOAL, LAND, MAX_CHANNELS,
+    OBSTACLE, VIEW_CENTRE, VIEW_SIZE, ViewLayout,
 };
-use crate::interfaces::{Cell, Contact, LandGrid, Observation};
+use crate::interfaces::{Cell, LandGrid, Observation};
 use crate::shadow_goal::{ShadowGoal, shadow_goal};
 
 /// Why no view can be built.
@@ -20,11 +21,26 @@ use crate::shadow_goal::{ShadowGoal, shadow_goal};
 pub enum ViewError {
     /// The vessel's position is off the map or not finite.
     OffMap,
+    /// The tensor given is shorter than the layout's view.
+    ShortBuffer {
+        /// Values the view has.
+        needed: usize,
+        /// Values the buffer holds.
+        got: usize,
+    },
 }
 
 impl core::fmt::Display for ViewError {
     fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
-        f.write_str("the vessel is off the map")
+        match self {
+            Self::OffMap => f.write_str("the vessel is off the map"),
+            Self::ShortBuffer { needed, got } => {
+                write!(
+                    f,
+                    "a view of {needed} values does not fit a buffer of {got}"
+                )
+            }
+        }
     }
 }
 
@@ -36,67 +52,96 @@ const _: () = assert!(LAND == 1.0 && OBSTACLE == 1.0 && GOAL == 1.0);
 const _: () = assert!(VIEW_SIZE <= 64);
 
 /// The local view as bits: bit `j` of [`ViewBits::rows`]`()[c][i]` is view value `(c, i, j)`
-/// of the spec (1 where set, 0 elsewhere).
+/// of the spec (1 where set, 0 elsewhere), for the channels of its [`ViewLayout`].
 #[derive(Debug, Clone, PartialEq, Eq)]
-pub struct ViewBits([[u64; VIEW_SIZE]; CHANNELS]);
+pub struct ViewBits {
+    rows: [[u64; VIEW_SIZE]; MAX_CHANNELS],
+    layout: ViewLayout,
+}
 
 impl ViewBits {
-    /// A view of zeros (no land, no obstacle, no goal).
-    pub const fn empty() -> Self {
-        Self([[0; VIEW_SIZE]; CHANNELS])
+    /// A view of zeros (no land, no obstacle, no goal) of `layout`.
+    pub const fn empty(layout: ViewLayout) -> Self {
+        Self {
+            rows: [[0; VIEW_SIZE]; MAX_CHANNELS],
+            layout,
+        }
+    }
+
+    /// The layout: which channels the view has.
+    pub fn layout(&self) -> ViewLayout {
+        self.layout
     }
 
     /// Each channel's rows, north first; bit `j` is column `j`, west first.
-    pub fn rows(&self) -> &[[u64; VIEW_SIZE]; CHANNELS] {
-        &self.0
+    pub fn rows(&self) -> &[[u64; VIEW_SIZE]] {
+        self.rows.get(..self.layout.channels()).unwrap_or(&[])
     }
 
     /// Whether view value `(channel, i, j)` is 1 (false off the view).
     pub fn get(&self, channel: usize, i: usize, j: usize) -> bool {
         j < VIEW_SIZE
             && self
-                .0
+                .rows()
                 .get(channel)
                 .and_then(|c| c.get(i))
                 .is_some_and(|row| row >> j & 1 == 1)
     }
 
-    /// The `f32` tensor of the spec.
+    /// Writes the `f32` tensor of the spec into the first [`ViewLayout::len`] values of
+    /// `out`; a shorter `out` is an error and is left unchanged.
     ///
     /// ```
     /// use vnplv_controller::local_view::ViewBits;
-    /// use vnplv_controller::interfaces::local_view::VIEW_LEN;
-    /// let mut out = [0.5f32; VIEW_LEN];
-    /// ViewBits::empty().to_tensor(&mut out);
+    /// use vnplv_controller::interfaces::local_view::ViewLayout;
+    /// let layout = ViewLayout::DEFAULT;
+    /// let mut out = vec![0.5f32; layout.len()];
+    /// ViewBits::empty(layout).to_tensor(&mut out).unwrap();
     /// assert!(out.iter().all(|&v| v == 0.0));
+    /// assert!(ViewBits::empty(layout).to_tensor(&mut out[1..]).is_err());
     /// ```
-    pub fn to_tensor(&self, out: &mut [f32; VIEW_LEN]) {
-        for (row, &bits) in out.chunks_exact_mut(VIEW_SIZE).zip(self.0.as_flattened()) {
+    pub fn to_tensor(&self, out: &mut [f32]) -> Result<(), ViewError> {
+        let (needed, got) = (self.layout.len(), out.len());
+        let out = out
+            .get_mut(..needed)
+            .ok_or(ViewError::ShortBuffer { needed, got })?;
+        for (row, &bits) in out
+            .chunks_exact_mut(VIEW_SIZE)
+            .zip(self.rows().as_flattened())
+        {
             for (k, cells) in row.chunks_mut(8).enumerate() {
                 let byte = ((bits >> (8 * k)) & 0xFF) as usize;
                 cells.copy_from_slice(&BYTE_ONES[byte][..cells.len()]);
             }
         }
+        Ok(())
     }
 }
 
 impl Default for ViewBits {
     fn default() -> Self {
-        Self::empty()
+        Self::empty(ViewLayout::SNAPSHOT)
     }
 }
 
-/// Fills `out` with the local view of `obs` steering for `goal` (metres); returns where the
-/// goal was drawn.
+/// Fills the first [`ViewLayout::len`] values of `out` with the local view of `layout` of
+/// `obs` steering for `goal` (metres); returns where the goal was drawn.
 pub fn build_local_view(
     grid: &LandGrid<'_>,
     obs: &Observation,
     goal: [f32; 2],
-    out: &mut [f32; VIEW_LEN],
+    layout: ViewLayout,
+    out: &mut [f32],
 ) -> Result<ShadowGoal, ViewError> {
-    let mut bits = ViewBits::empty();
-    let shadow = build_view_bits(grid, obs, goal, &mut bits)?;
-    bits.to_tensor(out);
+    if out.len() < layout.len() {
+        return Err(ViewError::ShortBuffer {
+            needed: layout.len(),
+            got: out.len(),
+        });
+    }
+    let mut bits = ViewBits::empty(layout);
+    let shadow = build_view_bits(grid, obs, goal, layout, &mut bits)?;
+    bits.to_tensor(out)?;
     Ok(shadow)
 }
 
@@ -106,22 +151,34 @@ pub fn build_view_bits(
     grid: &LandGrid<'_>,
     obs: &Observation,
     goal: [f32; 2],
+    layout: ViewLayout,
     out: &mut ViewBits,
 ) -> Result<ShadowGoal, ViewError> {
     let vessel = grid
         .cell_at(obs.position[0], obs.position[1])
         .ok_or(ViewError::OffMap)?;
-    fill_land(grid, vessel, &mut out.0[CHANNEL_LAND]);
-    let obstacles = &mut out.0[CHANNEL_OBSTACLES];
-    *obstacles = [0; VIEW_SIZE];
+    out.layout = layout;
+    fill_land(grid, vessel, &mut out.rows[CHANNEL_LAND]);
+    let (cx, cy) = grid.cell_centre(vessel);
+    let cell_m = grid.cell_m();
+    for rows in out.rows.get_mut(CHANNEL_OBSTACLES..).unwrap_or(&mut []) {
+        *rows = [0; VIEW_SIZE];
+    }
     for c in obs.contacts() {
-        mark_contact(grid, vessel, c, obstacles);
+        let Some(k) = CellContact::new(c, [cx, cy], cell_m) else {
+            continue;
+        };
+        mark_hull(&k, &mut out.rows[CHANNEL_OBSTACLES]);
+        for (m, rows) in layout
+            .motions()
+            .zip(out.rows.get_mut(BASE_CHANNELS..).unwrap_or(&mut []))
+        {
+            mark_motion(m, &k, cell_m, rows);
+        }
     }
     let shadow = shadow_goal(grid, vessel, goal);
     let (i, j) = shadow.view_cell();
-    let goal_rows = &mut out.0[CHANNEL_GOAL];
-    *goal_rows = [0; VIEW_SIZE];
-    if let (Some(row), true) = (goal_rows.get_mut(i), j < VIEW_SIZE) {
+    if let (Some(row), true) = (out.rows[CHANNEL_GOAL].get_mut(i), j < VIEW_SIZE) {
         *row |= 1 << j;
     }
     Ok(shadow)
@@ -172,40 +229,5 @@ fn fill_land(grid: &LandGrid<'_>, vessel: Cell, rows: &mut [u64; VIEW_SIZE]) {
                 m | u64::from(grid.is_land_cell(col0 + j as i64, r)) << j
             })
         };
-    }
-}
-
-/// Sets the obstacle bits of one contact: every cell whose centre lies within its hull radius
-/// plus half a cell.
-fn mark_contact(grid: &LandGrid<'_>, vessel: Cell, c: &Contact, obstacles: &mut [u64; VIEW_SIZE]) {
-    let s = grid.cell_m();
-    let (vx, vy) = grid.cell_centre(vessel);
-    // Cells east and north of the vessel's cell centre.
-    let (cx, cy) = ((c.position[0] - vx) / s, (c.position[1] - vy) / s);
-    let half = VIEW_CENTRE as f32;
-    // Not capped: a hull far wider than the view can still cover all of it (a cap of two
-    // views left such a contact unmarked once its centre was farther). The loops below are
-    // clipped to the view, so a larger radius never costs more than the view.
-    let rr = c.radius / s + 0.5;
-    if !(cx.is_finite() && cy.is_finite() && rr.is_finite()) {
-        return;
-    }
-    let lo = |p: f32| libm::ceilf(p - rr).max(-half);
-    let hi = |p: f32| libm::floorf(p + rr).min(half);
-    let (x0, x1, y0, y1) = (lo(cx), hi(cx), lo(cy), hi(cy));
-    if x0 > x1 || y0 > y1 {
-        return;
-    }
-    for dy in (y0 as i32)..=(y1 as i32) {
-        for dx in (x0 as i32)..=(x1 as i32) {
-            let (ex, ey) = (dx as f32 - cx, dy as f32 - cy);
-            if ex * ex + ey * ey <= rr * rr {
-                let i = (VIEW_CENTRE as i32 - dy) as usize;
-                let j = (VIEW_CENTRE as i32 + dx) as usize;
-                if let (Some(row), true) = (obstacles.get_mut(i), j < VIEW_SIZE) {
-                    *row |= 1 << j;
-                }
-            }
-        }
     }
 }

@@ -6,12 +6,23 @@
 //!
 //! | family | input name | input shape | output name | output shape |
 //! | --- | --- | --- | --- | --- |
-//! | VNPLV ([`Family::Vnplv`]) | [`INPUT_VIEW`] `"view"` | `[1, 3, 51, 51]` f32, the [local view](crate::local_view) | [`OUTPUT_Q`] `"q"` | `[1, 8]` f32 |
+//! | VNPLV ([`Family::Vnplv`]) | [`INPUT_VIEW`] `"view"` | `[1, C, 51, 51]` f32, the [local view](crate::local_view) of `C` channels | [`OUTPUT_Q`] `"q"` | `[1, 8]` f32 |
 //! | VVN ([`Family::Vvn`]) | [`INPUT_STATE`] `"state"` | `[1, 4]` f32, [`crate::vvn_input`] | [`OUTPUT_Q`] `"q"` | `[1, 8]` f32 |
 //!
 //! Output `i` is the Q-value of [`Action::ALL`](crate::interfaces::Action::ALL)`[i]`.
 //!
-//! **VNPLV** (the default, ~0.57 M multiply-adds): `Conv 8@5×5/2 → Relu → Conv 16@3×3/2 → Relu
+//! # Contract versions
+//!
+//! | contract | VNPLV input | how a file says so |
+//! | --- | --- | --- |
+//! | v1 | local view v1: `C = 3` (land, obstacles, goal) | no `vnplv.view` metadata |
+//! | v2 | local view v2: the base channels and the motion channels of a [`ViewLayout`], `C` = [`ViewLayout::channels`] | model metadata (`metadata_props`) key [`META_VIEW`] `"vnplv.view"` = [`ViewLayout::name`], e.g. `"zone"` |
+//!
+//! A reader runs each policy under the contract it names: a v1 file is the v2 layout
+//! `"snapshot"`. A file naming a layout this reader does not know, or whose input's channels
+//! are not its layout's, is refused with both. VVN's input is the same in both.
+//!
+//! **VNPLV** (~0.57 M multiply-adds for 3 channels, 0.12 M more a motion channel): `Conv 8@5×5/2 → Relu → Conv 16@3×3/2 → Relu
 //! → Conv 16@3×3/2 → Relu → Flatten → Gemm 64 → Relu → Gemm 8`; every `Conv` has no padding,
 //! dilation 1, group 1 and a bias; every `Gemm` has `alpha = beta = 1`, `transA = 0`,
 //! `transB = 1` (weights `[out, in]`) and a bias. Spatial sizes 51 → 24 → 11 → 5, so `Flatten`
@@ -23,6 +34,8 @@
 //! ([`crate::interfaces::weights_file`]) carries the same tensors under the same names and
 //! layouts.
 
+use crate::interfaces::local_view::{BASE_CHANNELS, MAX_CHANNELS, VIEW_SIZE, ViewLayout};
+
 /// Q-values a network outputs: one per compass action.
 pub const ACTIONS: usize = 8;
 /// Input name of a VNPLV policy.
@@ -31,6 +44,8 @@ pub const INPUT_VIEW: &str = "view";
 pub const INPUT_STATE: &str = "state";
 /// Output name of every policy.
 pub const OUTPUT_Q: &str = "q";
+/// Model metadata key naming a v2 policy's view layout.
+pub const META_VIEW: &str = "vnplv.view";
 /// Inputs of a VVN network.
 pub const VVN_INPUTS: usize = 4;
 /// Hidden width of both families' fully connected layers.
@@ -39,8 +54,8 @@ pub const HIDDEN: usize = 64;
 /// A network family.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum Family {
-    /// The CNN over the local view.
-    Vnplv,
+    /// The CNN over the local view of a layout.
+    Vnplv(ViewLayout),
     /// The MLP over four coordinates.
     Vvn,
 }
@@ -49,15 +64,42 @@ impl Family {
     /// The family code of a weights blob.
     pub const fn blob_code(self) -> u32 {
         match self {
-            Family::Vnplv => crate::interfaces::weights_file::FAMILY_VNPLV_CONV,
+            Family::Vnplv(_) => crate::interfaces::weights_file::FAMILY_VNPLV_CONV,
             Family::Vvn => crate::interfaces::weights_file::FAMILY_VVN_MLP,
         }
     }
 
+    /// The blob's family parameter: a VNPLV network's view layout bits, 0 for VVN.
+    pub const fn blob_parameter(self) -> u32 {
+        match self {
+            Family::Vnplv(layout) => layout.bits() as u32,
+            Family::Vvn => 0,
+        }
+    }
+
+    /// The family of a weights blob's family code and parameter, `None` for codes and
+    /// parameters that name none.
+    pub const fn from_blob(code: u32, parameter: u32) -> Option<Family> {
+        use crate::interfaces::weights_file::{FAMILY_VNPLV_CONV, FAMILY_VVN_MLP};
+        match (code, parameter) {
+            (FAMILY_VVN_MLP, 0) => Some(Family::Vvn),
+            (FAMILY_VNPLV_CONV, p) if p <= ViewLayout::ALL_BITS as u32 => {
+                match ViewLayout::from_bits(p as u8) {
+                    Some(l) => Some(Family::Vnplv(l)),
+                    None => None,
+                }
+            }
+            _ => None,
+        }
+    }
+
+    /// The VNPLV family of the v1 contract (the snapshot view).
+    pub const VNPLV_V1: Family = Family::Vnplv(ViewLayout::SNAPSHOT);
+
     /// The input's name.
     pub const fn input_name(self) -> &'static str {
         match self {
-            Family::Vnplv => INPUT_VIEW,
+            Family::Vnplv(_) => INPUT_VIEW,
             Family::Vvn => INPUT_STATE,
         }
     }
@@ -65,7 +107,7 @@ impl Family {
     /// The input's shape.
     pub const fn input_shape(self) -> &'static [usize] {
         match self {
-            Family::Vnplv => &[1, 3, 51, 51],
+            Family::Vnplv(layout) => &VIEW_SHAPES[layout.channels() - BASE_CHANNELS],
             Family::Vvn => &[1, VVN_INPUTS],
         }
     }
@@ -73,19 +115,46 @@ impl Family {
     /// Values of the input.
     pub const fn input_len(self) -> usize {
         match self {
-            Family::Vnplv => crate::interfaces::local_view::VIEW_LEN,
+            Family::Vnplv(layout) => layout.len(),
             Family::Vvn => VVN_INPUTS,
+        }
+    }
+
+    /// The view layout of a VNPLV network, `None` for VVN.
+    pub const fn view_layout(self) -> Option<ViewLayout> {
+        match self {
+            Family::Vnplv(layout) => Some(layout),
+            Family::Vvn => None,
         }
     }
 
     /// The named tensors, in graph order.
     pub const fn tensors(self) -> &'static [TensorSpec] {
         match self {
-            Family::Vnplv => &VNPLV_TENSORS,
+            Family::Vnplv(layout) => &VNPLV_TENSORS[layout.channels() - BASE_CHANNELS],
             Family::Vvn => &VVN_TENSORS,
         }
     }
+
+    /// The family's name on the command line and in reports: `vnplv` or `vvn`.
+    pub const fn name(self) -> &'static str {
+        match self {
+            Family::Vnplv(_) => "vnplv",
+            Family::Vvn => "vvn",
+        }
+    }
 }
+
+/// The VNPLV input shape for each channel count from [`BASE_CHANNELS`] to [`MAX_CHANNELS`].
+const VIEW_SHAPES: [[usize; 4]; MAX_CHANNELS - BASE_CHANNELS + 1] = {
+    let mut s = [[0; 4]; MAX_CHANNELS - BASE_CHANNELS + 1];
+    let mut k = 0;
+    while k < s.len() {
+        s[k] = [1, BASE_CHANNELS + k, VIEW_SIZE, VIEW_SIZE];
+        k += 1;
+    }
+    s
+};
 
 /// One convolution of the VNPLV network.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -114,9 +183,10 @@ impl ConvSpec {
     }
 }
 
-/// The first convolution: 3 → 8 channels, 5 × 5, stride 2, 51 → 24.
+/// The first convolution of a v1 (3-channel) view: 3 → 8 channels, 5 × 5, stride 2, 51 → 24;
+/// a v2 view's has [`ViewLayout::channels`] inputs ([`conv1_of`]).
 pub const CONV1: ConvSpec = ConvSpec {
-    in_c: 3,
+    in_c: BASE_CHANNELS,
     out_c: 8,
     k: 5,
     stride: 2,
@@ -138,6 +208,14 @@ pub const CONV3: ConvSpec = ConvSpec {
     stride: 2,
     in_side: CONV2.out_side(),
 };
+/// The first convolution of a view of `layout`.
+pub const fn conv1_of(layout: ViewLayout) -> ConvSpec {
+    ConvSpec {
+        in_c: layout.channels(),
+        ..CONV1
+    }
+}
+
 /// Values after `Flatten`.
 pub const FLAT: usize = CONV3.out_c * CONV3.out_side() * CONV3.out_side();
 
@@ -154,19 +232,47 @@ const fn t(name: &'static str, dims: &'static [u32]) -> TensorSpec {
     TensorSpec { name, dims }
 }
 
-/// The VNPLV tensors: conv weights `[out, in, k, k]`, Gemm weights `[out, in]`, biases `[out]`.
-pub const VNPLV_TENSORS: [TensorSpec; 10] = [
-    t("conv1.w", &[8, 3, 5, 5]),
-    t("conv1.b", &[8]),
-    t("conv2.w", &[16, 8, 3, 3]),
-    t("conv2.b", &[16]),
-    t("conv3.w", &[16, 16, 3, 3]),
-    t("conv3.b", &[16]),
-    t("fc1.w", &[64, 400]),
-    t("fc1.b", &[64]),
-    t("fc2.w", &[8, 64]),
-    t("fc2.b", &[8]),
-];
+/// The VNPLV tensors of a v1 (3-channel) view: conv weights `[out, in, k, k]`, Gemm weights
+/// `[out, in]`, biases `[out]`. A view of `C` channels has `conv1.w` `[8, C, 5, 5]`
+/// ([`Family::tensors`]).
+pub const VNPLV_TENSORS_V1: [TensorSpec; 10] = vnplv_tensors(&CONV1_DIMS[0]);
+
+/// `conv1.w`'s shape for each channel count from [`BASE_CHANNELS`] to [`MAX_CHANNELS`].
+const CONV1_DIMS: [[u32; 4]; MAX_CHANNELS - BASE_CHANNELS + 1] = {
+    let mut s = [[0; 4]; MAX_CHANNELS - BASE_CHANNELS + 1];
+    let mut k = 0;
+    while k < s.len() {
+        s[k] = [CONV1.out_c as u32, (BASE_CHANNELS + k) as u32, 5, 5];
+        k += 1;
+    }
+    s
+};
+
+/// The VNPLV tensors for each channel count from [`BASE_CHANNELS`] to [`MAX_CHANNELS`].
+const VNPLV_TENSORS: [[TensorSpec; 10]; MAX_CHANNELS - BASE_CHANNELS + 1] = {
+    let mut s = [vnplv_tensors(&CONV1_DIMS[0]); MAX_CHANNELS - BASE_CHANNELS + 1];
+    let mut k = 0;
+    while k < s.len() {
+        s[k] = vnplv_tensors(&CONV1_DIMS[k]);
+        k += 1;
+    }
+    s
+};
+
+const fn vnplv_tensors(conv1: &'static [u32; 4]) -> [TensorSpec; 10] {
+    [
+        t("conv1.w", conv1),
+        t("conv1.b", &[8]),
+        t("conv2.w", &[16, 8, 3, 3]),
+        t("conv2.b", &[16]),
+        t("conv3.w", &[16, 16, 3, 3]),
+        t("conv3.b", &[16]),
+        t("fc1.w", &[64, 400]),
+        t("fc1.b", &[64]),
+        t("fc2.w", &[8, 64]),
+        t("fc2.b", &[8]),
+    ]
+}
 
 /// The VVN tensors.
 pub const VVN_TENSORS: [TensorSpec; 6] = [
@@ -190,11 +296,22 @@ mod tests {
         );
         assert_eq!(FLAT, 400);
         let conv = |c: &ConvSpec| [c.out_c as u32, c.in_c as u32, c.k as u32, c.k as u32];
-        assert_eq!(VNPLV_TENSORS[0].dims, conv(&CONV1));
-        assert_eq!(VNPLV_TENSORS[2].dims, conv(&CONV2));
-        assert_eq!(VNPLV_TENSORS[4].dims, conv(&CONV3));
-        assert_eq!(VNPLV_TENSORS[6].dims, [HIDDEN as u32, FLAT as u32]);
-        assert_eq!(Family::Vnplv.input_len(), 3 * 51 * 51);
+        assert_eq!(VNPLV_TENSORS_V1[0].dims, conv(&CONV1));
+        assert_eq!(VNPLV_TENSORS_V1[2].dims, conv(&CONV2));
+        assert_eq!(VNPLV_TENSORS_V1[4].dims, conv(&CONV3));
+        assert_eq!(VNPLV_TENSORS_V1[6].dims, [HIDDEN as u32, FLAT as u32]);
+        assert_eq!(Family::VNPLV_V1.input_len(), 3 * 51 * 51);
+        for bits in 0..=ViewLayout::ALL_BITS {
+            let layout = ViewLayout::from_bits(bits).unwrap();
+            let f = Family::Vnplv(layout);
+            assert_eq!(f.tensors()[0].dims, conv(&conv1_of(layout)));
+            assert_eq!(f.input_shape(), [1, layout.channels(), 51, 51]);
+            assert_eq!(f.input_shape().iter().product::<usize>(), f.input_len());
+            assert_eq!(
+                Family::from_blob(f.blob_code(), f.blob_parameter()),
+                Some(f)
+            );
+        }
         assert_eq!(
             Family::Vvn.input_shape().iter().product::<usize>(),
             Family::Vvn.input_len()

@@ -1,5 +1,6 @@
 //! Reads a policy file: checks that an ONNX model is exactly one of the two network families
-//! of [`crate::network`] and takes its weights out, for the fixed-size kernel.
+//! of [`crate::network`], under the contract it names (v1, or v2 with its view layout), and
+//! takes its weights out, for the fixed-size kernel.
 //!
 //! The check is structural (the operator sequence, how nodes chain, every attribute, every
 //! shape) so that a model which merely looks similar is refused at load with a message saying
@@ -12,7 +13,8 @@ use std::{format, vec};
 use prost::Message;
 use tract_onnx::pb;
 
-use crate::network::{CONV1, CONV2, CONV3, ConvSpec, Family, OUTPUT_Q};
+use crate::interfaces::local_view::{BASE_CHANNELS, ViewLayout};
+use crate::network::{CONV2, CONV3, ConvSpec, Family, META_VIEW, OUTPUT_Q, conv1_of};
 use crate::policy::PolicyError;
 
 /// A policy's family and its tensors, in [`Family::tensors`] order and layout.
@@ -58,7 +60,7 @@ pub fn read_onnx(bytes: &[u8]) -> Result<OnnxWeights, PolicyError> {
         )));
     };
     let family = match input.name.as_str() {
-        n if n == Family::Vnplv.input_name() => Family::Vnplv,
+        n if n == Family::VNPLV_V1.input_name() => Family::Vnplv(view_layout(&model, input)?),
         n if n == Family::Vvn.input_name() => Family::Vvn,
         n => {
             return Err(PolicyError::Unsupported(format!(
@@ -83,7 +85,7 @@ pub fn read_onnx(bytes: &[u8]) -> Result<OnnxWeights, PolicyError> {
     check_value(output, &[1, crate::network::ACTIONS as i64])?;
 
     let ops: &[&str] = match family {
-        Family::Vnplv => &[
+        Family::Vnplv(_) => &[
             "Conv", "Relu", "Conv", "Relu", "Conv", "Relu", "Flatten", "Gemm", "Relu", "Gemm",
         ],
         Family::Vvn => &["Gemm", "Relu", "Gemm", "Relu", "Gemm"],
@@ -97,7 +99,11 @@ pub fn read_onnx(bytes: &[u8]) -> Result<OnnxWeights, PolicyError> {
     let mut specs = family.tensors().iter();
     let mut tensors = Vec::new();
     let mut flowing = input.name.clone();
-    let convs = [CONV1, CONV2, CONV3];
+    let convs = [
+        conv1_of(family.view_layout().unwrap_or_default()),
+        CONV2,
+        CONV3,
+    ];
     let mut conv_i = 0;
     for n in &graph.node {
         if !n.domain.is_empty() && n.domain != "ai.onnx" {
@@ -182,6 +188,53 @@ pub fn read_onnx(bytes: &[u8]) -> Result<OnnxWeights, PolicyError> {
         return Err(PolicyError::Unsupported("weights are missing".into()));
     }
     Ok(OnnxWeights { family, tensors })
+}
+
+/// The view layout a VNPLV model names in its metadata ([`META_VIEW`]): the v2 contract; none
+/// named is the v1 contract, the snapshot view of three channels.
+fn view_layout(model: &pb::ModelProto, input: &pb::ValueInfoProto) -> Result<ViewLayout, PolicyError> {
+    let named: Vec<&str> = model
+        .metadata_props
+        .iter()
+        .filter(|p| p.key == META_VIEW)
+        .map(|p| p.value.as_str())
+        .collect();
+    let channels = input_dims(input).and_then(|d| d.get(1).copied());
+    match named.as_slice() {
+        [] => match channels {
+            Some(c) if c != BASE_CHANNELS as i64 => Err(PolicyError::Unsupported(format!(
+                "its view has {c} channels but names no layout ({META_VIEW}): a contract v1 policy reads the {BASE_CHANNELS}-channel view, a v2 policy names its layout; this reader runs v1 and v2"
+            ))),
+            _ => Ok(ViewLayout::SNAPSHOT),
+        },
+        [name] => ViewLayout::parse(name).ok_or_else(|| {
+            PolicyError::Unsupported(format!(
+                "its view layout {name:?} is not one of local view v2's (snapshot, next, swept, zone, or several joined by +); this reader runs contract v1 and v2"
+            ))
+        }),
+        _ => Err(PolicyError::Unsupported(format!(
+            "{META_VIEW} is given {} times",
+            named.len()
+        ))),
+    }
+}
+
+/// The dimensions of a value's tensor type, where they are all fixed.
+fn input_dims(v: &pb::ValueInfoProto) -> Option<Vec<i64>> {
+    use pb::tensor_shape_proto::dimension::Value;
+    use pb::type_proto::Value as TypeValue;
+    let Some(TypeValue::TensorType(t)) = v.r#type.as_ref()?.value.as_ref() else {
+        return None;
+    };
+    t.shape
+        .as_ref()?
+        .dim
+        .iter()
+        .map(|d| match d.value {
+            Some(Value::DimValue(n)) => Some(n),
+            _ => None,
+        })
+        .collect()
 }
 
 fn unsupported(n: &pb::NodeProto, what: &str) -> PolicyError {

@@ -12,7 +12,7 @@ use std::vec::Vec;
 use prost::Message;
 use tract_onnx::pb;
 
-use crate::network::{CONV1, CONV2, CONV3, Family, OUTPUT_Q, TensorSpec};
+use crate::network::{CONV1, CONV2, CONV3, Family, META_VIEW, OUTPUT_Q, TensorSpec};
 
 /// Why tensors cannot be written as a policy.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -66,7 +66,7 @@ pub fn write_onnx(family: Family, data: &[Vec<f32>]) -> Result<Vec<u8>, OnnxWrit
         });
     }
     let nodes = match family {
-        Family::Vnplv => vec![
+        Family::Vnplv(_) => vec![
             conv("conv1", family.input_name(), "c1", CONV1.k, CONV1.stride),
             relu("r1", "c1"),
             conv("conv2", "r1", "c2", CONV2.k, CONV2.stride),
@@ -95,12 +95,18 @@ pub fn write_onnx(family: Family, data: &[Vec<f32>]) -> Result<Vec<u8>, OnnxWrit
         }],
         producer_name: "vnplv".to_string(),
         producer_version: env!("CARGO_PKG_VERSION").to_string(),
+        // The contract v2 names its view; VVN's input has no layout.
+        metadata_props: family
+            .view_layout()
+            .map(|l| pb::StringStringEntryProto {
+                key: META_VIEW.to_string(),
+                value: l.name().to_string(),
+            })
+            .into_iter()
+            .collect(),
         graph: Some(pb::GraphProto {
             node: nodes,
-            name: match family {
-                Family::Vnplv => "vnplv".to_string(),
-                Family::Vvn => "vvn".to_string(),
-            },
+            name: family.name().to_string(),
             initializer,
             input: vec![value_info(family.input_name(), &shape)],
             output: vec![value_info(OUTPUT_Q, &[1, crate::network::ACTIONS as i64])],

@@ -105,7 +105,12 @@ impl Policy {
             .collect();
         let len = encoded_len(&refs).map_err(|_| PolicyError::Unsupported("bad tensors".into()))?;
         let mut blob = vec![0u8; len];
-        encode(w.family.blob_code(), &refs, &mut blob)
+        encode(
+            w.family.blob_code(),
+            w.family.blob_parameter(),
+            &refs,
+            &mut blob,
+        )
             .map_err(|_| PolicyError::Unsupported("bad tensors".into()))?;
         StaticQNet::from_blob(&blob).map_err(PolicyError::Weights)?;
         Ok(Self {

@@ -1,7 +1,7 @@
 //! One trait over every way of computing Q-values, so the controller, the trainer and the
 //! benchmarks run the fixed-size kernel and the tract reference through the same code path.
 
-use crate::interfaces::local_view::VIEW_LEN;
+use crate::interfaces::local_view::{MAX_VIEW_LEN, ViewLayout};
 use crate::local_view::ViewBits;
 use crate::network::{ACTIONS, Family};
 
@@ -14,6 +14,13 @@ pub enum EngineError {
         expected: usize,
         /// Values given.
         got: usize,
+    },
+    /// The view is of another layout than the network reads.
+    Layout {
+        /// The network's.
+        expected: ViewLayout,
+        /// The view's.
+        got: ViewLayout,
     },
     /// The engine has no weights loaded.
     NotLoaded,
@@ -29,6 +36,12 @@ impl core::fmt::Display for EngineError {
             Self::InputLength { expected, got } => {
                 write!(f, "network input has {got} values, expected {expected}")
             }
+            Self::Layout { expected, got } => write!(
+                f,
+                "network reads the {} view, was given the {} view",
+                expected.name(),
+                got.name()
+            ),
             Self::NotLoaded => f.write_str("network has no weights loaded"),
             Self::Backend => f.write_str("inference backend failed"),
             Self::NotFinite => f.write_str("network produced a NaN or infinite Q-value"),
@@ -49,16 +62,23 @@ pub trait QEngine {
 
     /// Q-values of a local view given as bits (VNPLV), what the controller's step calls.
     ///
-    /// The default expands the view into its tensor on the stack (31 KiB) and calls
+    /// The default expands the view into its tensor on the stack (up to 61 KiB) and calls
     /// [`QEngine::q_values`]; the fixed-size kernel reads the bits directly.
     fn q_values_of_view(
         &mut self,
         view: &ViewBits,
         q: &mut [f32; ACTIONS],
     ) -> Result<(), EngineError> {
-        let mut x = [0.0f32; VIEW_LEN];
-        view.to_tensor(&mut x);
-        self.q_values(&x, q)
+        let mut x = [0.0f32; MAX_VIEW_LEN];
+        let n = view.layout().len();
+        // A view's layout never holds more than the largest one's values.
+        if view.to_tensor(&mut x).is_err() {
+            return Err(EngineError::InputLength {
+                expected: MAX_VIEW_LEN,
+                got: n,
+            });
+        }
+        self.q_values(x.get(..n).unwrap_or(&[]), q)
     }
 }
 

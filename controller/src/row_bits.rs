@@ -14,7 +14,7 @@
     reason = "the vector intrinsics are unsafe to call; each call says why it is sound"
 )]
 
-use crate::interfaces::local_view::{CHANNELS, VIEW_LEN, VIEW_SIZE};
+use crate::interfaces::local_view::VIEW_SIZE;
 use crate::mac::Plain;
 #[cfg(target_arch = "x86_64")]
 use crate::mac::{Fused256, Fused512};
@@ -23,20 +23,21 @@ use crate::mac::{Fused256, Fused512};
 const _: () = assert!(VIEW_SIZE <= 64);
 
 /// One bit mask per row of each channel: bit `j` of `masks[c][i]` is view value `(c, i, j)`.
-pub(crate) type ViewMasks = [[u64; VIEW_SIZE]; CHANNELS];
+pub(crate) type ViewMasks = [[u64; VIEW_SIZE]];
 
 /// The view's masks at one instruction level.
 /// (By a value of the level, as [`Mac`](crate::mac::Mac): holding one proves the CPU has
 /// its instructions.)
 pub(crate) trait RowBits: Copy {
     /// Sets bit `j` of each row's mask where the value is not 0, and says whether every
-    /// value is exactly 0 or 1.
-    fn view_bits(self, x: &[f32; VIEW_LEN], masks: &mut ViewMasks) -> bool;
+    /// value is exactly 0 or 1: as many rows of `x` as there are masks (`x` holds
+    /// `masks.len()` rows of [`VIEW_SIZE`] values).
+    fn view_bits(self, x: &[f32], masks: &mut ViewMasks) -> bool;
 }
 
 impl RowBits for Plain {
     #[inline(always)]
-    fn view_bits(self, x: &[f32; VIEW_LEN], masks: &mut ViewMasks) -> bool {
+    fn view_bits(self, x: &[f32], masks: &mut ViewMasks) -> bool {
         let mut binary = true;
         for (m, row) in masks
             .as_flattened_mut()
@@ -67,7 +68,7 @@ fn row_bits(row: &[f32]) -> (u64, bool) {
 #[cfg(target_arch = "x86_64")]
 impl RowBits for Fused512 {
     #[inline(always)]
-    fn view_bits(self, x: &[f32; VIEW_LEN], masks: &mut ViewMasks) -> bool {
+    fn view_bits(self, x: &[f32], masks: &mut ViewMasks) -> bool {
         use core::arch::x86_64::{
             _CMP_NEQ_UQ, _mm512_castps_si512, _mm512_cmp_ps_mask, _mm512_fmsub_ps,
             _mm512_maskz_loadu_ps, _mm512_or_si512, _mm512_setzero_ps, _mm512_setzero_si512,
@@ -109,7 +110,7 @@ impl RowBits for Fused512 {
 #[cfg(target_arch = "x86_64")]
 impl RowBits for Fused256 {
     #[inline(always)]
-    fn view_bits(self, x: &[f32; VIEW_LEN], masks: &mut ViewMasks) -> bool {
+    fn view_bits(self, x: &[f32], masks: &mut ViewMasks) -> bool {
         use core::arch::x86_64::{
             _CMP_NEQ_UQ, _mm256_castps_si256, _mm256_cmp_ps, _mm256_fmsub_ps, _mm256_loadu_ps,
             _mm256_movemask_ps, _mm256_or_si256, _mm256_setzero_ps, _mm256_setzero_si256,
@@ -149,6 +150,9 @@ impl RowBits for Fused256 {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::interfaces::local_view::{MAX_CHANNELS, MAX_VIEW_LEN as VIEW_LEN};
+
+    const CHANNELS: usize = MAX_CHANNELS;
 
     fn views() -> impl Iterator<Item = [f32; VIEW_LEN]> {
         let specials = [

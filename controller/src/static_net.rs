@@ -2,7 +2,6 @@
 //! a weights blob without a heap.
 
 use crate::conv_net::ConvQNet;
-use crate::interfaces::local_view::VIEW_LEN;
 use crate::interfaces::weights_file::{TensorView, WeightsDecodeError, WeightsFile};
 use crate::local_view::ViewBits;
 use crate::mlp_net::MlpQNet;
@@ -92,7 +91,7 @@ impl StaticQNet {
     /// let refs: Vec<TensorRef> = VVN_TENSORS.iter().zip(&data)
     ///     .map(|(t, d)| TensorRef { name: t.name, dims: t.dims, data: d }).collect();
     /// let mut blob = vec![0u8; 64 * 1024];
-    /// let n = encode(2, &refs, &mut blob).unwrap();
+    /// let n = encode(2, 0, &refs, &mut blob).unwrap();
     /// let mut net = StaticQNet::from_blob(&blob[..n]).unwrap();
     /// let mut q = [0.0; 8];
     /// net.q_values(&[0.1, 0.2, 0.3, 0.4], &mut q).unwrap();
@@ -116,7 +115,7 @@ impl StaticQNet {
 impl QEngine for StaticQNet {
     fn family(&self) -> Family {
         match self {
-            Self::Vnplv(_) => Family::Vnplv,
+            Self::Vnplv(net) => net.family(),
             Self::Vvn(_) => Family::Vvn,
         }
     }
@@ -142,15 +141,14 @@ impl QEngine for StaticQNet {
 
 impl QEngine for ConvQNet {
     fn family(&self) -> Family {
-        Family::Vnplv
+        Family::Vnplv(self.layout())
     }
 
     fn q_values(&mut self, input: &[f32], q: &mut [f32; ACTIONS]) -> Result<(), EngineError> {
-        let x: &[f32; VIEW_LEN] = input.try_into().map_err(|_| EngineError::InputLength {
-            expected: VIEW_LEN,
+        self.forward(input, q).ok_or(EngineError::InputLength {
+            expected: self.layout().len(),
             got: input.len(),
         })?;
-        self.forward(x, q);
         finite(q)
     }
 
@@ -159,7 +157,10 @@ impl QEngine for ConvQNet {
         view: &ViewBits,
         q: &mut [f32; ACTIONS],
     ) -> Result<(), EngineError> {
-        self.forward_bits(view, q);
+        self.forward_bits(view, q).ok_or(EngineError::Layout {
+            expected: self.layout(),
+            got: view.layout(),
+        })?;
         finite(q)
     }
 }
@@ -183,10 +184,10 @@ impl QEngine for MlpQNet {
         _view: &ViewBits,
         _q: &mut [f32; ACTIONS],
     ) -> Result<(), EngineError> {
-        // Without expanding 31 KiB to be refused: the MLP takes four values.
+        // Without expanding the view to be refused: the MLP takes four values.
         Err(EngineError::InputLength {
             expected: VVN_INPUTS,
-            got: VIEW_LEN,
+            got: _view.layout().len(),
         })
     }
 }

@@ -28,7 +28,7 @@ fn no_allocation_in_100k_steps() {
         .flat_map(|m| m.observations.iter().copied())
         .collect();
     assert!(obs.len() >= 101_000);
-    let engine = common::random_policy(Family::Vnplv, 4)
+    let engine = common::random_policy(Family::VNPLV_V1, 4)
         .static_engine()
         .unwrap();
     let mut c =

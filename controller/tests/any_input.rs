@@ -209,7 +209,7 @@ fn streams_never_panic(family: Family) {
 
 #[test]
 fn a_vnplv_controller_answers_any_stream_with_well_formed_commands() {
-    streams_never_panic(Family::Vnplv);
+    streams_never_panic(Family::VNPLV_V1);
 }
 
 #[test]

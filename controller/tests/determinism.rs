@@ -11,7 +11,7 @@ fn bytes(c: &Command) -> Vec<u8> {
     let mut b = Vec::with_capacity(32);
     b.extend_from_slice(&c.tick.to_le_bytes());
     b.extend_from_slice(&c.mission.to_le_bytes());
-    b.extend_from_slice(&[c.action, c.status, c.reserved[0], c.reserved[1]]);
+    b.extend_from_slice(&[c.action, c.status, c.flags, c.reserved]);
     for v in [c.goal[0], c.goal[1], c.q] {
         b.extend_from_slice(&v.to_bits().to_le_bytes());
     }
@@ -45,7 +45,7 @@ fn two_runs_give_identical_bytes() {
     // Some faults in the stream, so the stop paths are replayed too.
     obs[100].position[0] = f32::NAN;
     obs[200].tick = obs[199].tick;
-    for family in [Family::Vnplv, Family::Vvn] {
+    for family in [Family::VNPLV_V1, Family::Vvn] {
         let (a, b) = (run(family, &obs), run(family, &obs));
         assert_eq!(a.len(), obs.len() * 32);
         assert!(a == b, "{family:?}: runs differ");

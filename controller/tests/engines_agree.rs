@@ -3,10 +3,15 @@
 
 mod common;
 
-use vnplv_controller::interfaces::local_view::VIEW_LEN;
+use vnplv_controller::interfaces::local_view::ViewLayout;
 use vnplv_controller::network::Family;
 use vnplv_controller::synthetic_walk::{WalkConfig, synthetic_missions};
 use vnplv_controller::{Isa, QEngine, StaticQNet, ViewBits, build_local_view, build_view_bits};
+
+/// Every view layout: the v1 view, each motion channel alone and together.
+fn layouts() -> impl Iterator<Item = ViewLayout> {
+    (0..=ViewLayout::ALL_BITS).filter_map(ViewLayout::from_bits)
+}
 
 fn argmax(q: &[f32; 8]) -> usize {
     let mut best = 0;
@@ -61,13 +66,19 @@ fn compare(family: Family, inputs: &[Vec<f32>], seed: u64) {
 
 #[test]
 fn on_random_views() {
-    let mut r = Lcg(11);
+    for layout in layouts() {
+        on_random_views_of(layout);
+    }
+}
+
+fn on_random_views_of(layout: ViewLayout) {
+    let mut r = Lcg(11 + u64::from(layout.bits()));
     let mut views = Vec::new();
-    for k in 0..3_000 {
+    for k in 0..1_500 {
         // Dense random values, and random binary views of every density, the sparse ones
         // several times: the kernel skips the windows and taps they leave empty.
         let density = [0.0, 0.01, 0.05, 0.09, 0.1, 0.2, 0.4, 0.6, 0.8, 0.95][k % 10];
-        let v: Vec<f32> = (0..VIEW_LEN)
+        let v: Vec<f32> = (0..layout.len())
             .map(|_| {
                 if k % 3 == 0 {
                     r.next()
@@ -80,7 +91,7 @@ fn on_random_views() {
             .collect();
         views.push(v);
     }
-    compare(Family::Vnplv, &views, 21);
+    compare(Family::Vnplv(layout), &views, 21);
 }
 
 #[test]
@@ -94,17 +105,22 @@ fn on_real_halifax_views() {
             ..WalkConfig::default()
         },
     );
-    let mut views = Vec::new();
-    for m in &missions {
-        for o in &m.observations {
-            let mut v = vec![0.0f32; VIEW_LEN];
-            let out: &mut [f32; VIEW_LEN] = v.as_mut_slice().try_into().unwrap();
-            build_local_view(planner.grid(), o, m.destination, out).unwrap();
-            views.push(v);
+    for layout in [ViewLayout::SNAPSHOT, ViewLayout::DEFAULT] {
+        let mut views = Vec::new();
+        let mut marked = 0;
+        for m in &missions {
+            for o in &m.observations {
+                let mut v = vec![0.0f32; layout.len()];
+                build_local_view(planner.grid(), o, m.destination, layout, &mut v).unwrap();
+                marked += v[3 * 2601..].iter().filter(|&&x| x == 1.0).count();
+                views.push(v);
+            }
         }
+        assert!(views.len() >= 7_000);
+        // The walk's contacts draw motion channels for the kernel to read.
+        assert!(layout == ViewLayout::SNAPSHOT || marked > 10_000, "{marked} cells");
+        compare(Family::Vnplv(layout), &views, 22);
     }
-    assert!(views.len() >= 7_000);
-    compare(Family::Vnplv, &views, 22);
 }
 
 #[test]
@@ -118,7 +134,13 @@ fn on_random_vvn_states() {
 
 #[test]
 fn instruction_levels_agree_and_each_repeats_bit_for_bit() {
-    let policy = common::random_policy(Family::Vnplv, 9);
+    for layout in [ViewLayout::SNAPSHOT, ViewLayout::DEFAULT] {
+        instruction_levels_agree_on(layout);
+    }
+}
+
+fn instruction_levels_agree_on(layout: ViewLayout) {
+    let policy = common::random_policy(Family::Vnplv(layout), 9);
     let mut detected = policy.static_engine().unwrap();
     let mut again = policy.static_engine().unwrap();
     let mut portable = policy.static_engine().unwrap();
@@ -127,7 +149,7 @@ fn instruction_levels_agree_and_each_repeats_bit_for_bit() {
     }
     let mut r = Lcg(4);
     for _ in 0..500 {
-        let x: Vec<f32> = (0..VIEW_LEN)
+        let x: Vec<f32> = (0..layout.len())
             .map(|_| if r.next() < 0.3 { 1.0 } else { 0.0 })
             .collect();
         let (mut a, mut b, mut c) = ([0.0; 8], [0.0; 8], [0.0; 8]);
@@ -161,21 +183,24 @@ fn the_kernel_reads_the_bits_as_it_reads_the_tensor() {
         .join("../data/halifax/policies/vnplv.onnx");
     let policies = [
         vnplv_controller::policy::load_policy(&shipped).unwrap(),
-        common::random_policy(Family::Vnplv, 31),
+        common::random_policy(Family::VNPLV_V1, 31),
+        common::random_policy(Family::Vnplv(ViewLayout::DEFAULT), 32),
     ];
     let mut views = 0;
     for policy in &policies {
+        let layout = policy.family().view_layout().unwrap();
         let mut fast = policy.static_engine().unwrap();
         let mut tract = policy.tract_engine().unwrap();
-        let mut tensor = Box::new([0.0f32; VIEW_LEN]);
-        let mut bits = ViewBits::empty();
+        let mut tensor = vec![0.0f32; layout.len()];
+        let mut bits = ViewBits::empty(layout);
         for (k, (m, o)) in missions
             .iter()
             .flat_map(|m| m.observations.iter().map(move |o| (m, o)))
             .enumerate()
         {
-            let a = build_local_view(planner.grid(), o, m.destination, &mut tensor).unwrap();
-            let b = build_view_bits(planner.grid(), o, m.destination, &mut bits).unwrap();
+            let a =
+                build_local_view(planner.grid(), o, m.destination, layout, &mut tensor).unwrap();
+            let b = build_view_bits(planner.grid(), o, m.destination, layout, &mut bits).unwrap();
             assert_eq!(a, b);
             let (mut qt, mut qb) = ([0.0; 8], [0.0; 8]);
             fast.q_values(tensor.as_slice(), &mut qt).unwrap();
@@ -193,5 +218,5 @@ fn the_kernel_reads_the_bits_as_it_reads_the_tensor() {
             views += 1;
         }
     }
-    assert!(views >= 6_000);
+    assert!(views >= 9_000);
 }

@@ -43,7 +43,7 @@ fn water_near(grid: &LandGrid<'_>, p: [f32; 2], away_m: f32) -> [f32; 2] {
 
 #[test]
 fn follows_the_route_goal_by_goal_and_arrives() {
-    let mut c = controller(Family::Vnplv);
+    let mut c = controller(Family::VNPLV_V1);
     let planner = common::halifax();
     let (a, b, route) = common::halifax_route(&planner, 4);
     c.start_mission(a, b).unwrap();
@@ -79,7 +79,7 @@ fn within_the_target_radius_of_the_destination_the_mission_is_arrived() {
     let (a, b) = (at(-63.60225976, 44.67637774), at(-63.60125080, 44.67637784));
     assert!(!grid.is_land(a[0], a[1]) && !grid.is_land(b[0], b[1]));
     assert!((a[0] - b[0]).hypot(a[1] - b[1]) < 90.0);
-    for family in [Family::Vnplv, Family::Vvn] {
+    for family in [Family::VNPLV_V1, Family::Vvn] {
         let mut c = controller(family);
         assert_eq!(
             status(&c.step(&obs(1, a, b))),
@@ -91,7 +91,7 @@ fn within_the_target_radius_of_the_destination_the_mission_is_arrived() {
 
 #[test]
 fn a_goal_within_the_target_radius_counts_as_reached() {
-    let mut c = controller(Family::Vnplv);
+    let mut c = controller(Family::VNPLV_V1);
     let planner = common::halifax();
     let (a, b, route) = common::halifax_route(&planner, 4);
     c.start_mission(a, b).unwrap();
@@ -114,7 +114,7 @@ fn a_goal_within_the_target_radius_counts_as_reached() {
 
 #[test]
 fn drifting_far_from_the_leg_replans_from_where_the_vessel_is() {
-    let mut c = controller(Family::Vnplv);
+    let mut c = controller(Family::VNPLV_V1);
     let planner = common::halifax();
     let (a, b, _) = common::halifax_route(&planner, 3);
     c.start_mission(a, b).unwrap();
@@ -136,7 +136,7 @@ fn drifting_far_from_the_leg_replans_from_where_the_vessel_is() {
 
 #[test]
 fn a_new_mission_number_plans_from_the_observation() {
-    let mut c = controller(Family::Vnplv);
+    let mut c = controller(Family::VNPLV_V1);
     let planner = common::halifax();
     let (a, b, _) = common::halifax_route(&planner, 3);
     // No start_mission: the observation's mission and destination are enough.
@@ -155,7 +155,7 @@ fn a_new_mission_number_plans_from_the_observation() {
 fn a_corrupt_observation_does_not_move_the_tick_on() {
     // Its tick was kept before it was refused: one corrupt message stamped u64::MAX made every
     // later observation stale, an all-stop until the mission was sent again.
-    let mut c = controller(Family::Vnplv);
+    let mut c = controller(Family::VNPLV_V1);
     let (a, b, _) = common::halifax_route(&common::halifax(), 3);
     assert_eq!(status(&c.step(&obs(10, a, b))), ControllerStatus::Ok);
     let corrupt = obs(u64::MAX, [f32::NAN, a[1]], b);
@@ -168,7 +168,7 @@ fn a_corrupt_observation_does_not_move_the_tick_on() {
 
 #[test]
 fn every_failsafe_is_an_explicit_all_stop() {
-    let mut c = controller(Family::Vnplv);
+    let mut c = controller(Family::VNPLV_V1);
     let planner = common::halifax();
     let grid = planner.grid();
     let (a, b, _) = common::halifax_route(&planner, 3);
@@ -276,7 +276,7 @@ fn a_hull_in_a_shore_cell_of_the_raster_sails_out_instead_of_stopping_for_good()
     // buffer enters one in water. The controller answered it with an all-stop (`OffMap`), and
     // every later observation fell in the same cell: the vessel lay stopped beside the shore
     // until its mission's step limit.
-    for family in [Family::Vnplv, Family::Vvn] {
+    for family in [Family::VNPLV_V1, Family::Vvn] {
         let mut c = controller(family);
         let planner = common::halifax();
         let grid = *planner.grid();
@@ -377,7 +377,7 @@ fn no_safe_action_stops_and_the_mask_can_be_switched_off() {
 
 #[test]
 fn the_safety_mask_never_lets_the_vessel_aim_at_land() {
-    let mut c = controller(Family::Vnplv);
+    let mut c = controller(Family::VNPLV_V1);
     let planner = common::halifax();
     let grid = planner.grid();
     let missions = vnplv_controller::synthetic_walk::synthetic_missions(
@@ -461,7 +461,7 @@ fn the_plan_reports_progress() {
 fn a_mission_number_seen_again_with_another_destination_is_planned_again() {
     // A restarted simulator numbers its missions from 1 again: with its order missed, the old
     // plan of the same number steered for the old destination.
-    let mut c = controller(Family::Vnplv);
+    let mut c = controller(Family::VNPLV_V1);
     let planner = common::halifax();
     let (a, b, _) = common::halifax_route(&planner, 3);
     c.start_numbered_mission(1, 0, a, b).unwrap();
@@ -474,7 +474,7 @@ fn a_mission_number_seen_again_with_another_destination_is_planned_again() {
 
 #[test]
 fn a_numbered_mission_refuses_older_ticks_and_takes_its_own_after_a_restart() {
-    let mut c = controller(Family::Vnplv);
+    let mut c = controller(Family::VNPLV_V1);
     let planner = common::halifax();
     let (a, b, _) = common::halifax_route(&planner, 3);
     c.start_numbered_mission(1, 0, a, b).unwrap();
@@ -501,7 +501,7 @@ fn a_numbered_mission_refuses_older_ticks_and_takes_its_own_after_a_restart() {
 #[test]
 fn a_numbered_mission_is_not_adopted_by_another_missions_observation() {
     // Mission 2's plan was adopted by whatever observation came next, mission 1's included.
-    let mut c = controller(Family::Vnplv);
+    let mut c = controller(Family::VNPLV_V1);
     let planner = common::halifax();
     let (a, b, _) = common::halifax_route(&planner, 3);
     // Within the replanning distance of the plan's first leg: only the mission number tells
@@ -516,4 +516,46 @@ fn a_numbered_mission_is_not_adopted_by_another_missions_observation() {
         elsewhere,
         "mission 1 sailed mission 2's plan"
     );
+}
+
+/// The command says when the traffic shield, not the network, chose its move: over contacts
+/// put head-on along each compass move, the flag is set exactly when the shielded controller's
+/// move differs from the one the same controller without a shield takes on the same
+/// observation (the network's own first choice, the contact in its view), and some are set.
+#[test]
+fn a_command_the_shield_changed_says_so() {
+    let planner = common::halifax();
+    let (a, b, _) = common::halifax_route(&planner, 4);
+    let engine = || common::random_policy(Family::VNPLV_V1, 1).static_engine().unwrap();
+    let shielded_cfg = ControllerConfig::for_map(planner.grid());
+    assert!(shielded_cfg.traffic_shield.is_some());
+    let bare_cfg = ControllerConfig {
+        traffic_shield: None,
+        ..shielded_cfg
+    };
+    let mut overridden = 0;
+    for (k, m) in vnplv_controller::interfaces::Action::ALL.iter().enumerate() {
+        for d in [120.0f32, 200.0, 300.0] {
+            let (ux, uy) = m.unit();
+            let mut o = obs(1, a, b);
+            o.contact_count = 1;
+            o.contacts[0] = vnplv_controller::interfaces::Contact {
+                position: [a[0] + d * ux, a[1] + d * uy],
+                velocity: [-4.0 * ux, -4.0 * uy],
+                radius: 20.0,
+                id: k as u32,
+            };
+            let mut with = Controller::new(planner, engine(), shielded_cfg).unwrap();
+            let mut bare = Controller::new(planner, engine(), bare_cfg).unwrap();
+            with.start_mission(a, b).unwrap();
+            bare.start_mission(a, b).unwrap();
+            let (c, n) = (with.step(&o), bare.step(&o));
+            assert_eq!(n.flags, 0, "no shield, no override");
+            let changed = c.action != n.action;
+            assert_eq!(c.shield_overrode(), changed, "contact {d} m {m:?}: {c:?} / {n:?}");
+            assert_eq!(with.shield_overrode(), changed);
+            overridden += usize::from(changed);
+        }
+    }
+    assert!(overridden > 0, "no head-on contact made the shield act");
 }

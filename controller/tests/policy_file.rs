@@ -5,7 +5,7 @@ mod common;
 
 use prost::Message;
 use tract_onnx::pb;
-use vnplv_controller::network::{Family, VNPLV_TENSORS};
+use vnplv_controller::network::{Family, VNPLV_TENSORS_V1};
 use vnplv_controller::onnx_writer::{random_tensors, write_onnx};
 use vnplv_controller::policy::{Policy, PolicyError, load_policy};
 use vnplv_controller::{QEngine, StaticQNet};
@@ -26,7 +26,7 @@ fn graph(m: &mut pb::ModelProto) -> &mut pb::GraphProto {
 
 #[test]
 fn written_policies_load_in_both_engines_and_as_a_blob() {
-    for family in [Family::Vnplv, Family::Vvn] {
+    for family in [Family::VNPLV_V1, Family::Vvn] {
         let p = Policy::from_onnx(onnx(family)).unwrap();
         assert_eq!(p.family(), family);
         let mut fast = p.static_engine().unwrap();
@@ -101,7 +101,7 @@ fn not_onnx_is_refused() {
 
 #[test]
 fn truncated_files_are_refused() {
-    let full = onnx(Family::Vnplv);
+    let full = onnx(Family::VNPLV_V1);
     for cut in [
         1,
         10,
@@ -139,17 +139,17 @@ fn mismatched_models_are_refused_with_what_differs() {
             t.shape.as_mut().unwrap().dim = dims.iter().map(|&d| dim(d)).collect();
         }
     };
-    let e = Policy::from_onnx(edit(Family::Vnplv, |m| {
+    let e = Policy::from_onnx(edit(Family::VNPLV_V1, |m| {
         set_shape(&mut graph(m).input[0], &[1, 1, 51, 51])
     }))
     .unwrap_err();
     shape(e, "view");
-    let e = Policy::from_onnx(edit(Family::Vnplv, |m| {
+    let e = Policy::from_onnx(edit(Family::VNPLV_V1, |m| {
         set_shape(&mut graph(m).input[0], &[1, 3, 64, 64])
     }))
     .unwrap_err();
     shape(e, "view");
-    let e = Policy::from_onnx(edit(Family::Vnplv, |m| {
+    let e = Policy::from_onnx(edit(Family::VNPLV_V1, |m| {
         set_shape(&mut graph(m).output[0], &[1, 4])
     }))
     .unwrap_err();
@@ -160,15 +160,15 @@ fn mismatched_models_are_refused_with_what_differs() {
     .unwrap_err();
     shape(e, "state");
     // A weight of the wrong shape (and its data to match, so only the shape is wrong).
-    let e = Policy::from_onnx(edit(Family::Vnplv, |m| {
+    let e = Policy::from_onnx(edit(Family::VNPLV_V1, |m| {
         let t = &mut graph(m).initializer[6];
         t.dims = vec![32, 400];
         t.float_data.truncate(32 * 400);
     }))
     .unwrap_err();
-    shape(e, VNPLV_TENSORS[6].name);
+    shape(e, VNPLV_TENSORS_V1[6].name);
     // Weight data that does not fill its shape.
-    let e = Policy::from_onnx(edit(Family::Vnplv, |m| {
+    let e = Policy::from_onnx(edit(Family::VNPLV_V1, |m| {
         graph(m).initializer[0]
             .float_data
             .pop()
@@ -182,21 +182,21 @@ fn mismatched_models_are_refused_with_what_differs() {
         e => panic!("expected unsupported ({needle}), got {e}"),
     };
     unsupported(
-        Policy::from_onnx(edit(Family::Vnplv, |m| {
+        Policy::from_onnx(edit(Family::VNPLV_V1, |m| {
             graph(m).input[0].name = "image".into()
         }))
         .unwrap_err(),
         "input is named",
     );
     unsupported(
-        Policy::from_onnx(edit(Family::Vnplv, |m| {
+        Policy::from_onnx(edit(Family::VNPLV_V1, |m| {
             graph(m).node[1].op_type = "Sigmoid".into()
         }))
         .unwrap_err(),
         "operators",
     );
     unsupported(
-        Policy::from_onnx(edit(Family::Vnplv, |m| {
+        Policy::from_onnx(edit(Family::VNPLV_V1, |m| {
             for a in &mut graph(m).node[0].attribute {
                 if a.name == "strides" {
                     a.ints = vec![1, 1];
@@ -207,7 +207,7 @@ fn mismatched_models_are_refused_with_what_differs() {
         "strides",
     );
     unsupported(
-        Policy::from_onnx(edit(Family::Vnplv, |m| {
+        Policy::from_onnx(edit(Family::VNPLV_V1, |m| {
             for a in &mut graph(m).node[2].attribute {
                 if a.name == "pads" {
                     a.ints = vec![1, 1, 1, 1];
@@ -232,7 +232,7 @@ fn mismatched_models_are_refused_with_what_differs() {
         .unwrap_err(),
         "NaN",
     );
-    let e = Policy::from_onnx(edit(Family::Vnplv, |m| m.graph = None)).unwrap_err();
+    let e = Policy::from_onnx(edit(Family::VNPLV_V1, |m| m.graph = None)).unwrap_err();
     assert!(matches!(e, PolicyError::NotOnnx(_)), "{e}");
 }
 

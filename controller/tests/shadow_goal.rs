@@ -3,8 +3,8 @@
 mod common;
 
 use vnplv_controller::interfaces::local_view::{
-    CHANNEL_GOAL, CHANNEL_LAND, CHANNEL_OBSTACLES, SHADOW_REACH_CELLS, VIEW_CENTRE, VIEW_LEN,
-    VIEW_SIZE, index,
+    BASE_CHANNELS, CHANNEL_GOAL, CHANNEL_LAND, CHANNEL_OBSTACLES, Motion, SHADOW_REACH_CELLS,
+    VIEW_AREA, VIEW_CENTRE, VIEW_SIZE, ViewLayout, index,
 };
 use vnplv_controller::interfaces::{Cell, Contact, LandGrid, Observation};
 use vnplv_controller::{ViewBits, ViewError, build_local_view, build_view_bits, shadow_goal};
@@ -117,8 +117,8 @@ fn a_hull_wider_than_the_view_marks_all_of_it() {
         radius: 230.0 * 20.0,
         ..Default::default()
     };
-    let mut bits = ViewBits::empty();
-    build_view_bits(g, &o, at([5.0, 0.0]), &mut bits).unwrap();
+    let mut bits = ViewBits::empty(ViewLayout::SNAPSHOT);
+    build_view_bits(g, &o, at([5.0, 0.0]), ViewLayout::SNAPSHOT, &mut bits).unwrap();
     let marked = (0..VIEW_SIZE)
         .flat_map(|i| (0..VIEW_SIZE).map(move |j| (i, j)))
         .filter(|&(i, j)| bits.get(CHANNEL_OBSTACLES, i, j))
@@ -147,10 +147,11 @@ fn the_view_copies_the_map_and_marks_goal_and_contacts() {
             radius: 30.0,
             ..Default::default()
         };
-        let mut v = Box::new([0.0f32; VIEW_LEN]);
-        let s = build_local_view(g, &o, [x + 5000.0, y], &mut v).unwrap();
-        let mut bits = ViewBits::empty();
-        assert_eq!(build_view_bits(g, &o, [x + 5000.0, y], &mut bits), Ok(s));
+        let v1 = ViewLayout::SNAPSHOT;
+        let mut v = vec![0.0f32; v1.len()];
+        let s = build_local_view(g, &o, [x + 5000.0, y], v1, &mut v).unwrap();
+        let mut bits = ViewBits::empty(v1);
+        assert_eq!(build_view_bits(g, &o, [x + 5000.0, y], v1, &mut bits), Ok(s));
         for c in 0..3 {
             for i in 0..VIEW_SIZE {
                 for j in 0..VIEW_SIZE {
@@ -169,7 +170,7 @@ fn the_view_copies_the_map_and_marks_goal_and_contacts() {
                 );
             }
         }
-        let goals: Vec<usize> = (0..VIEW_LEN)
+        let goals: Vec<usize> = (0..v1.len())
             .filter(|&k| k / 2601 == CHANNEL_GOAL && v[k] != 0.0)
             .collect();
         assert_eq!(
@@ -207,11 +208,80 @@ fn the_view_copies_the_map_and_marks_goal_and_contacts() {
         position: [-50.0, 10.0],
         ..Default::default()
     };
-    assert!(build_local_view(g, &off, [0.0, 0.0], &mut Box::new([0.0; VIEW_LEN])).is_err());
-    let mut bits = ViewBits::empty();
+    let layout = ViewLayout::DEFAULT;
+    let mut v = vec![0.0; layout.len()];
+    assert!(build_local_view(g, &off, [0.0, 0.0], layout, &mut v).is_err());
     assert_eq!(
-        build_view_bits(g, &off, [0.0, 0.0], &mut bits),
+        build_local_view(g, &off, [0.0, 0.0], layout, &mut v[1..]),
+        Err(ViewError::ShortBuffer {
+            needed: layout.len(),
+            got: layout.len() - 1
+        })
+    );
+    let mut bits = ViewBits::empty(layout);
+    assert_eq!(
+        build_view_bits(g, &off, [0.0, 0.0], layout, &mut bits),
         Err(ViewError::OffMap)
     );
-    assert_eq!(bits, ViewBits::empty(), "left unchanged on error");
+    assert_eq!(bits, ViewBits::empty(layout), "left unchanged on error");
+}
+
+#[test]
+fn a_v2_view_is_the_v1_view_with_its_motion_channels_after() {
+    let g = grid();
+    let (x, y) = g.cell_centre(V);
+    let mut o = Observation {
+        position: [x, y],
+        ..Default::default()
+    };
+    // 300 m north coming south at 2 m/s, and one crossing 200 m east going north at 4 m/s.
+    o.contact_count = 2;
+    o.contacts[0] = Contact {
+        position: [x, y + 300.0],
+        velocity: [0.0, -2.0],
+        radius: 20.0,
+        id: 1,
+    };
+    o.contacts[1] = Contact {
+        position: [x + 200.0, y - 100.0],
+        velocity: [0.0, 4.0],
+        radius: 20.0,
+        id: 2,
+    };
+    let goal = [x + 5000.0, y];
+    let v1 = ViewLayout::SNAPSHOT;
+    let mut base = vec![0.0f32; v1.len()];
+    build_local_view(g, &o, goal, v1, &mut base).unwrap();
+    for bits in 0..=ViewLayout::ALL_BITS {
+        let layout = ViewLayout::from_bits(bits).unwrap();
+        let mut v = vec![0.0f32; layout.len()];
+        build_local_view(g, &o, goal, layout, &mut v).unwrap();
+        assert_eq!(v[..v1.len()], base[..], "{}", layout.name());
+        let mut view = ViewBits::empty(layout);
+        build_view_bits(g, &o, goal, layout, &mut view).unwrap();
+        assert_eq!(view.rows().len(), layout.channels());
+        for (k, &value) in v.iter().enumerate() {
+            let (c, i, j) = (k / VIEW_AREA, k % VIEW_AREA / VIEW_SIZE, k % VIEW_SIZE);
+            assert_eq!(view.get(c, i, j), value == 1.0);
+        }
+        for m in layout.motions() {
+            let c = layout.channel_of(m).unwrap();
+            assert!(c >= BASE_CHANNELS);
+            let on = |dx: i32, dy: i32| {
+                let (i, j) = ((25 - dy) as usize, (25 + dx) as usize);
+                v[index(c, i, j)] == 1.0
+            };
+            match m {
+                // 20 s on: 260 m north (13 cells), and 180 m east, 20 m south.
+                Motion::Next => assert!(on(0, 13) && on(10, -1) && !on(0, 15)),
+                // Swept over 60 s: 300 → 180 m north, and from 100 m south to 140 m north.
+                Motion::Swept => {
+                    assert!(on(0, 15) && on(0, 9) && !on(0, 7));
+                    assert!(on(10, -5) && on(10, 7) && !on(10, -7));
+                }
+                // Head-on they meet 214 m north; sailing south they never do.
+                Motion::Zone => assert!(on(0, 10) && !on(0, 15) && !on(0, -10)),
+            }
+        }
+    }
 }

@@ -3,7 +3,7 @@
 use std::vec::Vec;
 
 use crate::map_file::MapHeader;
-use crate::waypoint_file::{CODE_HERE, CODE_NONE, NO_NODE, WaypointHeader};
+use crate::waypoint_file::{CODE_HERE, CODE_NONE, NO_NODE, Node, WaypointHeader, encode_node};
 use crate::{Action, LonLat};
 
 /// A `map.bin` of `w × h` cells of 10 m, origin (0, 0), land where `land(col, row)`.
@@ -54,24 +54,32 @@ pub fn table(map_bytes: &[u8], w: u16, h: u16, water: impl Fn(u16, u16) -> bool)
         let v = lattice[r as usize * usize::from(w) + c as usize];
         (v != NO_NODE).then_some(usize::from(v))
     };
+    // Each node's neighbours: the 8-neighbours joined by water, in `Action` order.
+    let neighbours: Vec<Vec<usize>> = cells
+        .iter()
+        .map(|&(c, r)| {
+            Action::ALL
+                .iter()
+                .filter_map(|a| {
+                    let (dx, dy) = a.offset();
+                    let v = at(i32::from(c) + i32::from(dx), i32::from(r) + i32::from(dy))?;
+                    grid.segment_is_water(centre((c, r)), centre(cells[v]))
+                        .then_some(v)
+                })
+                .collect()
+        })
+        .collect();
     let mut next = std::vec![0u8; n * n.div_ceil(2)];
     for dest in 0..n {
-        // BFS from the destination; a node's code points to the neighbour it was reached from.
+        // BFS from the destination; a node's code names the neighbour it was reached from.
         let mut code = std::vec![CODE_NONE; n];
         code[dest] = CODE_HERE;
         let mut queue = std::collections::VecDeque::from([dest]);
         while let Some(u) = queue.pop_front() {
-            let (uc, ur) = cells[u];
-            for a in Action::ALL {
-                let (dx, dy) = a.offset();
-                let Some(v) = at(i32::from(uc) + i32::from(dx), i32::from(ur) + i32::from(dy))
-                else {
-                    continue;
-                };
-                if code[v] == CODE_NONE && grid.segment_is_water(centre(cells[u]), centre(cells[v]))
-                {
-                    // From v the step back to u is the opposite move.
-                    code[v] = Action::from_offset(-dx, -dy).unwrap() as u8;
+            for &v in &neighbours[u] {
+                if code[v] == CODE_NONE {
+                    let back = neighbours[v].iter().position(|&k| k == u).unwrap();
+                    code[v] = back as u8;
                     queue.push_back(v);
                 }
             }
@@ -83,13 +91,11 @@ pub fn table(map_bytes: &[u8], w: u16, h: u16, water: impl Fn(u16, u16) -> bool)
     }
     let nodes: Vec<u8> = cells
         .iter()
-        .flat_map(|&(c, r)| {
-            let (x, y) = centre((c, r));
-            x.to_le_bytes()
-                .into_iter()
-                .chain(y.to_le_bytes())
-                .chain(c.to_le_bytes())
-                .chain(r.to_le_bytes())
+        .zip(&neighbours)
+        .flat_map(|(&(col, row), near)| {
+            let (x, y) = centre((col, row));
+            let near: Vec<u16> = near.iter().map(|&v| v as u16).collect();
+            encode_node(&Node { x, y, col, row }, &near).unwrap()
         })
         .collect();
     let lattice: Vec<u8> = lattice.iter().flat_map(|v| v.to_le_bytes()).collect();

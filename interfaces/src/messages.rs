@@ -39,7 +39,8 @@
 //! | 8 | `mission` | `u32` | that observation's mission |
 //! | 12 | `action` | `u8` | [`crate::Action`] index 0..=7 (N, S, E, W, NE, NW, SE, SW), or [`ALL_STOP`] (0xFF) |
 //! | 13 | `status` | `u8` | [`ControllerStatus`] 0..=9: Ok, NoMission, InvalidObservation, StaleObservation, OffMap, NoRoute, NoSafeAction, Arrived, PeerLost, OrderRefused |
-//! | 14 | `reserved` | `[u8; 2]` | 0 |
+//! | 14 | `flags` | `u8` | bit 0 [`Command::SHIELD_OVERRODE`]: the traffic shield replaced the network's first choice (the best land-safe move) with this action (diagnostic); other bits 0 |
+//! | 15 | `reserved` | `u8` | 0 |
 //! | 16 | `goal` | `[f32; 2]` | the intermediary goal steered for, metres (diagnostic) |
 //! | 24 | `q` | `f32` | the chosen action's Q-value, NaN for none (diagnostic) |
 //! | 28 | `reserved2` | `u32` | 0 |
@@ -50,7 +51,7 @@
 //! # Sharing across processes
 //!
 //! With the `ipc` feature both messages (and [`Contact`]) implement iceoryx2's `ZeroCopySend`,
-//! under a versioned type name (`vnplv.Observation.v2`, `vnplv.Command.v1`) that iceoryx2
+//! under a versioned type name (`vnplv.Observation.v2`, `vnplv.Command.v2`) that iceoryx2
 //! compares when a process opens a service: a peer built with another layout is refused at
 //! connection, not misread.
 
@@ -296,7 +297,7 @@ impl TryFrom<u8> for ControllerStatus {
 /// The controller's answer to one observation.
 // SAFETY: as for `Contact`; `action` and `status` are raw bytes, checked by `validate`.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
-#[cfg_attr(feature = "ipc", derive(ZeroCopySend), type_name("vnplv.Command.v1"))]
+#[cfg_attr(feature = "ipc", derive(ZeroCopySend), type_name("vnplv.Command.v2"))]
 #[cfg_attr(feature = "ipc", allow(unsafe_code))]
 #[repr(C)]
 pub struct Command {
@@ -308,8 +309,10 @@ pub struct Command {
     pub action: u8,
     /// A [`ControllerStatus`].
     pub status: u8,
+    /// Bit 0 [`Command::SHIELD_OVERRODE`]; other bits 0.
+    pub flags: u8,
     /// Reserved, 0.
-    pub reserved: [u8; 2],
+    pub reserved: u8,
     /// The intermediary goal steered for, metres (diagnostic).
     pub goal: [f32; 2],
     /// The chosen action's Q-value, NaN for none (diagnostic).
@@ -325,7 +328,7 @@ pub enum CommandError {
     BadAction(InvalidAction),
     /// The status byte names no status.
     BadStatus(InvalidStatus),
-    /// A reserved byte is set.
+    /// A reserved byte, or a flag bit without a meaning, is set.
     Reserved,
     /// A move whose status is a stop (anything but `Ok` and `OrderRefused`).
     MoveWithStopStatus(ControllerStatus),
@@ -356,6 +359,14 @@ pub enum Order {
 }
 
 impl Command {
+    /// [`Command::flags`] bit: the traffic shield replaced the network's first choice.
+    pub const SHIELD_OVERRODE: u8 = 1;
+
+    /// Whether the traffic shield replaced the network's first choice.
+    pub fn shield_overrode(&self) -> bool {
+        self.flags & Self::SHIELD_OVERRODE != 0
+    }
+
     /// An all-stop for the observation of `tick` and `mission`, with a reason.
     pub fn all_stop(tick: u64, mission: u32, status: ControllerStatus) -> Command {
         Command {
@@ -363,7 +374,8 @@ impl Command {
             mission,
             action: ALL_STOP,
             status: status as u8,
-            reserved: [0; 2],
+            flags: 0,
+            reserved: 0,
             goal: [f32::NAN; 2],
             q: f32::NAN,
             reserved2: 0,
@@ -382,7 +394,7 @@ impl Command {
     /// assert!(moving_yet_off_map.validate().is_err());
     /// ```
     pub fn validate(&self) -> Result<(Order, ControllerStatus), CommandError> {
-        if self.reserved != [0; 2] || self.reserved2 != 0 {
+        if self.reserved != 0 || self.reserved2 != 0 || self.flags & !Self::SHIELD_OVERRODE != 0 {
             return Err(CommandError::Reserved);
         }
         let status = ControllerStatus::try_from(self.status).map_err(CommandError::BadStatus)?;
@@ -424,6 +436,7 @@ mod tests {
         assert_eq!(size_of::<Command>(), 32);
         assert_eq!(offset_of!(Command, action), 12);
         assert_eq!(offset_of!(Command, status), 13);
+        assert_eq!(offset_of!(Command, flags), 14);
         assert_eq!(offset_of!(Command, goal), 16);
         assert_eq!(offset_of!(Command, q), 24);
     }
@@ -522,6 +535,21 @@ mod tests {
             assert!(Command { status: s, ..mv }.validate().is_err());
             assert!(Command { status: s, ..stop }.validate().is_err());
         }
+        let overrode = Command {
+            flags: Command::SHIELD_OVERRODE,
+            ..mv
+        };
+        assert!(overrode.validate().is_ok() && overrode.shield_overrode() && !mv.shield_overrode());
+        for f in 2..=255u8 {
+            assert_eq!(
+                Command { flags: f, ..mv }.validate(),
+                Err(CommandError::Reserved)
+            );
+        }
+        assert_eq!(
+            Command { reserved: 1, ..mv }.validate(),
+            Err(CommandError::Reserved)
+        );
     }
 
     #[test]
@@ -545,7 +573,7 @@ mod tests {
         }
         assert_eq!(
             Command {
-                reserved: [0, 1],
+                reserved: 1,
                 ..mv
             }
             .validate(),

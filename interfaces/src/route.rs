@@ -19,7 +19,7 @@ use heapless::Vec;
 
 use crate::rdp::{SimplifyError, simplify_in_water};
 use crate::waypoint_file::{NextHop, WaypointTable};
-use crate::{Action, LandGrid, NodeIndex};
+use crate::{LandGrid, NodeIndex};
 
 /// Lattice cells searched around an end point for a node to snap to, in each direction, past
 /// the error of the table's cell estimate ([`WaypointTable::approx_cell`]).
@@ -208,7 +208,7 @@ impl<'a> RoutePlanner<'a> {
     /// water and that every next hop it holds sails a straight line of water.
     ///
     /// The checksums only say that the table names this map. The check reads every next-hop
-    /// code once and walks each lattice step used.
+    /// node's neighbour list once and walks each edge.
     pub fn new(table: WaypointTable<'a>, grid: LandGrid<'a>) -> Result<Self, RouteSetupError> {
         let (t, m) = (table.header().map_checksum, grid.checksum());
         if t != m {
@@ -286,9 +286,7 @@ impl<'a> RoutePlanner<'a> {
             }
             match self.table.next_hop(at, dest) {
                 NextHop::Here => break,
-                NextHop::Step(a) => {
-                    at = self.table.neighbour(at, a).ok_or(RouteError::BrokenTable)?
-                }
+                NextHop::Step(next) => at = next,
                 NextHop::Unreachable => return Err(RouteError::BrokenTable),
             }
         }
@@ -318,9 +316,7 @@ impl<'a> RoutePlanner<'a> {
         for hops in 0..=usize::from(self.table.node_count()) {
             match self.table.next_hop(at, dest) {
                 NextHop::Here => return Ok(hops),
-                NextHop::Step(a) => {
-                    at = self.table.neighbour(at, a).ok_or(RouteError::BrokenTable)?
-                }
+                NextHop::Step(next) => at = next,
                 NextHop::Unreachable => return Err(RouteError::NoRoute),
             }
         }
@@ -378,8 +374,8 @@ fn cell_estimate_error(table: &WaypointTable<'_>) -> Result<i32, RouteSetupError
     }
 }
 
-/// Checks that every node of `table` is water in `grid` and that every lattice step a next hop
-/// takes is a segment of water.
+/// Checks that every node of `table` is water in `grid` and that the edge to each of its
+/// neighbours (every step a next hop may take) is a segment of water.
 fn hops_stay_in_water(
     table: &WaypointTable<'_>,
     grid: &LandGrid<'_>,
@@ -393,15 +389,7 @@ fn hops_stay_in_water(
     }
     for from in 0..table.node_count() {
         let a = table.node(from);
-        // The directions this node's row steps in, each walked once.
-        let used = table.steps_from(from);
-        for step in Action::ALL {
-            if used & (1 << step as u8) == 0 {
-                continue;
-            }
-            let Some(to) = table.neighbour(from, step) else {
-                continue;
-            };
+        for to in table.neighbours(from) {
             let b = table.node(to);
             if !grid.segment_is_water((a.x, a.y), (b.x, b.y)) {
                 return Err(RouteSetupError::HopOverLand { from, to });

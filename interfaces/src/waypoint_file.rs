@@ -1,13 +1,13 @@
 //! The `waypoints.bin` format: the planner's all-pairs next-hop table, readable in place.
 //!
-//! # Spec (version 1)
+//! # Spec (version 2)
 //!
 //! A 64-byte header, then four sections back to back. Little-endian throughout.
 //!
 //! | offset | size | type | field | rule |
 //! | ---: | ---: | --- | --- | --- |
 //! | 0 | 8 | `[u8; 8]` | magic | `VNPLVWPT` |
-//! | 8 | 2 | `u16` | version | `1` |
+//! | 8 | 2 | `u16` | version | `2` |
 //! | 10 | 2 | `u16` | header length | `64` |
 //! | 12 | 4 | `u32` | flags | bit 0: the lengths section is present; other bits 0 |
 //! | 16 | 4 | `u32` | node count `n` | 1 ..= 65534 |
@@ -25,15 +25,29 @@
 //!
 //! Sections:
 //!
-//! 1. **Nodes**, `n × 12` bytes: for node `i`, `x: f32`, `y: f32` (metres in the map's local
-//!    frame), `col: u16`, `row: u16` (its lattice cell; columns run east, rows north). Two
-//!    nodes never share a lattice cell.
-//! 2. **Lattice**, `w × h × 2` bytes: row-major from row 0, the `u16` index of the node in each
-//!    lattice cell, or `0xFFFF` for a cell with no node (land). It agrees with section 1.
+//! 1. **Nodes**, `n × 44` bytes ([`NODE_LEN`]): for node `i`
+//!
+//!    | offset | size | type | field | rule |
+//!    | ---: | ---: | --- | --- | --- |
+//!    | 0 | 4 | `f32` | `x` | metres east in the map's local frame, finite |
+//!    | 4 | 4 | `f32` | `y` | metres north, finite |
+//!    | 8 | 2 | `u16` | `col` | the lattice cell the node lies in (columns run east) |
+//!    | 10 | 2 | `u16` | `row` | (rows run north); that cell of section 2 names `i` |
+//!    | 12 | 1 | `u8` | degree `d` | neighbours, 0 ..= [`MAX_DEGREE`] |
+//!    | 13 | 3 | `[u8; 3]` | reserved | 0 |
+//!    | 16 | 28 | `[u16; 14]` | neighbours | the first `d`: node indices, each `< n` and `≠ i`, no two equal; the rest `0xFFFF` |
+//!
+//!    Neighbour `k` is the node the next-hop code `k` steps to. `vnplv plan` lists a lattice
+//!    node's neighbours in [`Action`] order (N, S, E, W, NE, NW, SE, SW of the step to each),
+//!    so on a uniform lattice code `k` is a compass step.
+//! 2. **Lattice**, `w × h × 2` bytes: row-major from row 0, the `u16` index of the node whose
+//!    block holds each lattice cell, or `0xFFFF` for a cell with no node (land). A node of the
+//!    uniform lattice holds its own cell; a node of open water (`vnplv plan --coarsen`) holds
+//!    a square block of cells. Every index named is `< n`.
 //! 3. **Next hops**, `n × ⌈n / 2⌉` bytes: row `i` (from node `i`) holds a 4-bit code per
-//!    destination `j`, two per byte, even `j` in the low nibble. Codes 0..=7 are the
-//!    [`Action`] whose lattice step leads to the next node of a best path from `i` to `j`;
-//!    [`CODE_HERE`] is `i == j`; [`CODE_NONE`] means `j` cannot be reached from `i`. Following
+//!    destination `j`, two per byte, even `j` in the low nibble. Codes `0 ..= d − 1` name the
+//!    neighbour of `i` that is the next node of a best path from `i` to `j`; [`CODE_HERE`]
+//!    (14) is `i == j`; [`CODE_NONE`] (15) means `j` cannot be reached from `i`. Following
 //!    codes from any `i` reaches `j` in fewer than `n` steps.
 //! 4. **Lengths** (flag bit 0), `n × n × 2` bytes: row-major `u16`, the length of the next-hop
 //!    path from `i` to `j` in length units, rounded; `0xFFFF` for no route.
@@ -41,22 +55,29 @@
 //! The file is exactly header + sections; anything shorter is truncated, longer oversized.
 //! A table refers to one map: a reader compares the map checksum with its `map.bin` before
 //! trusting any coordinate, and [`crate::RoutePlanner::new`] also checks that every node lies
-//! in the map's water and every next hop sails a straight line of water.
+//! in the map's water and every edge to a neighbour sails a straight line of water.
+//!
+//! Version 1 (read by no current reader) had 12-byte node records without neighbours, one
+//! node a lattice cell, and codes 0..=7 naming a compass step to the neighbouring cell (8
+//! here); a table of it is refused, naming both versions, and `vnplv plan` makes it again.
 
-use crate::Action;
 use crate::checksum::crc32;
 use crate::le_bytes::{f32_at, f64_at, u16_at, u32_at};
+#[cfg(doc)]
+use crate::Action;
 
 /// The first eight bytes of every `waypoints.bin`.
 pub const MAGIC: [u8; 8] = *b"VNPLVWPT";
 /// The version this crate writes and reads.
-pub const VERSION: u16 = 1;
+pub const VERSION: u16 = 2;
 /// Header length in bytes.
 pub const HEADER_LEN: usize = 64;
 /// Most nodes a table may hold: node indices are `u16` and `0xFFFF` marks an empty cell.
 pub const MAX_NODES: u32 = 65_534;
+/// Most neighbours a node may have: the codes below [`CODE_HERE`].
+pub const MAX_DEGREE: usize = 14;
 /// Next-hop code of a node to itself.
-pub const CODE_HERE: u8 = 8;
+pub const CODE_HERE: u8 = 14;
 /// Next-hop code of an unreachable destination.
 pub const CODE_NONE: u8 = 15;
 /// The lattice's empty-cell mark.
@@ -68,7 +89,9 @@ const FLAG_LENGTHS: u32 = 1;
 /// Index of a node of the table.
 pub type NodeIndex = u16;
 const CRC_AT: usize = 60;
-const NODE_LEN: usize = 12;
+/// Bytes of one node record.
+pub const NODE_LEN: usize = 44;
+const NEIGHBOURS_AT: usize = 16;
 
 /// The decoded header of a `waypoints.bin`.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -132,6 +155,11 @@ pub enum WaypointDecodeError {
         /// The first node or lattice cell at fault.
         index: u32,
     },
+    /// A node's neighbour list breaks its rules (degree, reserved bytes, indices, padding).
+    BadNeighbours {
+        /// The node.
+        node: u32,
+    },
 }
 
 impl core::fmt::Display for WaypointDecodeError {
@@ -149,7 +177,7 @@ impl core::fmt::Display for WaypointDecodeError {
             Self::BadMagic => f.write_str("not a waypoints.bin (bad magic)"),
             Self::UnsupportedVersion(v) => write!(
                 f,
-                "waypoints.bin version {v} is not supported (this reader knows {VERSION})"
+                "waypoints.bin version {v} is not supported (this reader knows version {VERSION}); run vnplv plan again"
             ),
             Self::BadHeaderLength(n) => {
                 write!(f, "waypoints.bin header length {n}, expected {HEADER_LEN}")
@@ -162,6 +190,9 @@ impl core::fmt::Display for WaypointDecodeError {
             ),
             Self::InconsistentLattice { index } => {
                 write!(f, "waypoints.bin lattice and nodes disagree at {index}")
+            }
+            Self::BadNeighbours { node } => {
+                write!(f, "waypoints.bin node {node} has a malformed neighbour list")
             }
         }
     }
@@ -358,13 +389,39 @@ pub struct Node {
     pub row: u16,
 }
 
+/// The record of node `node` (section 1), `None` with more than [`MAX_DEGREE`] neighbours.
+///
+/// ```
+/// use vnplv_interfaces::waypoint_file::{Node, encode_node, NODE_LEN};
+/// let r = encode_node(&Node { x: 1.0, y: 2.0, col: 3, row: 4 }, &[7, 9]).unwrap();
+/// assert_eq!(r.len(), NODE_LEN);
+/// assert_eq!((r[12], &r[16..20], &r[20..22]), (2, &[7, 0, 9, 0][..], &[0xFF, 0xFF][..]));
+/// assert!(encode_node(&Node { x: 0.0, y: 0.0, col: 0, row: 0 }, &[1; 15]).is_none());
+/// ```
+pub fn encode_node(node: &Node, neighbours: &[u16]) -> Option<[u8; NODE_LEN]> {
+    if neighbours.len() > MAX_DEGREE {
+        return None;
+    }
+    let mut r = [0u8; NODE_LEN];
+    r[0..4].copy_from_slice(&node.x.to_le_bytes());
+    r[4..8].copy_from_slice(&node.y.to_le_bytes());
+    r[8..10].copy_from_slice(&node.col.to_le_bytes());
+    r[10..12].copy_from_slice(&node.row.to_le_bytes());
+    r[12] = neighbours.len() as u8;
+    for k in 0..MAX_DEGREE {
+        let v = neighbours.get(k).copied().unwrap_or(NO_NODE);
+        r[NEIGHBOURS_AT + 2 * k..NEIGHBOURS_AT + 2 * k + 2].copy_from_slice(&v.to_le_bytes());
+    }
+    Some(r)
+}
+
 /// Where the next hop from one node toward another leads.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum NextHop {
     /// The two nodes are the same.
     Here,
-    /// Take this lattice step.
-    Step(Action),
+    /// Step to this node (a neighbour of the one stepped from).
+    Step(NodeIndex),
     /// The destination cannot be reached.
     Unreachable,
 }
@@ -445,6 +502,7 @@ impl<'a> WaypointTable<'a> {
             lengths,
         };
         table.check_lattice()?;
+        table.check_neighbours()?;
         Ok(table)
     }
 
@@ -463,15 +521,34 @@ impl<'a> WaypointTable<'a> {
                 });
             }
         }
-        let named = self
+        let nodes = self.header.nodes;
+        let stray = self
             .lattice
             .chunks_exact(2)
-            .filter(|c| u16::from_le_bytes([c[0], c[1]]) != NO_NODE)
-            .count();
-        if named != self.header.nodes as usize {
-            return Err(WaypointDecodeError::InconsistentLattice {
-                index: self.header.nodes,
+            .map(|c| u16::from_le_bytes([c[0], c[1]]))
+            .position(|v| v != NO_NODE && u32::from(v) >= nodes);
+        if let Some(cell) = stray {
+            return Err(WaypointDecodeError::InconsistentLattice { index: cell as u32 });
+        }
+        Ok(())
+    }
+
+    fn check_neighbours(&self) -> Result<(), WaypointDecodeError> {
+        let n = self.header.nodes;
+        for (i, r) in self.nodes.chunks_exact(NODE_LEN).enumerate() {
+            let d = usize::from(r[12]);
+            let list = |k: usize| u16::from_le_bytes([r[NEIGHBOURS_AT + 2 * k], r[NEIGHBOURS_AT + 2 * k + 1]]);
+            let named_ok = (0..d.min(MAX_DEGREE)).all(|k| {
+                let v = list(k);
+                u32::from(v) < n && usize::from(v) != i && (0..k).all(|e| list(e) != v)
             });
+            let ok = d <= MAX_DEGREE
+                && r[13..16] == [0; 3]
+                && named_ok
+                && (d..MAX_DEGREE).all(|k| list(k) == NO_NODE);
+            if !ok {
+                return Err(WaypointDecodeError::BadNeighbours { node: i as u32 });
+            }
         }
         Ok(())
     }
@@ -518,14 +595,26 @@ impl<'a> WaypointTable<'a> {
         (v != NO_NODE && u32::from(v) < self.header.nodes).then_some(v)
     }
 
-    /// The neighbour of node `i` one lattice step in direction `a`, if it is a node.
-    pub fn neighbour(&self, i: u16, a: Action) -> Option<u16> {
-        let n = self.node(i);
-        let (dx, dy) = a.offset();
-        self.node_at(
-            i32::from(n.col) + i32::from(dx),
-            i32::from(n.row) + i32::from(dy),
-        )
+    /// Neighbours of node `i` (0 past the last node).
+    pub fn degree(&self, i: u16) -> u8 {
+        let at = usize::from(i) * NODE_LEN + 12;
+        self.nodes.get(at).copied().unwrap_or(0)
+    }
+
+    /// Neighbour `k` of node `i`: the node next-hop code `k` steps to.
+    pub fn neighbour(&self, i: u16, k: u8) -> Option<u16> {
+        if k >= self.degree(i) {
+            return None;
+        }
+        let at = usize::from(i) * NODE_LEN + NEIGHBOURS_AT + 2 * usize::from(k);
+        let b = self.nodes.get(at..at + 2)?;
+        let v = u16::from_le_bytes([b[0], b[1]]);
+        (u32::from(v) < self.header.nodes).then_some(v)
+    }
+
+    /// The neighbours of node `i`, in code order.
+    pub fn neighbours(&self, i: u16) -> impl Iterator<Item = u16> + '_ {
+        (0..self.degree(i)).filter_map(move |k| self.neighbour(i, k))
     }
 
     /// The raw 4-bit next-hop code from `from` toward `to`.
@@ -542,38 +631,13 @@ impl<'a> WaypointTable<'a> {
         }
     }
 
-    /// The directions row `from`'s next hops step in, one bit per [`Action`] (bit `a as u8`);
-    /// 0 past the last node.
-    pub fn steps_from(&self, from: u16) -> u8 {
-        let n = self.header.nodes as usize;
-        let stride = n.div_ceil(2);
-        let at = usize::from(from) * stride;
-        let Some(row) = self
-            .next
-            .get(at..at + stride)
-            .filter(|_| usize::from(from) < n)
-        else {
-            return 0;
-        };
-        // Codes are 4 bits: each sets one of 16 bits, of which the low 8 are the actions.
-        let mut codes = 0u16;
-        for (k, b) in row.iter().enumerate() {
-            codes |= 1 << (b & 0x0F);
-            // An odd node count leaves the last byte's high nibble unused.
-            if 2 * k + 1 < n {
-                codes |= 1 << (b >> 4);
-            }
-        }
-        (codes & 0xFF) as u8
-    }
-
     /// The next hop from `from` toward `to`.
     pub fn next_hop(&self, from: u16, to: u16) -> NextHop {
         match self.code(from, to) {
             CODE_HERE if from == to => NextHop::Here,
-            c => match Action::try_from(c) {
-                Ok(a) if self.neighbour(from, a).is_some() => NextHop::Step(a),
-                _ => NextHop::Unreachable,
+            c => match self.neighbour(from, c) {
+                Some(next) => NextHop::Step(next),
+                None => NextHop::Unreachable,
             },
         }
     }
@@ -639,9 +703,13 @@ mod tests {
         assert_eq!(t.node_at(2, 1), Some(4));
         assert!(t.node(9).x.is_nan());
         assert_eq!(t.next_hop(0, 0), NextHop::Here);
-        assert_eq!(t.next_hop(0, 2), NextHop::Step(Action::E));
-        assert_eq!(t.next_hop(3, 4), NextHop::Step(Action::SE));
-        assert_eq!(t.neighbour(0, Action::NE), None);
+        // Node 0 (0, 0) sees node 3 north and node 1 east, in that (Action) order.
+        assert_eq!(t.neighbours(0).collect::<Vec<_>>(), [3, 1]);
+        assert_eq!(t.next_hop(0, 2), NextHop::Step(1));
+        assert_eq!(t.code(0, 2), 1);
+        // Node 3 (0, 1): node 0 south, node 1 south-east.
+        assert_eq!(t.next_hop(3, 4), NextHop::Step(1));
+        assert_eq!(t.neighbour(0, 2), None);
         assert_eq!(t.next_hop(0, 99), NextHop::Unreachable);
         assert_eq!(t.path_length_m(0, 1), None);
         assert_eq!(t.approx_cell(51.0, -400.0), Some((2, 0)));
@@ -649,32 +717,40 @@ mod tests {
     }
 
     #[test]
-    fn steps_from_names_the_directions_of_a_row_and_not_its_padding() {
+    fn neighbour_lists_are_checked() {
         let f = file();
         let t = WaypointTable::from_bytes(&f).unwrap();
-        for from in 0..7 {
-            let slow = (0..t.node_count())
-                .map(|to| t.code(from, to))
-                .filter(|&c| c < 8)
-                .fold(0u8, |m, c| m | 1 << c);
-            assert_eq!(t.steps_from(from), slow, "row {from}");
+        assert_eq!(t.degree(2), 2);
+        assert_eq!(t.degree(99), 0);
+        // Node 0's record: a neighbour past the node count, itself, twice the same, a
+        // degree past the padding, a reserved byte.
+        let at = HEADER_LEN;
+        for (offset, value) in [(16, 9u8), (16, 0), (18, 3), (12, 3), (12, 15), (13, 1)] {
+            let mut m = f.clone();
+            m[at + offset] = value;
+            let crc = crc32(&[&m[..60], &m[64..]]);
+            m[60..64].copy_from_slice(&crc.to_le_bytes());
+            assert_eq!(
+                WaypointTable::from_bytes(&m).map(|_| ()),
+                Err(WaypointDecodeError::BadNeighbours { node: 0 }),
+                "byte {offset} = {value}"
+            );
         }
-        assert_eq!(t.steps_from(0), 1 << Action::E as u8 | 1 << Action::N as u8);
     }
 
     #[test]
     fn header_bytes_are_exactly_the_spec() {
         let f = file();
         assert_eq!(&f[0..8], b"VNPLVWPT");
-        assert_eq!(f[8..12], [1, 0, 64, 0]);
+        assert_eq!(f[8..12], [2, 0, 64, 0]);
         assert_eq!(f[12..16], [0; 4]);
         assert_eq!(f[16..20], [5, 0, 0, 0]);
         assert_eq!(f[20..24], [3, 0, 2, 0]);
         assert_eq!(f[36..40], 20.0f32.to_le_bytes());
         assert_eq!(f[44..48], 5.0f32.to_le_bytes());
         assert_eq!(f[52..60], 0.0002f64.to_le_bytes());
-        // 5 nodes × 12, 6 lattice cells × 2, 5 rows × 3 bytes of codes.
-        assert_eq!(f.len(), 64 + 60 + 12 + 15);
+        // 5 nodes × 44, 6 lattice cells × 2, 5 rows × 3 bytes of codes.
+        assert_eq!(f.len(), 64 + 220 + 12 + 15);
         assert_eq!(
             u32::from_le_bytes([f[60], f[61], f[62], f[63]]),
             crc32(&[&f[..60], &f[64..]])
@@ -687,11 +763,11 @@ mod tests {
         // wrapped to 2, a 66-byte file passed the length check and slicing its sections
         // panicked.
         let mut bytes = file()[..66].to_vec();
-        bytes[16..20].copy_from_slice(&MAX_NODES.to_le_bytes());
-        bytes[20..22].copy_from_slice(&18_043u16.to_le_bytes());
-        bytes[22..24].copy_from_slice(&59_492u16.to_le_bytes());
+        bytes[16..20].copy_from_slice(&65_528u32.to_le_bytes());
+        bytes[20..22].copy_from_slice(&37_749u16.to_le_bytes());
+        bytes[22..24].copy_from_slice(&28_413u16.to_le_bytes());
         let mut h = *WaypointTable::from_bytes(&file()).unwrap().header();
-        (h.nodes, h.lattice) = (MAX_NODES, [18_043, 59_492]);
+        (h.nodes, h.lattice) = (65_528, [37_749, 28_413]);
         assert_eq!(h.validate(), Ok(()));
         assert_eq!(h.sections().total() as u64, (1 << 32) + 2);
         assert_eq!(
@@ -768,7 +844,7 @@ mod tests {
         let f = file();
         let t = WaypointTable::from_bytes(&f).unwrap();
         let header = *t.header();
-        let (nodes, rest) = f[64..].split_at(60);
+        let (nodes, rest) = f[64..].split_at(220);
         let (lattice, next) = rest.split_at(12);
         let mut lattice = lattice.to_vec();
         lattice.swap(0, 2);
@@ -807,7 +883,7 @@ mod tests {
 
         #[test]
         fn arbitrary_tails_behind_a_valid_header_never_panic(
-            cut in 0usize..=151, tail in proptest::collection::vec(any::<u8>(), 0..200),
+            cut in 0usize..=311, tail in proptest::collection::vec(any::<u8>(), 0..200),
         ) {
             let mut bytes = file();
             bytes.truncate(cut);

@@ -5,16 +5,16 @@
 //! the onboard core reads. [`WeightsFile::from_bytes`] checks the whole file and then lends
 //! tensors out of the caller's bytes without copying.
 //!
-//! # Spec (version 1)
+//! # Spec (version 2)
 //!
 //! A 32-byte header, a tensor table, then the tensors' data. Little-endian throughout.
 //!
 //! | offset | size | type | field | rule |
 //! | ---: | ---: | --- | --- | --- |
 //! | 0 | 8 | `[u8; 8]` | magic | `VNPLVWTS` |
-//! | 8 | 2 | `u16` | version | `1` |
+//! | 8 | 2 | `u16` | version | `2` (a reader also takes `1`, whose field 12 is always `0`) |
 //! | 10 | 2 | `u16` | header length | `32` |
-//! | 12 | 4 | `u32` | flags | `0` (reserved) |
+//! | 12 | 4 | `u32` | family parameter | [`FAMILY_VNPLV_CONV`]: the bits of the network's [view layout](crate::local_view::ViewLayout), 0 ..= 7 (0: the v1 snapshot view); [`FAMILY_VVN_MLP`]: `0` |
 //! | 16 | 4 | `u32` | network family | [`FAMILY_VNPLV_CONV`] or [`FAMILY_VVN_MLP`] |
 //! | 20 | 4 | `u32` | tensor count `t` | 1 ..= [`MAX_TENSORS`] |
 //! | 24 | 4 | `u32` | payload length | `32 · t` + 4 × the tensors' element counts |
@@ -39,7 +39,7 @@
 //! let w = [1.0f32, 2.0, 3.0, 4.0, 5.0, 6.0];
 //! let tensors = [TensorRef { name: "fc.w", dims: &[2, 3], data: &w }];
 //! let mut buf = [0u8; 128];
-//! let n = encode(FAMILY_VVN_MLP, &tensors, &mut buf).unwrap();
+//! let n = encode(FAMILY_VVN_MLP, 0, &tensors, &mut buf).unwrap();
 //! assert_eq!(n, encoded_len(&tensors).unwrap());
 //! let file = WeightsFile::from_bytes(&buf[..n]).unwrap();
 //! let t = file.tensor("fc.w").unwrap();
@@ -53,8 +53,8 @@ use crate::le_bytes::u32_at;
 
 /// The first eight bytes of every weights blob.
 pub const MAGIC: [u8; 8] = *b"VNPLVWTS";
-/// The version this crate writes and reads.
-pub const VERSION: u16 = 1;
+/// The version this crate writes (it also reads version 1, whose family parameter is 0).
+pub const VERSION: u16 = 2;
 /// Header length in bytes.
 pub const HEADER_LEN: usize = 32;
 /// Bytes of one tensor record.
@@ -100,6 +100,13 @@ pub enum WeightsDecodeError {
     ReservedNotZero,
     /// The family is none this crate knows.
     UnknownFamily(u32),
+    /// The family parameter is none the family knows.
+    UnknownParameter {
+        /// The family.
+        family: u32,
+        /// Its parameter.
+        parameter: u32,
+    },
     /// The tensor count is 0 or above [`MAX_TENSORS`].
     BadTensorCount(u32),
     /// A record breaks its rules (name, rank, dims, or the element total).
@@ -155,6 +162,10 @@ impl core::fmt::Display for WeightsDecodeError {
             }
             Self::ReservedNotZero => f.write_str("weights blob reserved field is not zero"),
             Self::UnknownFamily(v) => write!(f, "weights blob network family {v} is unknown"),
+            Self::UnknownParameter { family, parameter } => write!(
+                f,
+                "weights blob network family {family} has no parameter {parameter} (a VNPLV view layout is 0..=7)"
+            ),
             Self::BadTensorCount(n) => {
                 write!(
                     f,
@@ -189,6 +200,13 @@ impl core::error::Error for WeightsDecodeError {}
 pub enum WeightsEncodeError {
     /// The family is none this crate knows.
     UnknownFamily(u32),
+    /// The family parameter is none the family knows.
+    UnknownParameter {
+        /// The family.
+        family: u32,
+        /// Its parameter.
+        parameter: u32,
+    },
     /// No tensors, or more than [`MAX_TENSORS`].
     BadTensorCount(usize),
     /// A tensor's name, rank, dims or data length breaks the spec.
@@ -219,6 +237,9 @@ impl core::fmt::Display for WeightsEncodeError {
     fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
         match self {
             Self::UnknownFamily(v) => write!(f, "network family {v} is unknown"),
+            Self::UnknownParameter { family, parameter } => {
+                write!(f, "network family {family} has no parameter {parameter}")
+            }
             Self::BadTensorCount(n) => write!(f, "{n} tensors, must be 1..={MAX_TENSORS}"),
             Self::BadTensor { index } => {
                 write!(
@@ -297,6 +318,7 @@ impl<'a> TensorView<'a> {
 #[derive(Debug, Clone, Copy)]
 pub struct WeightsFile<'a> {
     family: u32,
+    parameter: u32,
     count: usize,
     records: &'a [u8],
     data: &'a [u8],
@@ -315,19 +337,23 @@ impl<'a> WeightsFile<'a> {
             return Err(WeightsDecodeError::BadMagic);
         }
         let version = u16::from_le_bytes([h[8], h[9]]);
-        if version != VERSION {
+        if version != VERSION && version != 1 {
             return Err(WeightsDecodeError::UnsupportedVersion(version));
         }
         let header_len = u16::from_le_bytes([h[10], h[11]]);
         if usize::from(header_len) != HEADER_LEN {
             return Err(WeightsDecodeError::BadHeaderLength(header_len));
         }
-        if u32_at(h, 12) != 0 {
+        let parameter = u32_at(h, 12);
+        if version == 1 && parameter != 0 {
             return Err(WeightsDecodeError::ReservedNotZero);
         }
         let family = u32_at(h, 16);
         if !known_family(family) {
             return Err(WeightsDecodeError::UnknownFamily(family));
+        }
+        if !known_parameter(family, parameter) {
+            return Err(WeightsDecodeError::UnknownParameter { family, parameter });
         }
         let count = u32_at(h, 20);
         if count == 0 || count > MAX_TENSORS {
@@ -382,6 +408,7 @@ impl<'a> WeightsFile<'a> {
         }
         let file = Self {
             family,
+            parameter,
             count: count as usize,
             records,
             data: &bytes[needed..],
@@ -400,6 +427,11 @@ impl<'a> WeightsFile<'a> {
     /// The network family.
     pub fn family(&self) -> u32 {
         self.family
+    }
+
+    /// The family's parameter (a VNPLV network's view layout bits).
+    pub fn family_parameter(&self) -> u32 {
+        self.parameter
     }
 
     /// Number of tensors.
@@ -451,14 +483,19 @@ pub fn encoded_len(tensors: &[TensorRef<'_>]) -> Result<usize, WeightsEncodeErro
         + tensors.iter().map(|t| 4 * t.data.len()).sum::<usize>())
 }
 
-/// Writes a blob of `family` holding `tensors` into `out`; returns the bytes written.
+/// Writes a blob of `family` with its `parameter` holding `tensors` into `out`; returns the
+/// bytes written.
 pub fn encode(
     family: u32,
+    parameter: u32,
     tensors: &[TensorRef<'_>],
     out: &mut [u8],
 ) -> Result<usize, WeightsEncodeError> {
     if !known_family(family) {
         return Err(WeightsEncodeError::UnknownFamily(family));
+    }
+    if !known_parameter(family, parameter) {
+        return Err(WeightsEncodeError::UnknownParameter { family, parameter });
     }
     let total = encoded_len(tensors)?;
     let Some(out) = out.get_mut(..total) else {
@@ -471,6 +508,7 @@ pub fn encode(
     out[0..8].copy_from_slice(&MAGIC);
     out[8..10].copy_from_slice(&VERSION.to_le_bytes());
     out[10..12].copy_from_slice(&(HEADER_LEN as u16).to_le_bytes());
+    out[12..16].copy_from_slice(&parameter.to_le_bytes());
     out[16..20].copy_from_slice(&family.to_le_bytes());
     out[20..24].copy_from_slice(&(tensors.len() as u32).to_le_bytes());
     out[24..28].copy_from_slice(&((total - HEADER_LEN) as u32).to_le_bytes());
@@ -525,6 +563,16 @@ fn element_count(dims: &[u32]) -> Option<u64> {
 
 fn known_family(f: u32) -> bool {
     f == FAMILY_VNPLV_CONV || f == FAMILY_VVN_MLP
+}
+
+fn known_parameter(family: u32, parameter: u32) -> bool {
+    match family {
+        FAMILY_VNPLV_CONV => u8::try_from(parameter)
+            .ok()
+            .and_then(crate::local_view::ViewLayout::from_bits)
+            .is_some(),
+        _ => parameter == 0,
+    }
 }
 
 fn name_byte(b: u8) -> bool {
@@ -584,7 +632,7 @@ mod tests {
             },
         ];
         let mut buf = [0u8; 256];
-        let n = encode(FAMILY_VNPLV_CONV, &t, &mut buf).unwrap();
+        let n = encode(FAMILY_VNPLV_CONV, 0, &t, &mut buf).unwrap();
         (buf, n)
     }
 
@@ -647,7 +695,18 @@ mod tests {
             WeightsDecodeError::BadHeaderLength(33)
         );
         let mut m = buf;
+        at(&mut m, 12, 8);
+        assert_eq!(
+            WeightsFile::from_bytes(&m[..n]).unwrap_err(),
+            WeightsDecodeError::UnknownParameter {
+                family: FAMILY_VNPLV_CONV,
+                parameter: 8
+            }
+        );
+        // Version 1 had no parameter: its field 12 was reserved.
+        let mut m = buf;
         at(&mut m, 12, 1);
+        m[8] = 1;
         assert_eq!(
             WeightsFile::from_bytes(&m[..n]).unwrap_err(),
             WeightsDecodeError::ReservedNotZero
@@ -697,16 +756,17 @@ mod tests {
         let bad =
             |name, dims: &'static [u32], data: &'static [f32]| [TensorRef { name, dims, data }];
         assert!(matches!(
-            encode(FAMILY_VVN_MLP, &bad("Upper", &[1], &[0.0]), &mut buf),
+            encode(FAMILY_VVN_MLP, 0, &bad("Upper", &[1], &[0.0]), &mut buf),
             Err(WeightsEncodeError::BadTensor { index: 0 })
         ));
         assert!(matches!(
-            encode(FAMILY_VVN_MLP, &bad("a", &[2], &[0.0]), &mut buf),
+            encode(FAMILY_VVN_MLP, 0, &bad("a", &[2], &[0.0]), &mut buf),
             Err(WeightsEncodeError::BadTensor { index: 0 })
         ));
         assert!(matches!(
             encode(
                 FAMILY_VVN_MLP,
+                0,
                 &[TensorRef {
                     name: "a",
                     dims: &[1],
@@ -717,15 +777,15 @@ mod tests {
             Err(WeightsEncodeError::NotFinite { index: 0 })
         ));
         assert!(matches!(
-            encode(FAMILY_VVN_MLP, &bad("a", &[1], &[0.0]), &mut buf[..10]),
+            encode(FAMILY_VVN_MLP, 0, &bad("a", &[1], &[0.0]), &mut buf[..10]),
             Err(WeightsEncodeError::BufferTooSmall { .. })
         ));
         assert!(matches!(
-            encode(3, &bad("a", &[1], &[0.0]), &mut buf),
+            encode(3, 0, &bad("a", &[1], &[0.0]), &mut buf),
             Err(WeightsEncodeError::UnknownFamily(3))
         ));
         assert!(matches!(
-            encode(FAMILY_VVN_MLP, &[], &mut buf),
+            encode(FAMILY_VVN_MLP, 0, &[], &mut buf),
             Err(WeightsEncodeError::BadTensorCount(0))
         ));
     }
@@ -760,7 +820,7 @@ mod tests {
             data: &[0.0],
         }];
         assert_eq!(
-            encode(FAMILY_VVN_MLP, &huge, &mut out).err(),
+            encode(FAMILY_VVN_MLP, 0, &huge, &mut out).err(),
             Some(WeightsEncodeError::BadTensor { index: 0 })
         );
         assert_eq!(

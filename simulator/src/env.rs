@@ -428,7 +428,7 @@ impl<'s> Env<'s> {
         }
         if outcome == Outcome::Normal {
             self.episode_steps += 1;
-            if self.episode_steps >= self.cfg.max_steps_per_episode {
+            if self.episode_steps >= self.step_limit() {
                 end = Some(EpisodeEnd::StepLimit);
             }
         }
@@ -455,6 +455,21 @@ impl<'s> Env<'s> {
             end,
             goal_index: self.goal,
         })
+    }
+
+    /// Decisions allowed toward the current goal: the configured limit (the paper's 100), or,
+    /// for a planner's leg too long to sail in it (an open-water leg of a coarse table), twice
+    /// the decisions its start distance takes at cruise speed, as the vanish distance is
+    /// twice it. Only a mission that reached the configured limit sails differently.
+    fn step_limit(&self) -> u32 {
+        let per_decision = self.cfg.cruise_mps * self.cfg.decision_s;
+        let needed = if per_decision > 0.0 {
+            2.0 * self.episode_start_dist / per_decision
+        } else {
+            0.0
+        };
+        // A float-to-int `as` saturates, and NaN gives 0: the configured limit stands.
+        self.cfg.max_steps_per_episode.max(needed.ceil() as u32)
     }
 
     fn drive(&mut self, order: Option<Action>) {

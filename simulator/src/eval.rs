@@ -22,6 +22,8 @@ pub struct MissionResult {
     pub end: EpisodeEnd,
     /// Decisions taken.
     pub decisions: u64,
+    /// Decisions whose order was the traffic shield's, not the policy's first choice.
+    pub shield_overrides: u64,
     /// Sum of the rewards.
     pub reward: f64,
     /// The intermediary goals of its plan.
@@ -111,8 +113,10 @@ pub fn run_one(
     let mut obs = env.reset(m, seed)?;
     policy.begin(m, &obs);
     let mut total = 0.0f64;
+    let mut overrides = 0u64;
     let end = loop {
         let order = policy.act(&obs);
+        overrides += u64::from(policy.shield_overrode());
         // `reset` succeeded and the loop stops at the end: a step cannot fail here.
         let Ok(r) = env.step(order) else {
             break env.end().unwrap_or(EpisodeEnd::StepLimit);
@@ -127,6 +131,7 @@ pub fn run_one(
         mission: m.clone(),
         end,
         decisions: env.tick(),
+        shield_overrides: overrides,
         reward: total,
         goals: env.goals().to_vec(),
         track: env.track().to_vec(),
@@ -147,6 +152,10 @@ pub struct BinReport {
     pub ratd: Option<f64>,
     /// Missions asked for; more than `missions` when the map could not fill the bin.
     pub requested: usize,
+    /// Mean water-path length of the bin's missions, metres (`null` for an empty bin): where
+    /// in its `bin × (1 ± BIN_TOLERANCE)` range the map's paths lie.
+    #[serde(default)]
+    pub mean_path_m: Option<f64>,
 }
 
 /// How all missions ended.
@@ -164,6 +173,33 @@ pub struct Outcomes {
     pub step_limit: usize,
 }
 
+/// How often the traffic shield replaced the policy's first choice.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, serde::Deserialize)]
+pub struct ShieldOverrides {
+    /// Decisions whose order was the shield's.
+    pub total: u64,
+    /// Decisions taken in all.
+    pub decisions: u64,
+    /// Missions sailed.
+    pub missions: u64,
+    /// Overrides per 100 decisions (`null` before any decision).
+    pub per_100_decisions: Option<f64>,
+    /// Overrides per mission (`null` before any mission).
+    pub per_mission: Option<f64>,
+}
+
+impl ShieldOverrides {
+    /// Counts one mission of `decisions` decisions, `overrides` of them the shield's.
+    pub fn add(&mut self, decisions: u64, overrides: u64) {
+        self.total += overrides;
+        self.decisions += decisions;
+        self.missions += 1;
+        self.per_100_decisions =
+            (self.decisions > 0).then(|| 100.0 * self.total as f64 / self.decisions as f64);
+        self.per_mission = Some(self.total as f64 / self.missions as f64);
+    }
+}
+
 /// `vnplv eval --json`.
 #[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize)]
 pub struct Report {
@@ -173,6 +209,10 @@ pub struct Report {
     pub ratd_by_bin: Vec<BinReport>,
     /// Outcome counts.
     pub outcomes: Outcomes,
+    /// How often the traffic shield replaced the policy's first choice (all zero without a
+    /// shield).
+    #[serde(default)]
+    pub shield_overrides: ShieldOverrides,
     /// Bins the map could not fill, degrees.
     pub bins_short: Vec<f64>,
     /// Digest of every trajectory (for determinism checks).
@@ -183,7 +223,8 @@ pub struct Report {
 pub fn report(seed: u64, fills: &[BinFill], results: &[MissionResult]) -> Report {
     let mut tally = EndTally::default();
     for r in results {
-        tally.add(r.mission.bin_deg, r.end);
+        tally.add(&r.mission, r.end);
+        tally.add_decisions(r.decisions, r.shield_overrides);
     }
     tally.report(seed, fills, format!("{:016x}", digest(results)))
 }
@@ -193,13 +234,16 @@ pub fn report(seed: u64, fills: &[BinFill], results: &[MissionResult]) -> Report
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct EndTally {
     outcomes: Outcomes,
-    /// Bin (degrees), missions, arrivals; one entry a bin seen.
-    by_bin: Vec<(f64, usize, usize)>,
+    overrides: ShieldOverrides,
+    /// Bin (degrees), missions, arrivals, summed path length (metres); one entry a bin seen.
+    by_bin: Vec<(f64, usize, usize, f64)>,
 }
 
 impl EndTally {
-    /// Counts one mission of bin `bin_deg` that ended with `end`.
-    pub fn add(&mut self, bin_deg: f64, end: EpisodeEnd) {
+    /// Counts one `mission` that ended with `end`.
+    pub fn add(&mut self, mission: &Mission, end: EpisodeEnd) {
+        let bin_deg = mission.bin_deg;
+        let path = f64::from(mission.path_length_m);
         let o = &mut self.outcomes;
         match end {
             EpisodeEnd::Arrived => o.arrive += 1,
@@ -210,9 +254,14 @@ impl EndTally {
         }
         let arrived = usize::from(end.is_success());
         match self.by_bin.iter_mut().find(|(b, ..)| *b == bin_deg) {
-            Some((_, n, a)) => (*n, *a) = (*n + 1, *a + arrived),
-            None => self.by_bin.push((bin_deg, 1, arrived)),
+            Some((_, n, a, l)) => (*n, *a, *l) = (*n + 1, *a + arrived, *l + path),
+            None => self.by_bin.push((bin_deg, 1, arrived, path)),
         }
+    }
+
+    /// Counts a mission's decisions and how many of them the shield overrode.
+    pub fn add_decisions(&mut self, decisions: u64, overrides: u64) {
+        self.overrides.add(decisions, overrides);
     }
 
     /// The RATD table of the missions counted, bins as `fills` say, with the `digest` given.
@@ -220,17 +269,18 @@ impl EndTally {
         let ratd_by_bin = fills
             .iter()
             .map(|f| {
-                let (n, arrived) = self
+                let (n, arrived, length) = self
                     .by_bin
                     .iter()
                     .find(|(b, ..)| *b == f.bin_deg)
-                    .map_or((0, 0), |&(_, n, a)| (n, a));
+                    .map_or((0, 0, 0.0), |&(_, n, a, l)| (n, a, l));
                 BinReport {
                     bin_deg: f.bin_deg,
                     missions: n,
                     arrived,
                     ratd: (n > 0).then(|| 100.0 * arrived as f64 / n as f64),
                     requested: f.requested,
+                    mean_path_m: (n > 0).then(|| length / n as f64),
                 }
             })
             .collect();
@@ -238,6 +288,7 @@ impl EndTally {
             seed,
             ratd_by_bin,
             outcomes: self.outcomes,
+            shield_overrides: self.overrides,
             bins_short: fills
                 .iter()
                 .filter(|f| !f.full())

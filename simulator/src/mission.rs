@@ -101,8 +101,7 @@ pub fn path_length_m(table: &WaypointTable<'_>, from: NodeIndex, to: NodeIndex) 
         match table.next_hop(at, to) {
             NextHop::Here => return Some(length),
             NextHop::Unreachable => return None,
-            NextHop::Step(a) => {
-                let next = table.neighbour(at, a)?;
+            NextHop::Step(next) => {
                 let (p, q) = (table.node(at), table.node(next));
                 length += (q.x - p.x).hypot(q.y - p.y);
                 at = next;

@@ -19,6 +19,13 @@ pub trait Policy {
     fn begin(&mut self, mission: &Mission, first: &Observation);
     /// The order for `obs`: a compass move, or `None` for all-stop.
     fn act(&mut self, obs: &Observation) -> Option<Action>;
+
+    /// Whether the last order was the traffic shield's, not the policy's own first choice
+    /// among land-safe moves (`vnplv eval`'s `shield_overrides`). A policy without a shield
+    /// never says so.
+    fn shield_overrode(&self) -> bool {
+        false
+    }
 }
 
 /// Follows the planner's route, waypoint by waypoint, with the compass move that ends nearest
@@ -33,6 +40,7 @@ pub struct Greedy<'s> {
     step_m: f32,
     target_m: f32,
     shield: Option<TrafficShield>,
+    overrode: bool,
 }
 
 impl<'s> Greedy<'s> {
@@ -47,6 +55,7 @@ impl<'s> Greedy<'s> {
             step_m,
             target_m,
             shield: None,
+            overrode: false,
         }
     }
 
@@ -75,6 +84,7 @@ impl Policy for Greedy<'_> {
     }
 
     fn act(&mut self, obs: &Observation) -> Option<Action> {
+        self.overrode = false;
         let p = obs.position;
         while self.next + 1 < self.waypoints.len()
             && dist(p, self.waypoints[self.next]) <= self.target_m
@@ -88,8 +98,17 @@ impl Policy for Greedy<'_> {
             let (ux, uy) = a.unit();
             -dist([p[0] + ux * self.step_m, p[1] + uy * self.step_m], goal)
         });
+        let grid = &self.scene.grid;
         let traffic = self.shield.as_ref().map(|s| (s, obs));
-        choose_safe(&q, &self.scene.grid, p, self.step_m, traffic).map(|c| c.action)
+        let chosen = choose_safe(&q, grid, p, self.step_m, traffic).map(|c| c.action);
+        if traffic.is_some() {
+            self.overrode = chosen != choose_safe(&q, grid, p, self.step_m, None).map(|c| c.action);
+        }
+        chosen
+    }
+
+    fn shield_overrode(&self) -> bool {
+        self.overrode
     }
 }
 

@@ -37,7 +37,11 @@ fn basin(scene: &Scene<'_>) -> ([f32; 2], [f32; 2]) {
     });
     let i = scene.planner.snap([p.x as f32, p.y as f32], None).unwrap();
     let n = t.node(i);
-    let j = t.neighbour(i, Action::E).unwrap();
+    // The node of the next lattice cell east, one of its neighbours.
+    let j = t
+        .node_at(i32::from(n.col) + 1, i32::from(n.row))
+        .filter(|&j| t.neighbours(i).any(|k| k == j))
+        .unwrap();
     let m = t.node(j);
     ([n.x, n.y], [m.x, m.y])
 }
@@ -307,6 +311,38 @@ fn holding_still_runs_out_of_steps() {
         );
     }
     assert_eq!(env.end(), Some(EpisodeEnd::StepLimit));
+}
+
+/// A planner's leg longer than the paper's 100 decisions can sail (an open-water leg of a
+/// coarse table, as `data/halifax-wide`'s) was cut short by the step limit, though it sailed
+/// straight at its goal; the limit now grows to twice the decisions the leg takes.
+#[test]
+fn a_leg_longer_than_the_step_limit_sails_is_given_twice_its_decisions() {
+    let scene = data().scene().unwrap();
+    let origin = water_node(&scene, -63.645, 44.70);
+    let t = scene.planner.table();
+    let far = |i| {
+        let n = t.node(i);
+        ((n.x - origin[0]).powi(2) + (n.y - origin[1]).powi(2)).sqrt()
+    };
+    // A water node 6–9 km off: more than the 100 decisions of 100 m sail, there and back.
+    let i = (0..t.node_count())
+        .find(|&i| (6_000.0..9_000.0).contains(&far(i)))
+        .unwrap();
+    let (goal, d) = ([t.node(i).x, t.node(i).y], far(i));
+    let cfg = SimConfig::default();
+    let per_decision = cfg.cruise_mps * cfg.decision_s;
+    let limit = (2.0 * d / per_decision).ceil() as u32;
+    assert!(limit > cfg.max_steps_per_episode, "a leg of {d} m fits the limit");
+    let mut env = Env::new(&scene, cfg, TrafficSource::None);
+    env.reset(&mission(origin, vec![goal]), 1).unwrap();
+    for k in 1..=limit {
+        let r = env.step(None).unwrap();
+        assert_eq!(r.end.is_some(), k == limit, "step {k} of {limit}");
+        if let Some(end) = r.end {
+            assert_eq!(end, EpisodeEnd::StepLimit);
+        }
+    }
 }
 
 #[test]

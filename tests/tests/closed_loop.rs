@@ -14,7 +14,14 @@ fn json(o: &Output) -> Value {
 }
 
 fn assert_same_report(run: &Value, eval: &Value) {
-    for k in ["seed", "ratd_by_bin", "outcomes", "bins_short", "digest"] {
+    for k in [
+        "seed",
+        "ratd_by_bin",
+        "outcomes",
+        "shield_overrides",
+        "bins_short",
+        "digest",
+    ] {
         assert_eq!(run[k], eval[k], "{k} differs");
     }
 }
@@ -182,7 +189,7 @@ fn lockstep_run_equals_eval_with_the_onboard_controller() {
     let dir = std::env::temp_dir().join(format!("vnplv-loop-onnx-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let file = dir.join("random.onnx");
-    let family = vnplv_controller::Family::Vnplv;
+    let family = vnplv_controller::Family::VNPLV_V1;
     let onnx = vnplv_controller::onnx_writer::write_onnx(
         family,
         &vnplv_controller::onnx_writer::random_tensors(family, 3),

@@ -174,6 +174,20 @@ fn events<'a>(r: &'a Value, kind: &str) -> Vec<&'a Value> {
         .collect()
 }
 
+/// The record's events, one `kind@tick` each, for a failure message (the whole record, with
+/// its tracks, is 100 KB).
+fn event_summary(r: &Value) -> String {
+    r["events"]
+        .as_array()
+        .map(|v| {
+            v.iter()
+                .map(|e| format!("{}@{}", e["event"].as_str().unwrap_or("?"), e["tick"]))
+                .collect::<Vec<_>>()
+                .join(", ")
+        })
+        .unwrap_or_default()
+}
+
 /// The test playing the controller, with its own ports, against a simulator it starts.
 struct FakeRun {
     link: ControllerLink,
@@ -305,7 +319,23 @@ fn killed_controller_stops_the_vessel_and_a_restarted_one_finishes_the_mission()
         stopped - last <= 3,
         "all-stop at tick {stopped}, last answer {last}"
     );
-    assert!(!events(&r, "resumed").is_empty(), "{r}");
+    // The restarted controller is sent the interrupted mission again, unless the loss fell on
+    // that mission's last tick: then the next mission's start is its first order, and there is
+    // nothing to resume (the interleaving that once failed here, lost at 29, found at 30).
+    if events(&r, "resumed").is_empty() {
+        let lost_tick = lost[0]["tick"].as_u64().unwrap();
+        let back = events(&r, "controller_found")
+            .into_iter()
+            .filter_map(|e| e["tick"].as_u64())
+            .find(|&t| t > lost_tick);
+        let later_missions = r["missions"].as_array().unwrap().len() as u64
+            > lost[0]["mission"].as_u64().unwrap() + 1;
+        assert!(
+            back == Some(lost_tick + 1) && later_missions,
+            "no resume, and the controller was not back at the next mission's start; events: {}",
+            event_summary(&r)
+        );
+    }
     // Every mission ended, the interrupted one included, and greedy without traffic arrives.
     let o = &r["report"]["outcomes"];
     let missions = r["missions"].as_array().unwrap().len() as u64;

@@ -3,7 +3,6 @@
 //! to change no bit must leave it unchanged (on the same CPU and instruction level).
 //! `cargo run --release -p vnplv-tools --example kernel_digest -- [POLICY.onnx] [STEPS] [portable]`
 
-use vnplv_controller::interfaces::local_view::VIEW_LEN;
 use vnplv_controller::interfaces::{LandGrid, RoutePlanner, WaypointTable};
 use vnplv_controller::policy::load_policy;
 use vnplv_controller::synthetic_walk::{WalkConfig, synthetic_missions};
@@ -28,7 +27,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     {
         n.set_isa(vnplv_controller::Isa::portable());
     }
-    let mut view = Box::new([0.0f32; VIEW_LEN]);
+    let layout = policy.family().view_layout().unwrap_or_default();
+    let mut view = vec![0.0f32; layout.len()];
     // FNV-1a over the Q-values' bits.
     let mut digest: u64 = 0xcbf2_9ce4_8422_2325;
     let mut add = |q: &[f32; 8]| {
@@ -39,7 +39,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut views = 0usize;
     for m in &missions {
         for o in &m.observations {
-            build_local_view(&grid, o, m.destination, &mut view)?;
+            build_local_view(&grid, o, m.destination, layout, &mut view)?;
             let mut q = [0.0f32; 8];
             engine.q_values(view.as_slice(), &mut q)?;
             add(&q);

@@ -26,7 +26,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let config = ControllerConfig::for_map(&grid);
     let mut ctl = Controller::<_>::new(planner, policy.static_engine()?, config)?;
     let mut engine = policy.static_engine()?;
-    let mut view = ViewBits::empty();
+    let layout = policy.family().view_layout().unwrap_or_default();
+    let mut view = ViewBits::empty(layout);
     let mut rows: Vec<[u64; 5]> = Vec::with_capacity(steps);
     'all: for m in &missions {
         let _ = ctl.start_mission(m.origin, m.destination);
@@ -40,7 +41,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             let step = t.elapsed().as_nanos() as u64;
             let replanned = u64::from(ctl.plan().waypoints() != before.as_slice());
             let t = Instant::now();
-            let _ = build_view_bits(&grid, obs, cmd.goal, &mut view);
+            let _ = build_view_bits(&grid, obs, cmd.goal, layout, &mut view);
             let view_ns = t.elapsed().as_nanos() as u64;
             let mut q = [0.0f32; 8];
             let t = Instant::now();

@@ -53,6 +53,10 @@ impl Policy for ControllerPolicy<'_> {
             Ok((Order::AllStop, _)) | Err(_) => None,
         }
     }
+
+    fn shield_overrode(&self) -> bool {
+        self.controller.shield_overrode()
+    }
 }
 
 /// A policy file that could not be used, with its name once.

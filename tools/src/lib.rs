@@ -48,6 +48,7 @@ pub mod nav_graph;
 pub mod next_hop;
 pub mod picture;
 pub mod plan;
+pub mod quadtree;
 pub mod raster;
 pub mod ratd_chart;
 pub mod route_query;

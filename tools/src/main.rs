@@ -183,6 +183,11 @@ struct Plan {
         allow_negative_numbers = true
     )]
     grid_deg: f64,
+    /// Plan open water in blocks of up to N x N lattice cells, one node each (a power of two;
+    /// 1: one node a water cell, the paper's lattice). Near land the lattice stays fine; a box
+    /// that takes in open sea needs this to stay within the table's few MB.
+    #[arg(long, default_value_t = 1, value_name = "N")]
+    coarsen: u16,
     /// Also store every pair's path length (n x n x 2 bytes more).
     #[arg(long)]
     lengths: bool,
@@ -404,7 +409,9 @@ fn bench_controller(a: BenchController) -> Result<()> {
         .map_err(|e| anyhow::anyhow!("{}: {e}", a.map.join("waypoints.bin").display()))?;
     let planner = RoutePlanner::new(table, grid).map_err(|e| anyhow::anyhow!("{e}"))?;
     let policy = if a.policy == "random" {
-        let family = vnplv_controller::Family::Vnplv;
+        let family = vnplv_controller::Family::Vnplv(
+            vnplv_controller::interfaces::local_view::ViewLayout::DEFAULT,
+        );
         let onnx = vnplv_controller::onnx_writer::write_onnx(
             family,
             &vnplv_controller::onnx_writer::random_tensors(family, a.seed),
@@ -555,9 +562,10 @@ fn eval(a: Eval) -> Result<()> {
 
 /// The RATD table and outcome counts of a report, as text.
 fn print_report(report: &vnplv_simulator::eval::Report) {
-    println!("bin_deg  missions  arrived  RATD%");
+    println!("bin_deg  missions  arrived  RATD%  mean path km");
     for b in &report.ratd_by_bin {
         let ratd = b.ratd.map_or("-".to_string(), |r| format!("{r:.1}"));
+        let path = b.mean_path_m.map_or("-".to_string(), |m| format!("{:.2}", m / 1e3));
         // A run that stopped early sailed fewer than the map holds: only a bin the map could
         // not fill is the map's doing.
         let short = if report.bins_short.contains(&b.bin_deg) {
@@ -568,8 +576,8 @@ fn print_report(report: &vnplv_simulator::eval::Report) {
             String::new()
         };
         println!(
-            "{:<8} {:>8} {:>8} {:>6}{short}",
-            b.bin_deg, b.missions, b.arrived, ratd
+            "{:<8} {:>8} {:>8} {:>6} {:>13}{short}",
+            b.bin_deg, b.missions, b.arrived, ratd, path
         );
     }
     let o = report.outcomes;
@@ -577,6 +585,13 @@ fn print_report(report: &vnplv_simulator::eval::Report) {
         "outcomes: arrive {}, land {}, obstacle {}, vanish {}, step limit {}",
         o.arrive, o.land, o.obstacle, o.vanish, o.step_limit
     );
+    let s = report.shield_overrides;
+    if let (Some(per_100), Some(per_mission)) = (s.per_100_decisions, s.per_mission) {
+        println!(
+            "shield overrides: {} of {} decisions ({per_100:.2} per 100 decisions, {per_mission:.2} a mission)",
+            s.total, s.decisions
+        );
+    }
 }
 
 fn bench_ipc(a: loop_cli::bench_ipc::BenchIpcArgs) -> Result<()> {
@@ -670,6 +685,7 @@ fn plan_cmd(a: Plan) -> Result<()> {
     let opts = plan::PlanOptions {
         graph: GraphOptions {
             grid_deg: a.grid_deg,
+            coarsen: a.coarsen,
             ..GraphOptions::default()
         },
         lengths: a.lengths,
@@ -689,9 +705,10 @@ fn plan_cmd(a: Plan) -> Result<()> {
         println!("{}", serde_json::to_string(&summary)?);
     } else {
         eprintln!(
-            "wrote {}: {} nodes, {} edges, Floyd-Warshall {:.0} ms, {} bytes",
+            "wrote {}: {} nodes ({} of them blocks of open water), {} edges, Floyd-Warshall {:.0} ms, {} bytes",
             out.display(),
             summary.nodes,
+            summary.block_nodes,
             summary.edges,
             summary.floyd_ms,
             summary.table_bytes

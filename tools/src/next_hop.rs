@@ -3,8 +3,9 @@
 //! Floyd–Warshall's usual bookkeeping keeps an `n × n` matrix of node indices beside the costs,
 //! doubling the hot loop's memory traffic, and then still needs converting to the table's
 //! 4-bit neighbour codes. Instead, once the costs are exact, the first step of a best path from
-//! `i` to `j` is the edge `i → m` minimising `cost(i, m) + D[m][j]`: `8 n²` additions (13 ms
-//! for Halifax's 1,351 nodes), and the codes come out directly. Every edge costs at least a lattice step,
+//! `i` to `j` is the edge `i → m` minimising `cost(i, m) + D[m][j]`: one addition an edge and
+//! destination (13 ms for Halifax's 1,351 nodes), and the codes (each edge's place in its
+//! node's neighbour list) come out directly. Every edge costs at least a lattice step,
 //! so `D[m][j] < D[i][j]` along the way and following the codes always ends at `j`.
 
 use vnplv_interfaces::waypoint_file::{CODE_HERE, CODE_NONE, NO_LENGTH};
@@ -21,10 +22,11 @@ pub fn next_hop_codes(graph: &NavGraph, dist: &[f32]) -> Vec<u8> {
     for i in 0..n {
         best.fill(f32::INFINITY);
         code.fill(CODE_NONE);
-        // Edges in `Action` order and a strict `<`: ties go to the lowest action index.
-        for e in &graph.edges[i] {
+        // Edges in neighbour order and a strict `<`: ties go to the first neighbour (on the
+        // uniform lattice, the lowest action index).
+        for (k, e) in graph.edges[i].iter().enumerate() {
             let row = &dist[usize::from(e.to) * n..][..n];
-            let a = e.action as u8;
+            let a = k as u8;
             for j in 0..n {
                 let v = e.cost + row[j];
                 if v < best[j] {
@@ -66,7 +68,7 @@ pub fn path_lengths(graph: &NavGraph, dist: &[f32], codes: &[u8], unit_m: f32) -
                 continue;
             }
             let c = (codes[i * stride + j / 2] >> (4 * (j % 2))) & 0x0F;
-            let e = graph.edges[i].iter().find(|e| e.action as u8 == c);
+            let e = graph.edges[i].get(usize::from(c));
             if let Some(e) = e {
                 metres[i * n + j] = e.length_m + metres[usize::from(e.to) * n + j];
             }

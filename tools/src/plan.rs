@@ -4,7 +4,7 @@ use std::time::Instant;
 
 use serde::Serialize;
 use vnplv_interfaces::WaypointHeader;
-use vnplv_interfaces::waypoint_file::WaypointEncodeError;
+use vnplv_interfaces::waypoint_file::{Node, WaypointEncodeError, encode_node};
 
 use crate::bbox::BBox;
 use crate::floyd_warshall;
@@ -84,6 +84,10 @@ pub struct PlanSummary {
     pub lattice: [u16; 2],
     /// Lattice spacing, degrees.
     pub grid_deg: f64,
+    /// The largest block of open water planned as one node, lattice cells a side.
+    pub coarsen: u16,
+    /// Nodes that are blocks of more than one cell.
+    pub block_nodes: usize,
     /// RDP tolerance, metres.
     pub epsilon_m: f32,
     /// Connected components of the water graph.
@@ -116,18 +120,24 @@ pub fn plan(map: &MapFile, opts: PlanOptions) -> Result<(Vec<u8>, PlanSummary), 
     } else {
         Vec::new()
     };
-    let nodes: Vec<u8> = graph
-        .nodes
-        .iter()
-        .flat_map(|n| {
-            (n.x as f32)
-                .to_le_bytes()
-                .into_iter()
-                .chain((n.y as f32).to_le_bytes())
-                .chain(n.col.to_le_bytes())
-                .chain(n.row.to_le_bytes())
-        })
-        .collect();
+    let mut nodes: Vec<u8> = Vec::with_capacity(n * vnplv_interfaces::waypoint_file::NODE_LEN);
+    for (node, edges) in graph.nodes.iter().zip(&graph.edges) {
+        let near: Vec<u16> = edges.iter().map(|e| e.to).collect();
+        let record = Node {
+            x: node.x as f32,
+            y: node.y as f32,
+            col: node.col,
+            row: node.row,
+        };
+        // The graph keeps each node within the codes (`GraphError::TooManyNeighbours`).
+        let bytes = encode_node(&record, &near).ok_or(PlanError::Graph(
+            GraphError::TooManyNeighbours {
+                node: nodes.len() / vnplv_interfaces::waypoint_file::NODE_LEN,
+                degree: near.len(),
+            },
+        ))?;
+        nodes.extend_from_slice(&bytes);
+    }
     let lattice: Vec<u8> = graph
         .cell_node
         .iter()
@@ -180,6 +190,8 @@ pub fn plan(map: &MapFile, opts: PlanOptions) -> Result<(Vec<u8>, PlanSummary), 
         table_bytes: bytes.len(),
         lattice: graph.lattice,
         grid_deg: graph.grid_deg,
+        coarsen: opts.graph.coarsen,
+        block_nodes: graph.nodes.iter().filter(|n| n.side > 1).count(),
         epsilon_m: header.epsilon_m,
         components: graph.component_sizes.len(),
         pockets,

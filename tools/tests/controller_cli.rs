@@ -9,7 +9,7 @@ use vnplv_controller::onnx_writer::{random_tensors, write_onnx};
 
 fn random_policy(dir: &std::path::Path, seed: u64) -> std::path::PathBuf {
     let path = dir.join(format!("random-{seed}.onnx"));
-    let onnx = write_onnx(Family::Vnplv, &random_tensors(Family::Vnplv, seed)).unwrap();
+    let onnx = write_onnx(Family::VNPLV_V1, &random_tensors(Family::VNPLV_V1, seed)).unwrap();
     std::fs::write(&path, onnx).unwrap();
     path
 }
@@ -98,7 +98,7 @@ fn the_weights_blob_written_for_the_vessel_steers_as_the_onnx_does() {
     let mut from_blob = StaticQNet::from_blob(&std::fs::read(&out).unwrap()).unwrap();
     let policy = vnplv_controller::load_policy(&onnx).unwrap();
     let mut from_onnx = policy.static_engine().unwrap();
-    let x: Vec<f32> = (0..Family::Vnplv.input_len())
+    let x: Vec<f32> = (0..Family::VNPLV_V1.input_len())
         .map(|i| ((i * 7) % 2) as f32)
         .collect();
     let (mut a, mut b) = ([0.0; 8], [0.0; 8]);

@@ -150,10 +150,10 @@ fn next_hop_paths_have_the_floyd_cost() {
                         assert!(d.is_infinite(), "{i}->{j} unreachable but costs {d}");
                         break;
                     }
-                    NextHop::Step(a) => {
+                    NextHop::Step(next) => {
                         let e = p.graph.edges[usize::from(at)]
                             .iter()
-                            .find(|e| e.action == a)
+                            .find(|e| e.to == next)
                             .unwrap();
                         cost += f64::from(e.cost);
                         at = e.to;

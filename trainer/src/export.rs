@@ -60,7 +60,7 @@ pub fn static_engine(family: Family, tensors: &[Vec<f32>]) -> Result<Box<StaticQ
         .collect();
     let len = encoded_len(&refs).map_err(|e| ExportError::Write(format!("{e:?}")))?;
     let mut blob = vec![0u8; len];
-    encode(family.blob_code(), &refs, &mut blob)
+    encode(family.blob_code(), family.blob_parameter(), &refs, &mut blob)
         .map_err(|e| ExportError::Write(format!("{e:?}")))?;
     StaticQNet::from_blob(&blob)
         .map(Box::new)
@@ -102,7 +102,7 @@ pub fn check_inputs(family: Family, real: &[Vec<f32>], count: usize, seed: u64) 
         out.push(
             (0..family.input_len())
                 .map(|_| match family {
-                    Family::Vnplv => f32::from(u8::from(rng.random_bool(0.3))),
+                    Family::Vnplv(_) => f32::from(u8::from(rng.random_bool(0.3))),
                     Family::Vvn => rng.random_range(-1.0..1.0),
                 })
                 .collect(),

@@ -4,10 +4,11 @@ use std::path::PathBuf;
 
 use anyhow::{Context, Result};
 use clap::{Parser, ValueEnum};
+use vnplv_controller::interfaces::local_view::ViewLayout;
 use vnplv_controller::network::Family;
 use vnplv_simulator::mission::parse_missions_per_bin;
 use vnplv_simulator::scene::MapData;
-use vnplv_trainer::preset::Hyper;
+use vnplv_trainer::preset::{Hyper, ShieldTraining};
 use vnplv_trainer::train::{TrainRequest, train};
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -19,10 +20,30 @@ enum Algo {
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+enum TrainShield {
+    /// No shield: collisions are sailed and end the mission with their penalty.
+    Off,
+    /// The shield replaces unsafe moves; the network never meets a collision.
+    On,
+    /// As `on`, and each first choice the shield replaced is stored ending with a
+    /// collision's penalty.
+    Penalised,
+}
+
+/// A `--view` value: a layout's name.
+fn parse_layout(s: &str) -> Result<ViewLayout, String> {
+    ViewLayout::parse(s).ok_or_else(|| {
+        "must be snapshot, or motion channels joined by + (next, swept, zone: e.g. zone, next+zone)"
+            .to_string()
+    })
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
 enum Preset {
     /// The paper's DQN settings (RMSprop, batch 32, an update every 100 steps, no mask).
     Paper,
-    /// Double DQN, Huber, Adam, 3-step returns, 8 symmetries, trained under the safety mask.
+    /// Double DQN, Huber, Adam, 3-step returns, 8 symmetries, the safety mask, no traffic
+    /// shield.
     Improved,
 }
 
@@ -37,6 +58,14 @@ struct Args {
     /// Which settings.
     #[arg(long, value_enum, default_value_t = Preset::Improved)]
     preset: Preset,
+    /// The local view the VNPLV network reads (local view v2): `snapshot` (v1: land,
+    /// obstacles, goal) or motion channels joined by + (`next`, `swept`, `zone`) [default:
+    /// zone; not read with --algo vvn, whose input is four coordinates].
+    #[arg(long, value_name = "LAYOUT", value_parser = parse_layout)]
+    view: Option<ViewLayout>,
+    /// Override how the preset trains with the traffic shield (both presets: off).
+    #[arg(long, value_enum)]
+    train_shield: Option<TrainShield>,
     /// Environment steps (decisions) in all.
     #[arg(long, default_value_t = 200_000)]
     steps: u64,
@@ -135,14 +164,30 @@ fn run(a: Args) -> Result<()> {
             .build_global()
             .context("starting the thread pool")?;
     }
+    anyhow::ensure!(
+        a.algo == Algo::Vnplv || a.view.is_none(),
+        "--view is not read with --algo vvn (its network reads four coordinates, no view)"
+    );
     let family = match a.algo {
-        Algo::Vnplv => Family::Vnplv,
+        Algo::Vnplv => Family::Vnplv(a.view.unwrap_or(ViewLayout::DEFAULT)),
         Algo::Vvn => Family::Vvn,
     };
     let mut hyper = match a.preset {
         Preset::Paper => Hyper::paper(family),
         Preset::Improved => Hyper::improved(family),
     };
+    if let Some(s) = a.train_shield {
+        anyhow::ensure!(
+            hyper.masked || s == TrainShield::Off,
+            "--train-shield {} needs the safety mask, which --preset paper trains without",
+            format!("{s:?}").to_lowercase()
+        );
+        hyper.shield = match s {
+            TrainShield::Off => ShieldTraining::Off,
+            TrainShield::On => ShieldTraining::On,
+            TrainShield::Penalised => ShieldTraining::Penalised,
+        };
+    }
     if let Some(k) = a.train_every {
         hyper.train_every = k;
     }

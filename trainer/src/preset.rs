@@ -22,6 +22,29 @@ pub enum Augment {
     All,
 }
 
+/// How the traffic shield takes part in training.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub enum ShieldTraining {
+    /// No shield: a move toward a vessel is sailed, and a collision ends the mission with its
+    /// penalty, so the network learns what its moves lead to (the paper's setting, and this
+    /// project's since the network has to avoid vessels itself).
+    Off,
+    /// The shield replaces every move it finds unsafe, as onboard: the network never meets a
+    /// collision it could have caused, and learns nothing of avoiding.
+    On,
+    /// The shield replaces unsafe moves, and each first choice it replaced is also stored as a
+    /// transition that ends with a collision's penalty: the network is taught to avoid what
+    /// the shield would refuse, without the collisions.
+    Penalised,
+}
+
+impl ShieldTraining {
+    /// Whether the actor sails with the shield.
+    pub fn shielded(self) -> bool {
+        self != ShieldTraining::Off
+    }
+}
+
 /// Every setting of a run.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Hyper {
@@ -53,8 +76,10 @@ pub struct Hyper {
     pub n_step: usize,
     /// Batch augmentation.
     pub augment: Augment,
-    /// Train (and act) with the safety mask and traffic shield of the controller.
+    /// Train (and act) with the controller's safety mask (no move into land).
     pub masked: bool,
+    /// How the traffic shield takes part (only with the mask).
+    pub shield: ShieldTraining,
     /// Environment steps between refreshes of the acting network from the online one.
     pub sync_every: usize,
 }
@@ -78,10 +103,11 @@ impl Hyper {
             huber: false,
             n_step: 1,
             augment: match family {
-                Family::Vnplv => Augment::Rotations,
+                Family::Vnplv(_) => Augment::Rotations,
                 Family::Vvn => Augment::None,
             },
             masked: false,
+            shield: ShieldTraining::Off,
             sync_every: 100,
         }
     }
@@ -90,8 +116,9 @@ impl Hyper {
     /// an update every 4 steps (the paper's every 100 wastes 99% of what is sailed), Double
     /// DQN against Q over-estimation, Huber loss against the ±5 terminal rewards' large
     /// errors, Adam, 3-step returns to carry arrival back faster, all 8 symmetries, and
-    /// training under the controller's safety mask and traffic shield so that what is learnt
-    /// is what the vessel will do.
+    /// training under the controller's safety mask so that what is learnt is what the vessel
+    /// will do, but without the traffic shield: under it the network never met a collision
+    /// and learnt nothing of avoiding vessels (`docs/ablation.md`).
     pub fn improved(family: Family) -> Self {
         Self {
             gamma: 0.95,
@@ -108,10 +135,11 @@ impl Hyper {
             huber: true,
             n_step: 3,
             augment: match family {
-                Family::Vnplv => Augment::All,
+                Family::Vnplv(_) => Augment::All,
                 Family::Vvn => Augment::None,
             },
             masked: true,
+            shield: ShieldTraining::Off,
             sync_every: 20,
         }
     }
@@ -130,7 +158,7 @@ mod tests {
 
     #[test]
     fn exploration_falls_linearly_then_holds() {
-        let h = Hyper::paper(Family::Vnplv);
+        let h = Hyper::paper(Family::VNPLV_V1);
         assert_eq!(h.epsilon_at(0, 1000), 0.9);
         assert!((h.epsilon_at(250, 1000) - 0.5).abs() < 1e-12);
         assert!((h.epsilon_at(500, 1000) - 0.1).abs() < 1e-12);

@@ -5,9 +5,9 @@ use burn::module::{Param, ParamId};
 use burn::nn::conv::{Conv2d, Conv2dConfig};
 use burn::nn::{Linear, LinearConfig, Relu};
 use burn::prelude::*;
-use vnplv_controller::interfaces::local_view::{CHANNELS, VIEW_SIZE};
+use vnplv_controller::interfaces::local_view::{VIEW_SIZE, ViewLayout};
 use vnplv_controller::network::{
-    ACTIONS, CONV1, CONV2, CONV3, ConvSpec, FLAT, Family, HIDDEN, VVN_INPUTS,
+    ACTIONS, CONV2, CONV3, ConvSpec, FLAT, Family, HIDDEN, VVN_INPUTS, conv1_of,
 };
 
 /// A Q-network of either family: flat inputs `[batch, family.input_len()]` to `[batch, 8]`.
@@ -24,9 +24,11 @@ pub trait QNetwork: Module + Clone + core::fmt::Debug + Send + 'static {
     fn with_tensors(self, tensors: &[Vec<f32>], device: &Device) -> Self;
 }
 
-/// The VNPLV CNN: three valid convolutions, then two dense layers.
+/// The VNPLV CNN over a view of one layout: three valid convolutions, then two dense layers.
 #[derive(Module, Debug)]
 pub struct VnplvNet {
+    #[module(skip)]
+    layout: ViewLayout,
     conv1: Conv2d,
     conv2: Conv2d,
     conv3: Conv2d,
@@ -42,10 +44,12 @@ fn conv(spec: ConvSpec, device: &Device) -> Conv2d {
 }
 
 impl VnplvNet {
-    /// A freshly initialised network (burn's default initialisers, from the device's seed).
-    pub fn new(device: &Device) -> Self {
+    /// A freshly initialised network over views of `layout` (burn's default initialisers,
+    /// from the device's seed).
+    pub fn new(device: &Device, layout: ViewLayout) -> Self {
         Self {
-            conv1: conv(CONV1, device),
+            layout,
+            conv1: conv(conv1_of(layout), device),
             conv2: conv(CONV2, device),
             conv3: conv(CONV3, device),
             fc1: LinearConfig::new(FLAT, HIDDEN).init(device),
@@ -145,12 +149,12 @@ fn set_conv(c: &mut Conv2d, layer: u64, w: &[f32], b: &[f32], device: &Device) {
 
 impl QNetwork for VnplvNet {
     fn family(&self) -> Family {
-        Family::Vnplv
+        Family::Vnplv(self.layout)
     }
 
     fn forward(&self, x: Tensor<2>) -> Tensor<2> {
         let [b, _] = x.dims();
-        let x = x.reshape([b, CHANNELS, VIEW_SIZE, VIEW_SIZE]);
+        let x = x.reshape([b, self.layout.channels(), VIEW_SIZE, VIEW_SIZE]);
         let x = self.relu.forward(self.conv1.forward(x));
         let x = self.relu.forward(self.conv2.forward(x));
         let x = self.relu.forward(self.conv3.forward(x));

@@ -1,8 +1,8 @@
 //! The replay buffer: the last transitions, kept compactly and sampled uniformly.
 //!
-//! A VNPLV state is a local view of three binary channels, so it is stored as its bits (7,803
-//! bits, 122 words: 1 KB instead of 31 KB of `f32`), which lets the paper's 100,000
-//! transitions fit in 200 MB. A VVN state (four coordinates) is stored as the bits of its
+//! A VNPLV state is a local view of binary channels, so it is stored as its bits (2,601 bits a
+//! channel: 1 KB for the three of a v1 view instead of 31 KB of `f32`), which lets the paper's
+//! 100,000 transitions fit in 200 MB (270 MB with a motion channel). A VVN state (four coordinates) is stored as the bits of its
 //! floats. Decoding is exact either way.
 
 use rand::RngExt;
@@ -33,7 +33,7 @@ impl StateCodec {
     /// Words of an encoded state.
     pub fn words(&self) -> usize {
         match self.family {
-            Family::Vnplv => self.len().div_ceil(64),
+            Family::Vnplv(_) => self.len().div_ceil(64),
             Family::Vvn => self.len().div_ceil(2),
         }
     }
@@ -42,7 +42,7 @@ impl StateCodec {
     pub fn encode(&self, state: &[f32], out: &mut [u64]) {
         out.fill(0);
         match self.family {
-            Family::Vnplv => {
+            Family::Vnplv(_) => {
                 for (k, &v) in state.iter().enumerate() {
                     if v > 0.5 {
                         out[k / 64] |= 1 << (k % 64);
@@ -60,7 +60,7 @@ impl StateCodec {
     /// Unpacks `words` into `out` (`len()` long).
     pub fn decode(&self, words: &[u64], out: &mut [f32]) {
         match self.family {
-            Family::Vnplv => {
+            Family::Vnplv(_) => {
                 for (k, v) in out.iter_mut().enumerate() {
                     *v = if words[k / 64] >> (k % 64) & 1 == 1 {
                         1.0
@@ -201,7 +201,7 @@ mod tests {
         let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(seed);
         let n = codec.len();
         let value = |rng: &mut rand_pcg::Pcg64Mcg| match codec.family {
-            Family::Vnplv => f32::from(u8::from(rng.random_bool(0.3))),
+            Family::Vnplv(_) => f32::from(u8::from(rng.random_bool(0.3))),
             Family::Vvn => rng.random_range(-1.0..1.0),
         };
         Transition {
@@ -216,7 +216,11 @@ mod tests {
 
     #[test]
     fn transitions_come_back_exactly_and_the_oldest_go_first() {
-        for family in [Family::Vnplv, Family::Vvn] {
+        for family in [
+            Family::VNPLV_V1,
+            Family::Vnplv(vnplv_controller::interfaces::local_view::ViewLayout::DEFAULT),
+            Family::Vvn,
+        ] {
             let codec = StateCodec::new(family);
             let mut buf = ReplayBuffer::new(codec, 3);
             let ts: Vec<_> = (0..5).map(|s| transition(codec, s)).collect();

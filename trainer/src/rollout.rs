@@ -6,7 +6,6 @@ use std::collections::VecDeque;
 use rand::RngExt;
 use rand_pcg::Pcg64Mcg;
 use vnplv_controller::action_choice::{allowed_actions, choose, choose_safe};
-use vnplv_controller::interfaces::local_view::VIEW_LEN;
 use vnplv_controller::interfaces::{Action, EpisodeEnd, Observation, Outcome};
 use vnplv_controller::local_view::build_local_view;
 use vnplv_controller::network::{ACTIONS, Family, VVN_INPUTS};
@@ -17,7 +16,7 @@ use vnplv_simulator::env::{Env, StepResult};
 use vnplv_simulator::mission::Mission;
 use vnplv_simulator::scene::Scene;
 
-use crate::preset::Hyper;
+use crate::preset::{Hyper, ShieldTraining};
 use crate::replay::{Transition, mask_bits};
 
 /// The move the actor sails where no move is land-safe (a hull already inside the buffer).
@@ -41,6 +40,8 @@ pub struct StepOutput {
     pub transitions: Vec<Transition>,
     /// The mission that ended with this step, if one did.
     pub ended: Option<MissionEnd>,
+    /// Whether the shield replaced the network's first choice ([`ShieldTraining::Penalised`]).
+    pub overridden: bool,
 }
 
 struct Pending {
@@ -65,6 +66,8 @@ pub struct Actor<'s> {
     gamma: f32,
     n_step: usize,
     shield: Option<TrafficShield>,
+    /// The penalty stored for a first choice the shield replaced ([`ShieldTraining::Penalised`]).
+    override_penalty: Option<f32>,
     masked: bool,
     decision_m: f32,
     started: u64,
@@ -83,7 +86,9 @@ impl<'s> Actor<'s> {
     ) -> Self {
         let (gamma, n_step, masked) = (hyper.gamma, hyper.n_step, hyper.masked);
         let cfg = env.config();
-        let shield = masked.then(|| cfg.traffic_shield());
+        let shield = (masked && hyper.shield.shielded()).then(|| cfg.traffic_shield());
+        let override_penalty = (shield.is_some() && hyper.shield == ShieldTraining::Penalised)
+            .then(|| -cfg.reward.terminal);
         // The controller's own move length for its mask (0.001° in the map's metres), not
         // the simulator's 100 m: the two masks differed at 1.5 % of Halifax's water cells,
         // those near land, and the policy learnt a rule the vessel does not sail by.
@@ -103,6 +108,7 @@ impl<'s> Actor<'s> {
             gamma,
             n_step: n_step.max(1),
             shield,
+            override_penalty,
             masked,
             decision_m,
             started: 0,
@@ -151,12 +157,10 @@ impl<'s> Actor<'s> {
     fn encode(&mut self, obs: &Observation) {
         let goal = self.goal();
         match self.family {
-            Family::Vnplv => {
-                let mut view = [0.0f32; VIEW_LEN];
+            Family::Vnplv(layout) => {
                 // Off the map the view cannot be built; the simulator has already ended the
                 // mission by then (leaving the map is hitting land), so the state is unused.
-                let _ = build_local_view(&self.scene.grid, obs, goal, &mut view);
-                self.state.copy_from_slice(&view);
+                let _ = build_local_view(&self.scene.grid, obs, goal, layout, &mut self.state);
             }
             Family::Vvn => {
                 let x: [f32; VVN_INPUTS] = vvn_input(&self.scene.grid, obs.position, goal);
@@ -188,6 +192,7 @@ impl<'s> Actor<'s> {
         let Some(obs) = self.obs else {
             return StepOutput::default();
         };
+        let mut replaced = None;
         let action = if self.rng.random_bool(epsilon.clamp(0.0, 1.0)) {
             let allowed = self.allowed(&obs);
             let choices: Vec<usize> = (0..ACTIONS).filter(|&a| allowed[a]).collect();
@@ -202,8 +207,17 @@ impl<'s> Actor<'s> {
                 q = [0.0; ACTIONS];
             }
             let choice = if self.masked {
+                let grid = &self.scene.grid;
                 let traffic = self.shield.as_ref().map(|s| (s, &obs));
-                choose_safe(&q, &self.scene.grid, obs.position, self.decision_m, traffic)
+                let shielded = choose_safe(&q, grid, obs.position, self.decision_m, traffic);
+                if let Some(penalty) = self.override_penalty {
+                    let own = choose_safe(&q, grid, obs.position, self.decision_m, None);
+                    if let Some(own) = own.filter(|o| Some(o.action) != shielded.map(|c| c.action))
+                    {
+                        replaced = Some((own.action, penalty));
+                    }
+                }
+                shielded
             } else {
                 choose(&q, &[true; ACTIONS])
             };
@@ -212,11 +226,24 @@ impl<'s> Actor<'s> {
             choice.map_or(NO_SAFE_MOVE, |c| c.action)
         };
         let state = self.state.clone();
+        // The first choice the shield replaced ends, as far as the learner is told, as a
+        // collision would: nothing to bootstrap from.
+        let refused = replaced.map(|(a, penalty)| Transition {
+            state: state.clone(),
+            action: a.index() as u8,
+            reward: penalty,
+            next: state.clone(),
+            next_allowed: 0,
+            discount: 0.0,
+        });
         let Ok(r) = self.env.step(Some(action)) else {
             self.obs = None;
             return StepOutput::default();
         };
-        self.after_step(state, action, r)
+        let mut out = self.after_step(state, action, r);
+        out.transitions.extend(refused);
+        out.overridden = replaced.is_some();
+        out
     }
 
     fn after_step(&mut self, state: Vec<f32>, action: Action, r: StepResult) -> StepOutput {

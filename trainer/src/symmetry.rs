@@ -6,7 +6,7 @@
 //! A symmetry is a 2 × 2 integer matrix acting on (east, north) offsets from the view's centre.
 
 use vnplv_controller::interfaces::Action;
-use vnplv_controller::interfaces::local_view::{CHANNELS, VIEW_CENTRE, VIEW_SIZE, index};
+use vnplv_controller::interfaces::local_view::{VIEW_AREA, VIEW_CENTRE, VIEW_SIZE, index};
 
 /// One symmetry: `(x, y) ↦ (m[0]·x + m[1]·y, m[2]·x + m[3]·y)`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -42,14 +42,17 @@ impl Symmetry {
     }
 
     /// Writes the transformed `view` (the [local view](vnplv_controller::interfaces::local_view)
-    /// layout) into `out`.
+    /// layout, of as many channels as it holds) into `out`. Every channel of the view, the
+    /// motion channels included, is a set of places in the plane round the vessel, so each
+    /// turns and mirrors with it.
     pub fn view(self, view: &[f32], out: &mut [f32]) {
+        let channels = view.len().min(out.len()) / VIEW_AREA;
         let c = VIEW_CENTRE as i32;
         for i in 0..VIEW_SIZE {
             for j in 0..VIEW_SIZE {
                 let (x, y) = self.apply(j as i32 - c, c - i as i32);
                 let (i2, j2) = ((c - y) as usize, (x + c) as usize);
-                for ch in 0..CHANNELS {
+                for ch in 0..channels {
                     out[index(ch, i2, j2)] = view[index(ch, i, j)];
                 }
             }
@@ -60,7 +63,7 @@ impl Symmetry {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use vnplv_controller::interfaces::local_view::VIEW_LEN;
+    use vnplv_controller::interfaces::local_view::MAX_VIEW_LEN as VIEW_LEN;
 
     #[test]
     fn every_symmetry_permutes_the_actions_and_keeps_the_centre() {

@@ -164,10 +164,7 @@ pub(crate) fn io(path: &Path) -> impl FnOnce(std::io::Error) -> TrainError + '_ 
 
 /// Family name as on the command line.
 pub fn family_name(f: Family) -> &'static str {
-    match f {
-        Family::Vnplv => "vnplv",
-        Family::Vvn => "vvn",
-    }
+    f.name()
 }
 
 /// The training missions: every bin of the map, from the training half of the node pairs
@@ -200,8 +197,8 @@ pub fn train(
     // not burn's device-wide random state, which other work in the process may draw from.
     let first = random_tensors(req.family, req.seed);
     match req.family {
-        Family::Vnplv => {
-            let net = VnplvNet::new(&train).with_tensors(&first, &train);
+        Family::Vnplv(layout) => {
+            let net = VnplvNet::new(&train, layout).with_tensors(&first, &train);
             run(scene, req, net, device, progress)
         }
         Family::Vvn => {

@@ -49,7 +49,7 @@ fn a_short_vnplv_training_exports_a_policy_both_engines_run() {
     let out = scratch("vnplv");
     let summary = train(
         &scene,
-        &request(Family::Vnplv, out.clone(), 400),
+        &request(Family::VNPLV_V1, out.clone(), 400),
         &|_, _, _| {},
     )
     .unwrap();
@@ -73,10 +73,10 @@ fn a_short_vnplv_training_exports_a_policy_both_engines_run() {
 
     // The exported file loads in the controller: tract and the fixed-size engine agree on it.
     let policy = load_policy(out.join("policy.onnx")).unwrap();
-    assert_eq!(policy.family(), Family::Vnplv);
+    assert_eq!(policy.family(), Family::VNPLV_V1);
     let mut tract = policy.tract_engine().unwrap();
     let mut fixed = policy.static_engine().unwrap();
-    let x: Vec<f32> = (0..Family::Vnplv.input_len())
+    let x: Vec<f32> = (0..Family::VNPLV_V1.input_len())
         .map(|i| f32::from(u8::from(i % 7 == 0)))
         .collect();
     let (mut a, mut b) = ([0.0; 8], [0.0; 8]);
@@ -90,18 +90,18 @@ fn a_short_vnplv_training_exports_a_policy_both_engines_run() {
     // only by the same run (it silently overwrote, or continued under another seed).
     let again = train(
         &scene,
-        &request(Family::Vnplv, out.clone(), 400),
+        &request(Family::VNPLV_V1, out.clone(), 400),
         &|_, _, _| {},
     );
     assert!(
         matches!(again, Err(TrainError::WouldOverwrite(_))),
         "{again:?}"
     );
-    let mut other_seed = request(Family::Vnplv, out.clone(), 600);
+    let mut other_seed = request(Family::VNPLV_V1, out.clone(), 600);
     (other_seed.resume, other_seed.seed) = (true, 8);
     let e = train(&scene, &other_seed, &|_, _, _| {}).unwrap_err();
     assert!(e.to_string().contains("--seed 7, not 8"), "{e}");
-    let mut nothing = request(Family::Vnplv, scratch("nothing"), 600);
+    let mut nothing = request(Family::VNPLV_V1, scratch("nothing"), 600);
     nothing.resume = true;
     let e = train(&scene, &nothing, &|_, _, _| {}).unwrap_err();
     assert!(matches!(e, TrainError::NothingToResume(_)), "{e}");
@@ -109,7 +109,7 @@ fn a_short_vnplv_training_exports_a_policy_both_engines_run() {
 
     // Nor with other settings: a resume with --batch 7 and no traffic exited 0, its summary
     // giving the last invocation's settings as the whole run's.
-    let mut other = request(Family::Vnplv, out.clone(), 600);
+    let mut other = request(Family::VNPLV_V1, out.clone(), 600);
     (other.resume, other.hyper.batch, other.traffic) = (true, 7, false);
     let e = train(&scene, &other, &|_, _, _| {}).unwrap_err();
     assert!(
@@ -124,7 +124,7 @@ fn a_short_vnplv_training_exports_a_policy_both_engines_run() {
     assert!(elsewhere["map_checksum"].is_u64(), "{elsewhere}");
     elsewhere["map_checksum"] = 1.into();
     std::fs::write(&state_path, elsewhere.to_string()).unwrap();
-    let mut on_another_map = request(Family::Vnplv, out.clone(), 600);
+    let mut on_another_map = request(Family::VNPLV_V1, out.clone(), 600);
     on_another_map.resume = true;
     let e = train(&scene, &on_another_map, &|_, _, _| {}).unwrap_err();
     assert!(
@@ -144,7 +144,7 @@ fn a_short_vnplv_training_exports_a_policy_both_engines_run() {
     std::fs::write(out.join("checkpoint.partial/weights.onnx"), b"half a file").unwrap();
 
     // Resuming continues from the checkpoint's step up to the new total.
-    let mut more = request(Family::Vnplv, out.clone(), 600);
+    let mut more = request(Family::VNPLV_V1, out.clone(), 600);
     more.resume = true;
     let resumed = train(&scene, &more, &|_, _, _| {}).unwrap();
     assert_eq!(resumed.steps, 600);
@@ -157,7 +157,7 @@ fn a_short_vnplv_training_exports_a_policy_both_engines_run() {
     // replaced the run's summary with one of a few seconds, exiting 0.
     let summary_before = std::fs::read(out.join("summary.json")).unwrap();
     for steps in [600, 400] {
-        let mut done = request(Family::Vnplv, out.clone(), steps);
+        let mut done = request(Family::VNPLV_V1, out.clone(), steps);
         done.resume = true;
         let e = train(&scene, &done, &|_, _, _| {}).unwrap_err();
         assert!(
@@ -175,7 +175,7 @@ fn a_short_vnplv_training_exports_a_policy_both_engines_run() {
     shorter["steps"] = 400.into();
     std::fs::write(out.join("summary.json"), shorter.to_string()).unwrap();
     std::fs::remove_file(out.join("policy.onnx")).unwrap();
-    let mut finish = request(Family::Vnplv, out.clone(), 600);
+    let mut finish = request(Family::VNPLV_V1, out.clone(), 600);
     finish.resume = true;
     let finished = train(&scene, &finish, &|_, _, _| {}).unwrap();
     assert_eq!(finished.steps, 600);

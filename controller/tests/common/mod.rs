@@ -4,7 +4,7 @@
 use std::sync::OnceLock;
 
 use vnplv_controller::interfaces::map_file::MapHeader;
-use vnplv_controller::interfaces::waypoint_file::{CODE_HERE, WaypointHeader};
+use vnplv_controller::interfaces::waypoint_file::{CODE_HERE, Node, WaypointHeader, encode_node};
 use vnplv_controller::interfaces::{LandGrid, LonLat, RoutePlanner, WaypointTable};
 use vnplv_controller::network::Family;
 use vnplv_controller::onnx_writer::{random_tensors, write_onnx};
@@ -64,11 +64,13 @@ pub fn map(w: u32, h: u32, land: impl Fn(u32, u32) -> bool) -> Vec<u8> {
 /// A one-node `waypoints.bin` for `map_bytes`, the node at `at` metres: enough for a planner
 /// that the VVN family (which needs no route) can be built on.
 pub fn one_node_table(map_bytes: &[u8], at: [f32; 2]) -> Vec<u8> {
-    let mut nodes = Vec::new();
-    nodes.extend_from_slice(&at[0].to_le_bytes());
-    nodes.extend_from_slice(&at[1].to_le_bytes());
-    nodes.extend_from_slice(&0u16.to_le_bytes());
-    nodes.extend_from_slice(&0u16.to_le_bytes());
+    let node = Node {
+        x: at[0],
+        y: at[1],
+        col: 0,
+        row: 0,
+    };
+    let nodes = encode_node(&node, &[]).unwrap().to_vec();
     let lattice = 0u16.to_le_bytes().to_vec();
     let next = vec![CODE_HERE];
     let header = WaypointHeader {

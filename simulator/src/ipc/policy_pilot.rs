@@ -49,6 +49,11 @@ impl<P: Policy> Pilot for PolicyPilot<P> {
         let c = match self.policy.act(obs) {
             Some(a) => Command {
                 action: a as u8,
+                flags: if self.policy.shield_overrode() {
+                    Command::SHIELD_OVERRODE
+                } else {
+                    0
+                },
                 ..Command::all_stop(obs.tick, obs.mission, ControllerStatus::Ok)
             },
             None => Command::all_stop(obs.tick, obs.mission, ControllerStatus::NoSafeAction),

@@ -19,6 +19,9 @@ pub struct MissionRecord {
     pub end: u8,
     /// Decisions taken.
     pub decisions: u64,
+    /// Decisions whose command said the traffic shield overrode the network.
+    #[serde(default)]
+    pub shield_overrides: u64,
     /// Sum of the rewards.
     pub reward: f64,
     /// The plan's intermediary goals.
@@ -36,6 +39,7 @@ impl From<MissionResult> for MissionRecord {
             mission: r.mission,
             end: r.end as u8,
             decisions: r.decisions,
+            shield_overrides: r.shield_overrides,
             reward: r.reward,
             goals: r.goals,
             track: r.track,
@@ -59,6 +63,7 @@ impl MissionRecord {
             end: end_from_byte(self.end)?,
             mission: self.mission,
             decisions: self.decisions,
+            shield_overrides: self.shield_overrides,
             reward: self.reward,
             goals: self.goals,
             track: self.track,
@@ -123,6 +128,7 @@ mod tests {
             },
             end: EpisodeEnd::Arrived,
             decisions: 2,
+            shield_overrides: 1,
             reward: 1.5,
             goals: vec![[100.0, 0.0]],
             track: vec![[0.0, 0.0], [50.0, 0.0]],

@@ -249,6 +249,9 @@ struct Loop<'a> {
     misses: u32,
     /// The last mission the controller said it refused the order of.
     order_refused: Option<u32>,
+    /// Whether the command taken for the tick just answered said the shield overrode the
+    /// network; counted once, by the mission's loop.
+    overrode: bool,
 }
 
 impl Loop<'_> {
@@ -382,6 +385,7 @@ impl Loop<'_> {
                         Order::Move(a) => Some(a),
                         Order::AllStop => None,
                     });
+                    self.overrode = c.shield_overrode();
                 }
                 Err(e) => self.reject(obs.tick, e.to_string()),
             }
@@ -582,6 +586,7 @@ pub fn run_sim_node(
         overdue: None,
         order_refused: None,
         misses: 0,
+        overrode: false,
     };
     let mut tick = 0u64;
     let mut began = None;
@@ -615,6 +620,7 @@ pub fn run_sim_node(
             lp.fresh_controller = false;
             lp.held = None;
             let mut reward = 0.0f64;
+            let mut overrides = 0u64;
             let mut order_tick = tick;
             let end = loop {
                 obs.tick = tick;
@@ -622,7 +628,10 @@ pub fn run_sim_node(
                     obs.flags |= Observation::NEW_ORDER;
                 }
                 let order = match lp.exchange(&obs)? {
-                    Answer::Order(o) => o,
+                    Answer::Order(o) => {
+                        overrides += u64::from(core::mem::take(&mut lp.overrode));
+                        o
+                    }
                     Answer::Lost => {
                         if !lp.lost() {
                             // One heard before the loss is forgotten with it: the mission is
@@ -698,6 +707,7 @@ pub fn run_sim_node(
                 mission: m,
                 end,
                 decisions: env.tick(),
+                shield_overrides: overrides,
                 reward,
                 goals: env.goals().to_vec(),
                 track: env.track().to_vec(),

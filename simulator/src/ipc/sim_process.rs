@@ -122,7 +122,8 @@ pub fn run_sim_process(
         req.seed,
         opts,
         &mut |r| {
-            tally.add(r.mission.bin_deg, r.end);
+            tally.add(&r.mission, r.end);
+            tally.add_decisions(r.decisions, r.shield_overrides);
             if req.keep_missions {
                 kept.push(r);
             }
