@@ -1,30 +1,45 @@
 #!/bin/sh
-# Reproduces the README's results table (one `vnplv eval --json` report per row) and
-# docs/ratd.png. Run from the repository root; the paper-preset policy is trained first (about 46 s),
-# as it is not shipped.
+# Reproduces the README's results tables: one `vnplv eval --json` report per row, on both
+# shipped maps, among random moving traffic and among the paper's own vessels, then prints the
+# tables (mean and worst of the three training seeds for VNPLV) and redraws docs/ratd.png.
+# Run from the repository root. VNPLV_SEEDS names the folders of the three seeds' runs
+# (`vnplv-train --algo vnplv --steps 300000 --batch 32 --seed S --threads 1 --out DIR`, as in
+# data/halifax/policies/regenerate.sh); without it the shipped policy stands for all three.
 set -eu
 cargo build --release -p vnplv-trainer -p vnplv-tools
 out=${TMPDIR:-/tmp}/vnplv-results
 mkdir -p "$out"
 vnplv=./target/release/vnplv
-if [ ! -f "$out/paper/policy.onnx" ]; then
-    # An earlier training that stopped before its export left a checkpoint to refuse over.
-    rm -rf "$out/paper"
-    ./target/release/vnplv-train --algo vnplv --preset paper --steps 150000 --seed 1 --threads 1 --out "$out/paper"
-fi
+seeds=${VNPLV_SEEDS:-}
 row() {
     name=$1
-    shift
-    $vnplv eval --missions-per-bin 100 --seed 1 --obstacles moving --json "$@" >"$out/$name.json"
-    echo "$name: $(cat "$out/$name.json")"
+    map=$2
+    obstacles=$3
+    seed=$4
+    shift 4
+    f="$out/$name-$(basename "$map")-$obstacles-$seed.json"
+    $vnplv eval --map "$map" --missions-per-bin 100 --seed "$seed" --obstacles "$obstacles" --json "$@" >"$f"
+    echo "$f"
 }
-row greedy-off --policy greedy --shield off
-row greedy --policy greedy
-row vvn --policy data/halifax/policies/vvn.onnx
-row vnplv-paper --policy "$out/paper/policy.onnx"
-row vnplv --policy data/halifax/policies/vnplv.onnx
-row vnplv-off --policy data/halifax/policies/vnplv.onnx --shield off
-row random --policy random
-$vnplv chart --png docs/ratd.png "$out/greedy-off.json" "$out/greedy.json" "$out/vvn.json" \
-    "$out/vnplv-paper.json" "$out/vnplv.json" \
-    --names "greedy (no shield),greedy,VVN,VNPLV (paper preset),VNPLV"
+for map in data/halifax data/halifax-wide; do
+    for obstacles in moving paper; do
+        for seed in 11 13; do
+            row greedy-off "$map" "$obstacles" "$seed" --policy greedy --shield off
+            row greedy-on "$map" "$obstacles" "$seed" --policy greedy --shield on
+            row vnplv-off "$map" "$obstacles" "$seed" --policy data/halifax/policies/vnplv.onnx --shield off
+            row vnplv-on "$map" "$obstacles" "$seed" --policy data/halifax/policies/vnplv.onnx --shield on
+            row vvn "$map" "$obstacles" "$seed" --policy data/halifax/policies/vvn.onnx
+            k=1
+            for dir in $seeds; do
+                row "vnplv-s$k-off" "$map" "$obstacles" "$seed" --policy "$dir/policy.onnx" --shield off
+                row "vnplv-s$k-on" "$map" "$obstacles" "$seed" --policy "$dir/policy.onnx" --shield on
+                k=$((k + 1))
+            done
+        done
+    done
+done
+python3 docs/results_table.py "$out"
+$vnplv chart --png docs/ratd.png "$out/greedy-off-halifax-moving-11.json" \
+    "$out/greedy-on-halifax-moving-11.json" "$out/vvn-halifax-moving-11.json" \
+    "$out/vnplv-off-halifax-moving-11.json" "$out/vnplv-on-halifax-moving-11.json" \
+    --names "greedy (no shield),greedy (shield),VVN,VNPLV (no shield),VNPLV (shield)"
