@@ -5,10 +5,10 @@
 //! north), and only cells inside the view are ever visited, so a contact costs at most the
 //! cells its mark covers, however large or far it is.
 
+use crate::interfaces::Contact;
 use crate::interfaces::local_view::{
     DECISION_S, Motion, OWN_HULL_M, OWN_SPEED_MPS, SWEEP_S, VIEW_CENTRE, VIEW_SIZE, ZONE_MARGIN_M,
 };
-use crate::interfaces::Contact;
 
 /// A contact as the marks see it: cells and cells per second from the vessel's cell centre.
 #[derive(Debug, Clone, Copy)]
@@ -76,7 +76,12 @@ fn mark_capsule(a: [f32; 2], b: [f32; 2], rr: f32, rows: &mut [u64; VIEW_SIZE]) 
     }
     let lo = |p: f32, q: f32| libm::ceilf(p.min(q) - rr).max(-half);
     let hi = |p: f32, q: f32| libm::floorf(p.max(q) + rr).min(half);
-    let (x0, x1, y0, y1) = (lo(a[0], b[0]), hi(a[0], b[0]), lo(a[1], b[1]), hi(a[1], b[1]));
+    let (x0, x1, y0, y1) = (
+        lo(a[0], b[0]),
+        hi(a[0], b[0]),
+        lo(a[1], b[1]),
+        hi(a[1], b[1]),
+    );
     if x0 > x1 || y0 > y1 {
         return;
     }
@@ -258,7 +263,12 @@ mod tests {
         let mut far = [0; VIEW_SIZE];
         mark_capsule([1e6, 1e6], [1e6, -1e6], 3.0, &mut far);
         mark_capsule([f32::NAN, 0.0], [0.0, 0.0], 3.0, &mut far);
-        mark_zone(&contact([f32::INFINITY, 0.0], [0.0, 0.0], 1.0), 0.25, 3.0, &mut far);
+        mark_zone(
+            &contact([f32::INFINITY, 0.0], [0.0, 0.0], 1.0),
+            0.25,
+            3.0,
+            &mut far,
+        );
         assert_eq!(far, [0; VIEW_SIZE]);
     }
 }

@@ -29,7 +29,7 @@
 //! | [`action_choice`] | safety mask and argmax |
 //! | [`traffic_shield`] | which moves keep clear of other vessels |
 //! | `onnx_writer`, `onnx_reader`, `tract_engine`, `policy`, `bench`, `alloc_count`, `synthetic_walk` | `std` only |
-//! | `ipc` | feature `ipc`: the iceoryx2 transport and the controller process's loop |
+//! | `link_pilot` | feature `ipc`: the controller as the `vnplv-link` loop's pilot (the transport is the `vnplv-link` crate) |
 //!
 //! ```
 //! use vnplv_controller::action_choice::choose;
@@ -73,7 +73,7 @@ pub mod alloc_count;
 #[cfg(feature = "std")]
 pub mod bench;
 #[cfg(feature = "ipc")]
-pub mod ipc;
+mod link_pilot;
 #[cfg(feature = "std")]
 pub mod onnx_reader;
 #[cfg(feature = "std")]

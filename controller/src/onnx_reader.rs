@@ -192,7 +192,10 @@ pub fn read_onnx(bytes: &[u8]) -> Result<OnnxWeights, PolicyError> {
 
 /// The view layout a VNPLV model names in its metadata ([`META_VIEW`]): the v2 contract; none
 /// named is the v1 contract, the snapshot view of three channels.
-fn view_layout(model: &pb::ModelProto, input: &pb::ValueInfoProto) -> Result<ViewLayout, PolicyError> {
+fn view_layout(
+    model: &pb::ModelProto,
+    input: &pb::ValueInfoProto,
+) -> Result<ViewLayout, PolicyError> {
     let named: Vec<&str> = model
         .metadata_props
         .iter()

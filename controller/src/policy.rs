@@ -111,7 +111,7 @@ impl Policy {
             &refs,
             &mut blob,
         )
-            .map_err(|_| PolicyError::Unsupported("bad tensors".into()))?;
+        .map_err(|_| PolicyError::Unsupported("bad tensors".into()))?;
         StaticQNet::from_blob(&blob).map_err(PolicyError::Weights)?;
         Ok(Self {
             family: w.family,

@@ -118,7 +118,10 @@ fn on_real_halifax_views() {
         }
         assert!(views.len() >= 7_000);
         // The walk's contacts draw motion channels for the kernel to read.
-        assert!(layout == ViewLayout::SNAPSHOT || marked > 10_000, "{marked} cells");
+        assert!(
+            layout == ViewLayout::SNAPSHOT || marked > 10_000,
+            "{marked} cells"
+        );
         compare(Family::Vnplv(layout), &views, 22);
     }
 }

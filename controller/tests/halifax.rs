@@ -526,7 +526,11 @@ fn a_numbered_mission_is_not_adopted_by_another_missions_observation() {
 fn a_command_the_shield_changed_says_so() {
     let planner = common::halifax();
     let (a, b, _) = common::halifax_route(&planner, 4);
-    let engine = || common::random_policy(Family::VNPLV_V1, 1).static_engine().unwrap();
+    let engine = || {
+        common::random_policy(Family::VNPLV_V1, 1)
+            .static_engine()
+            .unwrap()
+    };
     let shielded_cfg = ControllerConfig::for_map(planner.grid());
     assert!(shielded_cfg.traffic_shield.is_some());
     let bare_cfg = ControllerConfig {
@@ -545,14 +549,19 @@ fn a_command_the_shield_changed_says_so() {
                 radius: 20.0,
                 id: k as u32,
             };
-            let mut with = Controller::new(planner, engine(), shielded_cfg).unwrap();
-            let mut bare = Controller::new(planner, engine(), bare_cfg).unwrap();
+            let mut with: Controller<'_, _> =
+                Controller::new(planner, engine(), shielded_cfg).unwrap();
+            let mut bare: Controller<'_, _> = Controller::new(planner, engine(), bare_cfg).unwrap();
             with.start_mission(a, b).unwrap();
             bare.start_mission(a, b).unwrap();
             let (c, n) = (with.step(&o), bare.step(&o));
             assert_eq!(n.flags, 0, "no shield, no override");
             let changed = c.action != n.action;
-            assert_eq!(c.shield_overrode(), changed, "contact {d} m {m:?}: {c:?} / {n:?}");
+            assert_eq!(
+                c.shield_overrode(),
+                changed,
+                "contact {d} m {m:?}: {c:?} / {n:?}"
+            );
             assert_eq!(with.shield_overrode(), changed);
             overridden += usize::from(changed);
         }

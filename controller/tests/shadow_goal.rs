@@ -151,7 +151,10 @@ fn the_view_copies_the_map_and_marks_goal_and_contacts() {
         let mut v = vec![0.0f32; v1.len()];
         let s = build_local_view(g, &o, [x + 5000.0, y], v1, &mut v).unwrap();
         let mut bits = ViewBits::empty(v1);
-        assert_eq!(build_view_bits(g, &o, [x + 5000.0, y], v1, &mut bits), Ok(s));
+        assert_eq!(
+            build_view_bits(g, &o, [x + 5000.0, y], v1, &mut bits),
+            Ok(s)
+        );
         for c in 0..3 {
             for i in 0..VIEW_SIZE {
                 for j in 0..VIEW_SIZE {

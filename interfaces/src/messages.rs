@@ -572,11 +572,7 @@ mod tests {
             }
         }
         assert_eq!(
-            Command {
-                reserved: 1,
-                ..mv
-            }
-            .validate(),
+            Command { reserved: 1, ..mv }.validate(),
             Err(CommandError::Reserved)
         );
     }

@@ -61,10 +61,10 @@
 //! node a lattice cell, and codes 0..=7 naming a compass step to the neighbouring cell (8
 //! here); a table of it is refused, naming both versions, and `vnplv plan` makes it again.
 
-use crate::checksum::crc32;
-use crate::le_bytes::{f32_at, f64_at, u16_at, u32_at};
 #[cfg(doc)]
 use crate::Action;
+use crate::checksum::crc32;
+use crate::le_bytes::{f32_at, f64_at, u16_at, u32_at};
 
 /// The first eight bytes of every `waypoints.bin`.
 pub const MAGIC: [u8; 8] = *b"VNPLVWPT";
@@ -192,7 +192,10 @@ impl core::fmt::Display for WaypointDecodeError {
                 write!(f, "waypoints.bin lattice and nodes disagree at {index}")
             }
             Self::BadNeighbours { node } => {
-                write!(f, "waypoints.bin node {node} has a malformed neighbour list")
+                write!(
+                    f,
+                    "waypoints.bin node {node} has a malformed neighbour list"
+                )
             }
         }
     }
@@ -537,7 +540,9 @@ impl<'a> WaypointTable<'a> {
         let n = self.header.nodes;
         for (i, r) in self.nodes.chunks_exact(NODE_LEN).enumerate() {
             let d = usize::from(r[12]);
-            let list = |k: usize| u16::from_le_bytes([r[NEIGHBOURS_AT + 2 * k], r[NEIGHBOURS_AT + 2 * k + 1]]);
+            let list = |k: usize| {
+                u16::from_le_bytes([r[NEIGHBOURS_AT + 2 * k], r[NEIGHBOURS_AT + 2 * k + 1]])
+            };
             let named_ok = (0..d.min(MAX_DEGREE)).all(|k| {
                 let v = list(k);
                 u32::from(v) < n && usize::from(v) != i && (0..k).all(|e| list(e) != v)

@@ -126,10 +126,16 @@ fn shield_overrides_are_counted_only_where_a_shield_chose() {
     let off = greedy_run(&scene, &TrafficSource::Random, &missions, 9, 0, None);
     let (s, o) = (on.shield_overrides, off.shield_overrides);
     assert_eq!(s.missions, missions.len() as u64);
-    assert!(s.total > 0, "greedy among traffic was never overridden: {s:?}");
+    assert!(
+        s.total > 0,
+        "greedy among traffic was never overridden: {s:?}"
+    );
     assert!(s.total < s.decisions, "{s:?}");
     let per_100 = 100.0 * s.total as f64 / s.decisions as f64;
-    assert!((s.per_100_decisions.unwrap() - per_100).abs() < 1e-9, "{s:?}");
+    assert!(
+        (s.per_100_decisions.unwrap() - per_100).abs() < 1e-9,
+        "{s:?}"
+    );
     let per_mission = s.total as f64 / s.missions as f64;
     assert!((s.per_mission.unwrap() - per_mission).abs() < 1e-9, "{s:?}");
     assert_eq!(o.total, 0, "no shield, no override: {o:?}");

@@ -333,7 +333,10 @@ fn a_leg_longer_than_the_step_limit_sails_is_given_twice_its_decisions() {
     let cfg = SimConfig::default();
     let per_decision = cfg.cruise_mps * cfg.decision_s;
     let limit = (2.0 * d / per_decision).ceil() as u32;
-    assert!(limit > cfg.max_steps_per_episode, "a leg of {d} m fits the limit");
+    assert!(
+        limit > cfg.max_steps_per_episode,
+        "a leg of {d} m fits the limit"
+    );
     let mut env = Env::new(&scene, cfg, TrafficSource::None);
     env.reset(&mission(origin, vec![goal]), 1).unwrap();
     for k in 1..=limit {

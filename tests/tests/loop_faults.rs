@@ -16,7 +16,7 @@ use vnplv_controller::interfaces::{
     Command as Cmd, ControllerStatus, Heartbeat, MissionKind, NodeHealth, NodeRole, Observation,
     Order,
 };
-use vnplv_controller::ipc::{ControllerLink, RunId, SimLink, Waiting};
+use vnplv_link::{ControllerLink, RunId, SimLink, Waiting};
 use vnplv_tests::{workspace_bin, workspace_root};
 
 /// A child killed (by its id) when dropped.

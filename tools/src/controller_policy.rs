@@ -91,9 +91,9 @@ pub fn load_policy_file(path: &Path) -> Result<PolicyFile, PolicyFileError> {
     vnplv_controller::load_policy(path).map_err(|e| PolicyFileError::new(path, e))
 }
 
-impl vnplv_controller::ipc::Pilot for ControllerPolicy<'_> {
+impl vnplv_link::Pilot for ControllerPolicy<'_> {
     fn start(&mut self, m: &vnplv_interfaces::MissionMessage) {
-        vnplv_controller::ipc::Pilot::start(&mut self.controller, m);
+        vnplv_link::Pilot::start(&mut self.controller, m);
     }
 
     fn step(&mut self, obs: &Observation) -> vnplv_interfaces::Command {

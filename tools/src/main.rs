@@ -565,7 +565,9 @@ fn print_report(report: &vnplv_simulator::eval::Report) {
     println!("bin_deg  missions  arrived  RATD%  mean path km");
     for b in &report.ratd_by_bin {
         let ratd = b.ratd.map_or("-".to_string(), |r| format!("{r:.1}"));
-        let path = b.mean_path_m.map_or("-".to_string(), |m| format!("{:.2}", m / 1e3));
+        let path = b
+            .mean_path_m
+            .map_or("-".to_string(), |m| format!("{:.2}", m / 1e3));
         // A run that stopped early sailed fewer than the map holds: only a bin the map could
         // not fill is the map's doing.
         let short = if report.bins_short.contains(&b.bin_deg) {
@@ -600,7 +602,7 @@ fn bench_ipc(a: loop_cli::bench_ipc::BenchIpcArgs) -> Result<()> {
     if json {
         println!("{}", serde_json::to_string(&r)?);
     } else {
-        let line = |what: &str, l: &vnplv_controller::ipc::LatencySummary| {
+        let line = |what: &str, l: &vnplv_link::LatencySummary| {
             println!(
                 "{what}: p50 {} ns, p99 {} ns, max {} ns ({} round trips)",
                 l.p50, l.p99, l.max, l.samples

@@ -391,7 +391,12 @@ struct OpenWater {
 }
 
 impl OpenWater {
-    fn new(grid: &LandGrid<'_>, w: usize, h: usize, local: &dyn Fn(f64, f64) -> (f64, f64)) -> Self {
+    fn new(
+        grid: &LandGrid<'_>,
+        w: usize,
+        h: usize,
+        local: &dyn Fn(f64, f64) -> (f64, f64),
+    ) -> Self {
         let (gw, gh) = (grid.width() as usize, grid.height() as usize);
         // Land raster cells, summed the same way.
         let mut land = vec![0u32; (gw + 1) * (gh + 1)];
@@ -411,9 +416,15 @@ impl OpenWater {
                 let corners = [(0.0, 0.0), (1.0, 0.0), (0.0, 1.0), (1.0, 1.0)]
                     .map(|(dc, dr)| local(c as f64 + dc, r as f64 + dr));
                 let x0 = corners.iter().map(|p| p.0).fold(f64::INFINITY, f64::min);
-                let x1 = corners.iter().map(|p| p.0).fold(f64::NEG_INFINITY, f64::max);
+                let x1 = corners
+                    .iter()
+                    .map(|p| p.0)
+                    .fold(f64::NEG_INFINITY, f64::max);
                 let y0 = corners.iter().map(|p| p.1).fold(f64::INFINITY, f64::min);
-                let y1 = corners.iter().map(|p| p.1).fold(f64::NEG_INFINITY, f64::max);
+                let y1 = corners
+                    .iter()
+                    .map(|p| p.1)
+                    .fold(f64::NEG_INFINITY, f64::max);
                 let c0 = ((x0 - ox) / s).floor();
                 let c1 = ((x1 - ox) / s).ceil();
                 let r0 = ((y0 - oy) / s).floor();

@@ -130,12 +130,11 @@ pub fn plan(map: &MapFile, opts: PlanOptions) -> Result<(Vec<u8>, PlanSummary), 
             row: node.row,
         };
         // The graph keeps each node within the codes (`GraphError::TooManyNeighbours`).
-        let bytes = encode_node(&record, &near).ok_or(PlanError::Graph(
-            GraphError::TooManyNeighbours {
+        let bytes =
+            encode_node(&record, &near).ok_or(PlanError::Graph(GraphError::TooManyNeighbours {
                 node: nodes.len() / vnplv_interfaces::waypoint_file::NODE_LEN,
                 degree: near.len(),
-            },
-        ))?;
+            }))?;
         nodes.extend_from_slice(&bytes);
     }
     let lattice: Vec<u8> = graph

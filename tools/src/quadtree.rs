@@ -114,7 +114,10 @@ fn balance(mut blocks: Vec<Block>, w: usize, h: usize) -> Vec<Block> {
             continue;
         }
         let b = blocks[i];
-        let ring: Vec<usize> = b.ring(w, h).map(|(c, r)| owner[r * w + c] as usize).collect();
+        let ring: Vec<usize> = b
+            .ring(w, h)
+            .map(|(c, r)| owner[r * w + c] as usize)
+            .collect();
         if !ring.iter().any(|&j| 2 * blocks[j].side < b.side) {
             continue;
         }

@@ -60,8 +60,13 @@ pub fn static_engine(family: Family, tensors: &[Vec<f32>]) -> Result<Box<StaticQ
         .collect();
     let len = encoded_len(&refs).map_err(|e| ExportError::Write(format!("{e:?}")))?;
     let mut blob = vec![0u8; len];
-    encode(family.blob_code(), family.blob_parameter(), &refs, &mut blob)
-        .map_err(|e| ExportError::Write(format!("{e:?}")))?;
+    encode(
+        family.blob_code(),
+        family.blob_parameter(),
+        &refs,
+        &mut blob,
+    )
+    .map_err(|e| ExportError::Write(format!("{e:?}")))?;
     StaticQNet::from_blob(&blob)
         .map(Box::new)
         .map_err(|e| ExportError::Load(e.to_string()))

@@ -8,11 +8,10 @@ use std::time::Duration;
 use anyhow::{Context, Result, anyhow};
 use clap::Parser;
 use vnplv_controller::interfaces::{LandGrid, RoutePlanner, WaypointTable};
-use vnplv_controller::ipc::{
-    ControllerExit, ControllerNodeOptions, RunId, SimLostPolicy, Waiting, millis_arg,
-    run_controller_node,
-};
 use vnplv_controller::{Controller, ControllerConfig};
+use vnplv_link::{
+    ControllerExit, ControllerNodeOptions, RunId, SimLostPolicy, parse_millis, run_controller_node,
+};
 
 /// The onboard controller as an iceoryx2 process: answers each observation of the run's
 /// simulator with a command, sends heartbeats, reports `sim_lost` when the simulator falls
@@ -36,18 +35,17 @@ struct Cli {
     #[arg(long, value_enum, default_value = "wait")]
     on_sim_lost: OnSimLost,
     /// Heartbeat interval, milliseconds (1 to an hour).
-    #[arg(long, default_value_t = 10, value_name = "MS", value_parser = millis_arg())]
+    #[arg(long, default_value_t = 10, value_name = "MS", value_parser = parse_millis)]
     heartbeat_ms: u64,
     /// Silence after which the simulator is lost, milliseconds (1 to an hour).
-    #[arg(long, default_value_t = 500, value_name = "MS", value_parser = millis_arg())]
+    #[arg(long, default_value_t = 500, value_name = "MS", value_parser = parse_millis)]
     sim_timeout_ms: u64,
     /// How long to wait for a first simulator before reporting it lost, milliseconds (1 to
     /// an hour).
-    #[arg(long, default_value_t = 30_000, value_name = "MS", value_parser = millis_arg())]
+    #[arg(long, default_value_t = 30_000, value_name = "MS", value_parser = parse_millis)]
     startup_timeout_ms: u64,
-    /// Spin instead of blocking on wake-ups (latency runs; burns a core).
-    #[arg(long)]
-    busy_poll: bool,
+    #[command(flatten)]
+    waiting: vnplv_link::WaitingArgs,
 }
 
 #[derive(Debug, Clone, Copy, clap::ValueEnum)]
@@ -82,11 +80,7 @@ fn run(cli: Cli) -> Result<ControllerExit> {
         Controller::new(planner, engine, ControllerConfig::for_map(&grid))
             .map_err(|e| anyhow!("controller: {e}"))?;
     let opts = ControllerNodeOptions {
-        waiting: if cli.busy_poll {
-            Waiting::BusyPoll
-        } else {
-            Waiting::Blocking
-        },
+        waiting: cli.waiting.waiting(),
         heartbeat: Duration::from_millis(cli.heartbeat_ms),
         sim_timeout: Duration::from_millis(cli.sim_timeout_ms),
         startup_timeout: Some(Duration::from_millis(cli.startup_timeout_ms)),

@@ -7,7 +7,7 @@ use std::time::Duration;
 
 use anyhow::{Context, Result};
 use clap::Parser;
-use vnplv_controller::ipc::{RunId, Waiting, millis_arg};
+use vnplv_link::{RunId, parse_millis};
 use vnplv_simulator::config::SimConfig;
 use vnplv_simulator::ipc::{LoopMode, SimNodeOptions, SimRunRequest, run_sim_process};
 use vnplv_simulator::mission::parse_missions_per_bin;
@@ -39,22 +39,21 @@ struct Cli {
     #[arg(long, value_enum, default_value = "lockstep")]
     mode: Mode,
     /// Real-time period, milliseconds (1 to an hour), for --mode realtime [default: 20].
-    #[arg(long, value_name = "MS", value_parser = millis_arg())]
+    #[arg(long, value_name = "MS", value_parser = parse_millis)]
     period_ms: Option<u64>,
     /// Lockstep: how long a tick waits for its command before it is sent again, milliseconds
     /// (1 to an hour).
-    #[arg(long, default_value_t = 200, value_name = "MS", value_parser = millis_arg())]
+    #[arg(long, default_value_t = 200, value_name = "MS", value_parser = parse_millis)]
     lockstep_timeout_ms: u64,
     /// Controller heartbeat silence after which it is lost, milliseconds (1 to an hour).
-    #[arg(long, default_value_t = 500, value_name = "MS", value_parser = millis_arg())]
+    #[arg(long, default_value_t = 500, value_name = "MS", value_parser = parse_millis)]
     controller_timeout_ms: u64,
     /// Each mission's destination as its only goal, with the direct step limit: how `vnplv
     /// eval` and `vnplv run` judge a VVN policy, which has no planner.
     #[arg(long)]
     direct: bool,
-    /// Spin instead of blocking on wake-ups (latency runs; burns a core).
-    #[arg(long)]
-    busy_poll: bool,
+    #[command(flatten)]
+    waiting: vnplv_link::WaitingArgs,
     /// Write the whole record (report, loop statistics, events, trajectories) to this JSON file.
     #[arg(long, value_name = "FILE")]
     record: Option<PathBuf>,
@@ -118,11 +117,7 @@ fn run(cli: Cli) -> Result<()> {
         },
     };
     let opts = SimNodeOptions {
-        waiting: if cli.busy_poll {
-            Waiting::BusyPoll
-        } else {
-            Waiting::Blocking
-        },
+        waiting: cli.waiting.waiting(),
         lockstep_timeout: Duration::from_millis(cli.lockstep_timeout_ms),
         controller_timeout: Duration::from_millis(cli.controller_timeout_ms),
         ..SimNodeOptions::new(cli.run_id, mode)

@@ -1,8 +1,8 @@
 //! [`PolicyPilot`]: any simulator [`Policy`] (greedy, random) steering from a controller
 //! process, so that the references sail the same loop as the onboard controller.
 
-use vnplv_controller::ipc::Pilot;
 use vnplv_interfaces::{Command, ControllerStatus, MissionMessage, Observation};
+use vnplv_link::Pilot;
 
 use crate::mission::Mission;
 use crate::policy::Policy;

@@ -23,16 +23,17 @@
 use std::time::{Duration, Instant};
 
 use serde::{Deserialize, Serialize};
-use vnplv_controller::ipc::liveness::Heard;
-use vnplv_controller::ipc::{
-    Latencies, LatencySummary, LinkError, Liveness, RunId, SimLink, Waiting, clean_dead_nodes,
-    own_heartbeat,
-};
 use vnplv_interfaces::{
     Action, ControllerStatus, EpisodeEnd, MissionKind, MissionMessage, NodeHealth, NodeRole,
     Observation, Order,
 };
+use vnplv_link::Heard;
+use vnplv_link::{
+    Latencies, LatencySummary, LinkError, Liveness, RunId, SimLink, Waiting, clean_dead_nodes,
+    own_heartbeat,
+};
 
+use super::controller_presence::ControllerPresence;
 use super::kept_events::KeptEvents;
 use crate::env::{Env, ResetError};
 use crate::eval::{MissionResult, mission_seed};
@@ -234,11 +235,8 @@ struct Loop<'a> {
     events: KeptEvents<SimEvent>,
     seq: u64,
     next_beat: Instant,
-    /// Since when the controller has been lost, while it is.
-    lost_since: Option<Instant>,
-    /// A controller appeared (first, again, or in place of another) since the mission was last
-    /// sent: it does not have the mission, so it is sent again.
-    fresh_controller: bool,
+    /// Whether the controller is lost, and whether the one heard has the mission.
+    presence: ControllerPresence,
     last_answered: Option<u64>,
     held: Option<Action>,
     next_tick_at: Option<Instant>,
@@ -278,7 +276,7 @@ impl Loop<'_> {
         while let Some(h) = self.link.receive_heartbeat()? {
             match self.controller.heard(&h, now) {
                 Ok(Heard::New { pid }) => {
-                    self.fresh_controller = true;
+                    self.presence.heard_new();
                     self.emit(SimEvent::ControllerFound { tick, pid });
                 }
                 // A controller stopping on SIGTERM is lost at once (`just_lost` tells it).
@@ -293,7 +291,7 @@ impl Loop<'_> {
     /// already since the mission began (a return heard while the lost tick was exchanged).
     fn await_controller(&mut self, tick: u64) -> Result<(), SimNodeError> {
         let until = Instant::now() + self.opts.controller_wait;
-        while !self.fresh_controller {
+        while !self.presence.needs_mission() {
             if Instant::now() > until {
                 return Err(SimNodeError::NoController {
                     run: self.opts.run.clone(),
@@ -309,7 +307,7 @@ impl Loop<'_> {
     }
 
     fn lost(&self) -> bool {
-        self.lost_since.is_some()
+        self.presence.is_lost()
     }
 
     /// Fails once the controller has been lost for longer than `controller_wait`. Lockstep
@@ -317,8 +315,8 @@ impl Loop<'_> {
     /// and without this a dead controller left every remaining mission to drift to its step
     /// limit, one period a tick (hours, for a soak).
     fn give_up_after_controller_wait(&self) -> Result<(), SimNodeError> {
-        match self.lost_since {
-            Some(t) if t.elapsed() > self.opts.controller_wait => Err(SimNodeError::NoController {
+        match self.presence.lost_for(Instant::now()) {
+            Some(d) if d > self.opts.controller_wait => Err(SimNodeError::NoController {
                 run: self.opts.run.clone(),
                 secs: self.opts.controller_wait.as_secs(),
             }),
@@ -539,6 +537,125 @@ impl Loop<'_> {
             }
         }
     }
+
+    /// Sails mission `m` from `tick` to its end, in `env`, seeded as the in-process evaluation
+    /// seeds it; `tick` is left at the next mission's first.
+    fn sail(
+        &mut self,
+        env: &mut Env<'_>,
+        m: Mission,
+        seed: u64,
+        next_tick: &mut u64,
+    ) -> Result<MissionResult, SimNodeError> {
+        let mut tick = *next_tick;
+        let mut obs = env.reset(&m, mission_seed(seed, m.id))?;
+        self.link.send_mission(&MissionMessage::new(
+            m.id,
+            MissionKind::Start,
+            tick,
+            m.origin,
+            m.destination,
+        ))?;
+        // A controller heard back after the last mission's loss has this start order for
+        // its resume; forgetting that it came back would wait for it for ever.
+        if self.presence.briefed() {
+            self.misses = 0;
+        }
+        self.held = None;
+        let mut reward = 0.0f64;
+        let mut overrides = 0u64;
+        let mut order_tick = tick;
+        let end = loop {
+            obs.tick = tick;
+            if tick == order_tick {
+                obs.flags |= Observation::NEW_ORDER;
+            }
+            let order = match self.exchange(&obs)? {
+                Answer::Order(o) => {
+                    overrides += u64::from(core::mem::take(&mut self.overrode));
+                    o
+                }
+                Answer::Lost => {
+                    if !self.lost() {
+                        // One heard before the loss is forgotten with it: the mission is
+                        // sent again to the next one heard after it.
+                        self.presence.lost_at(Instant::now());
+                        self.stats.controller_lost += 1;
+                        let last_answered = self.last_answered;
+                        self.emit(SimEvent::ControllerLost {
+                            tick,
+                            mission: m.id,
+                            last_answered,
+                        });
+                        self.emit(SimEvent::AllStop {
+                            tick,
+                            mission: m.id,
+                        });
+                    }
+                    if self.opts.mode == LoopMode::Lockstep {
+                        self.stats.lost_ticks += 1;
+                    }
+                    self.give_up_after_controller_wait()?;
+                    None
+                }
+            };
+            let r = match env.step(order) {
+                Ok(r) => r,
+                Err(_) => break env.end().unwrap_or(EpisodeEnd::StepLimit),
+            };
+            tick += 1;
+            self.stats.ticks += 1;
+            reward += f64::from(r.reward);
+            obs = r.observation;
+            if let Some(e) = r.end {
+                break e;
+            }
+            if self.lost() && self.opts.mode == LoopMode::Lockstep {
+                // The vessel has been stopped; virtual time waits for a controller.
+                self.await_controller(tick)?;
+            }
+            // Back after a loss, or a new process in place of one not yet found lost (a
+            // restart inside the heartbeat timeout): either lacks the mission.
+            if self.presence.needs_mission() {
+                self.presence.briefed();
+                self.held = None;
+                self.misses = 0;
+                let here = obs.position;
+                self.link.send_mission(&MissionMessage::new(
+                    m.id,
+                    MissionKind::Resume,
+                    tick,
+                    here,
+                    m.destination,
+                ))?;
+                order_tick = tick;
+                self.emit(SimEvent::Resumed {
+                    tick,
+                    mission: m.id,
+                });
+                // The controller plans its route again from here, so the mission is judged
+                // on that route too.
+                if let Err(e) = env.replan_from_here() {
+                    self.emit(SimEvent::ReplanFailed {
+                        tick,
+                        mission: m.id,
+                        why: e.to_string(),
+                    });
+                }
+            }
+        };
+        *next_tick = tick;
+        Ok(MissionResult {
+            mission: m,
+            end,
+            decisions: env.tick(),
+            shield_overrides: overrides,
+            reward,
+            goals: env.goals().to_vec(),
+            track: env.track().to_vec(),
+            obstacle_track: env.obstacle_track().to_vec(),
+        })
+    }
 }
 
 /// What a loop sailed: its statistics and events, and why it stopped early if it did.
@@ -578,8 +695,7 @@ pub fn run_sim_node(
         events: KeptEvents::new(MAX_KEPT_EVENTS),
         seq: 0,
         next_beat: Instant::now(),
-        lost_since: None,
-        fresh_controller: false,
+        presence: ControllerPresence::Awaiting,
         last_answered: None,
         held: None,
         next_tick_at: None,
@@ -603,116 +719,7 @@ pub fn run_sim_node(
                 // more, and a tick sailed without it).
                 lp.await_controller(tick)?;
             }
-            let mut obs = env.reset(&m, mission_seed(seed, m.id))?;
-            lp.link.send_mission(&MissionMessage::new(
-                m.id,
-                MissionKind::Start,
-                tick,
-                m.origin,
-                m.destination,
-            ))?;
-            // A controller heard back after the last mission's loss has this start order for
-            // its resume; forgetting that it came back would wait for it for ever.
-            if lp.lost() && lp.fresh_controller {
-                lp.lost_since = None;
-                lp.misses = 0;
-            }
-            lp.fresh_controller = false;
-            lp.held = None;
-            let mut reward = 0.0f64;
-            let mut overrides = 0u64;
-            let mut order_tick = tick;
-            let end = loop {
-                obs.tick = tick;
-                if tick == order_tick {
-                    obs.flags |= Observation::NEW_ORDER;
-                }
-                let order = match lp.exchange(&obs)? {
-                    Answer::Order(o) => {
-                        overrides += u64::from(core::mem::take(&mut lp.overrode));
-                        o
-                    }
-                    Answer::Lost => {
-                        if !lp.lost() {
-                            // One heard before the loss is forgotten with it: the mission is
-                            // sent again to the next one heard after it.
-                            lp.fresh_controller = false;
-                            lp.lost_since = Some(Instant::now());
-                            lp.stats.controller_lost += 1;
-                            let last_answered = lp.last_answered;
-                            lp.emit(SimEvent::ControllerLost {
-                                tick,
-                                mission: m.id,
-                                last_answered,
-                            });
-                            lp.emit(SimEvent::AllStop {
-                                tick,
-                                mission: m.id,
-                            });
-                        }
-                        if lp.opts.mode == LoopMode::Lockstep {
-                            lp.stats.lost_ticks += 1;
-                        }
-                        lp.give_up_after_controller_wait()?;
-                        None
-                    }
-                };
-                let r = match env.step(order) {
-                    Ok(r) => r,
-                    Err(_) => break env.end().unwrap_or(EpisodeEnd::StepLimit),
-                };
-                tick += 1;
-                lp.stats.ticks += 1;
-                reward += f64::from(r.reward);
-                obs = r.observation;
-                if let Some(e) = r.end {
-                    break e;
-                }
-                if lp.lost() && lp.opts.mode == LoopMode::Lockstep {
-                    // The vessel has been stopped; virtual time waits for a controller.
-                    lp.await_controller(tick)?;
-                }
-                // Back after a loss, or a new process in place of one not yet found lost (a
-                // restart inside the heartbeat timeout): either lacks the mission.
-                if lp.fresh_controller {
-                    lp.lost_since = None;
-                    lp.fresh_controller = false;
-                    lp.held = None;
-                    lp.misses = 0;
-                    let here = obs.position;
-                    lp.link.send_mission(&MissionMessage::new(
-                        m.id,
-                        MissionKind::Resume,
-                        tick,
-                        here,
-                        m.destination,
-                    ))?;
-                    order_tick = tick;
-                    lp.emit(SimEvent::Resumed {
-                        tick,
-                        mission: m.id,
-                    });
-                    // The controller plans its route again from here, so the mission is judged
-                    // on that route too.
-                    if let Err(e) = env.replan_from_here() {
-                        lp.emit(SimEvent::ReplanFailed {
-                            tick,
-                            mission: m.id,
-                            why: e.to_string(),
-                        });
-                    }
-                }
-            };
-            on_result(MissionResult {
-                mission: m,
-                end,
-                decisions: env.tick(),
-                shield_overrides: overrides,
-                reward,
-                goals: env.goals().to_vec(),
-                track: env.track().to_vec(),
-                obstacle_track: env.obstacle_track().to_vec(),
-            });
+            on_result(lp.sail(env, m, seed, &mut tick)?);
         }
         lp.stats.sailing_ns = began.elapsed().as_nanos() as u64;
         lp.settle_overdue()

@@ -9,7 +9,7 @@ use anyhow::{Result, bail};
 use clap::Args;
 use serde::Serialize;
 use vnplv_controller::interfaces::Observation;
-use vnplv_controller::ipc::{Latencies, LatencySummary, RunId, SimLink, Waiting, clean_dead_nodes};
+use vnplv_link::{Latencies, LatencySummary, RunId, SimLink, Waiting, clean_dead_nodes};
 use vnplv_simulator::mission::parse_missions_per_bin;
 use vnplv_tools::child::NodeChild;
 use vnplv_tools::cpu_pin::{NodeCpus, pin_current_thread};
@@ -36,9 +36,8 @@ pub struct BenchIpcArgs {
     /// Map folder.
     #[arg(long, value_name = "DIR", default_value = "data/halifax")]
     pub map: std::path::PathBuf,
-    /// Spin instead of blocking on wake-ups, on both sides of every measure.
-    #[arg(long)]
-    pub busy_poll: bool,
+    #[command(flatten)]
+    pub waiting: vnplv_link::WaitingArgs,
     /// Milliseconds to measure the machine's hiccups for, one spinning thread per CPU, before
     /// the round trips (0: not measured).
     #[arg(long, default_value_t = 500, value_name = "MS")]
@@ -170,11 +169,7 @@ const MAX_PACED_US: u64 = 3_600_000_000;
 /// Runs the benchmark: the machine's hiccups, the back-to-back ping-pong, the loop, then the
 /// ping-pong paced like the loop.
 pub fn bench_ipc(a: BenchIpcArgs) -> Result<BenchIpc> {
-    let waiting = if a.busy_poll {
-        Waiting::BusyPoll
-    } else {
-        Waiting::Blocking
-    };
+    let waiting = a.waiting.waiting();
     if !(1..=MAX_ROUND_TRIPS).contains(&a.round_trips) {
         bail!("--round-trips must be 1..={MAX_ROUND_TRIPS}");
     }
@@ -204,7 +199,7 @@ pub fn bench_ipc(a: BenchIpcArgs) -> Result<BenchIpc> {
         run_id: None,
         json: false,
         png: None,
-        busy_poll: a.busy_poll,
+        waiting: a.waiting,
         cpus: a.cpus,
         controller_wait_s: a.controller_wait_s,
     };
@@ -227,7 +222,7 @@ pub fn bench_ipc(a: BenchIpcArgs) -> Result<BenchIpc> {
         a.round_trips,
         Duration::ZERO,
         waiting,
-        a.busy_poll,
+        a.waiting.busy_poll,
         pong_cpu,
     )?;
     let (sim_args, controller_args) = node_args(&run_args, "greedy");
@@ -266,7 +261,7 @@ pub fn bench_ipc(a: BenchIpcArgs) -> Result<BenchIpc> {
         a.round_trips,
         Duration::from_nanos(pace_ns),
         waiting,
-        a.busy_poll,
+        a.waiting.busy_poll,
         pong_cpu,
     )?;
     Ok(BenchIpc {
@@ -277,7 +272,7 @@ pub fn bench_ipc(a: BenchIpcArgs) -> Result<BenchIpc> {
         ratio_p99_paced: ratio(&ipc.rtt_ns, &paced_bare_rtt_ns),
         pace_ns,
         loop_tick_ns,
-        busy_poll: a.busy_poll,
+        busy_poll: a.waiting.busy_poll,
         cpus: a.cpus.map(|c| [c.sim, c.controller]),
         machine,
     })

@@ -9,9 +9,9 @@ use std::time::Duration;
 use anyhow::{Result, anyhow};
 use clap::{Args, Subcommand};
 use vnplv_controller::interfaces::{Command, ControllerStatus};
-use vnplv_controller::ipc::{
-    ControllerExit, ControllerLink, ControllerNodeOptions, RunId, SimLostPolicy, Waiting,
-    clean_dead_nodes, run_controller_node,
+use vnplv_link::{
+    ControllerExit, ControllerLink, ControllerNodeOptions, MAX_MS, RunId, SimLostPolicy,
+    clean_dead_nodes, parse_millis, run_controller_node,
 };
 use vnplv_simulator::config::SimConfig;
 use vnplv_simulator::ipc::{LoopMode, PolicyPilot, SimNodeOptions, SimRunRequest, run_sim_process};
@@ -88,20 +88,19 @@ pub struct SimArgs {
     #[arg(long, value_enum, default_value_t = ModeArg::Lockstep)]
     pub mode: ModeArg,
     /// Real-time period, milliseconds.
-    #[arg(long, default_value_t = LoopMode::DEFAULT_PERIOD_MS, value_name = "MS")]
+    #[arg(long, default_value_t = LoopMode::DEFAULT_PERIOD_MS, value_name = "MS", value_parser = parse_millis)]
     pub period_ms: u64,
     /// Lockstep: wait for a tick's command before sending it again, milliseconds.
-    #[arg(long, default_value_t = 200, value_name = "MS")]
+    #[arg(long, default_value_t = 200, value_name = "MS", value_parser = parse_millis)]
     pub lockstep_timeout_ms: u64,
     /// Controller heartbeat silence after which it is lost, milliseconds.
-    #[arg(long, default_value_t = 500, value_name = "MS")]
+    #[arg(long, default_value_t = 500, value_name = "MS", value_parser = parse_millis)]
     pub controller_timeout_ms: u64,
     /// How long to wait for a controller (first, or back after a loss), seconds.
-    #[arg(long, default_value_t = 30, value_name = "S")]
+    #[arg(long, default_value_t = 30, value_name = "S", value_parser = clap::value_parser!(u64).range(1..=MAX_MS / 1000))]
     pub controller_wait_s: u64,
-    /// Spin instead of blocking on wake-ups.
-    #[arg(long)]
-    pub busy_poll: bool,
+    #[command(flatten)]
+    pub waiting: vnplv_link::WaitingArgs,
     /// Keep other vessels' tracks (for pictures).
     #[arg(long)]
     pub record_obstacles: bool,
@@ -145,14 +144,13 @@ pub struct ControllerArgs {
     #[arg(long, value_enum, default_value_t = OnSimLost::Wait)]
     pub on_sim_lost: OnSimLost,
     /// Simulator heartbeat silence after which it is lost, milliseconds.
-    #[arg(long, default_value_t = 500, value_name = "MS")]
+    #[arg(long, default_value_t = 500, value_name = "MS", value_parser = parse_millis)]
     pub sim_timeout_ms: u64,
     /// How long to wait for a first simulator before reporting it lost, milliseconds.
-    #[arg(long, default_value_t = 30_000, value_name = "MS")]
+    #[arg(long, default_value_t = 30_000, value_name = "MS", value_parser = parse_millis)]
     pub startup_timeout_ms: u64,
-    /// Spin instead of blocking on wake-ups.
-    #[arg(long)]
-    pub busy_poll: bool,
+    #[command(flatten)]
+    pub waiting: vnplv_link::WaitingArgs,
     /// Run on this CPU only (`vnplv run --cpus` passes it).
     #[arg(long, value_name = "CPU")]
     pub cpu: Option<usize>,
@@ -164,23 +162,14 @@ pub struct PongArgs {
     /// The run (services vnplv/RUN/...).
     #[arg(long, value_name = "RUN")]
     pub run_id: RunId,
-    /// Spin instead of blocking on wake-ups.
-    #[arg(long)]
-    pub busy_poll: bool,
+    #[command(flatten)]
+    pub waiting: vnplv_link::WaitingArgs,
     /// Exit after this long, seconds.
     #[arg(long, default_value_t = 60)]
     pub seconds: u64,
     /// Run on this CPU only (`vnplv run --cpus` passes it).
     #[arg(long, value_name = "CPU")]
     pub cpu: Option<usize>,
-}
-
-fn waiting(busy: bool) -> Waiting {
-    if busy {
-        Waiting::BusyPoll
-    } else {
-        Waiting::Blocking
-    }
 }
 
 /// Runs one node; the process's exit status.
@@ -201,9 +190,6 @@ pub fn node(cmd: NodeCommand) -> Result<u8> {
         NodeCommand::Pong(a) => pong(a).map(|()| 0),
     }
 }
-
-// `run` refuses more than `MAX_MS`, and a node started by hand is held to it.
-use vnplv_controller::ipc::MAX_MS;
 
 fn sim(a: SimArgs) -> Result<()> {
     let data = MapData::load(&a.map)?;
@@ -229,14 +215,14 @@ fn sim(a: SimArgs) -> Result<()> {
     let mode = match a.mode {
         ModeArg::Lockstep => LoopMode::Lockstep,
         ModeArg::Realtime => LoopMode::Realtime {
-            period: Duration::from_millis(a.period_ms.clamp(1, MAX_MS)),
+            period: Duration::from_millis(a.period_ms),
         },
     };
     let opts = SimNodeOptions {
-        waiting: waiting(a.busy_poll),
-        lockstep_timeout: Duration::from_millis(a.lockstep_timeout_ms.clamp(1, MAX_MS)),
-        controller_timeout: Duration::from_millis(a.controller_timeout_ms.clamp(1, MAX_MS)),
-        controller_wait: Duration::from_secs(a.controller_wait_s.clamp(1, MAX_MS / 1000)),
+        waiting: a.waiting.waiting(),
+        lockstep_timeout: Duration::from_millis(a.lockstep_timeout_ms),
+        controller_timeout: Duration::from_millis(a.controller_timeout_ms),
+        controller_wait: Duration::from_secs(a.controller_wait_s),
         max_duration: a
             .max_seconds
             .map(Duration::try_from_secs_f64)
@@ -277,9 +263,9 @@ fn controller(a: ControllerArgs) -> Result<u8> {
     let cfg = SimConfig::default();
     let shield = (a.shield == vnplv_tools::eval_cmd::Switch::On).then(|| cfg.traffic_shield());
     let opts = ControllerNodeOptions {
-        waiting: waiting(a.busy_poll),
-        sim_timeout: Duration::from_millis(a.sim_timeout_ms.clamp(1, MAX_MS)),
-        startup_timeout: Some(Duration::from_millis(a.startup_timeout_ms.clamp(1, MAX_MS))),
+        waiting: a.waiting.waiting(),
+        sim_timeout: Duration::from_millis(a.sim_timeout_ms),
+        startup_timeout: Some(Duration::from_millis(a.startup_timeout_ms)),
         on_sim_lost: match a.on_sim_lost {
             OnSimLost::Wait => SimLostPolicy::Wait,
             OnSimLost::Exit => SimLostPolicy::Exit,
@@ -318,7 +304,7 @@ fn controller(a: ControllerArgs) -> Result<u8> {
 /// Answers every observation at once with an all-stop of its tick: iceoryx2 and nothing else.
 fn pong(a: PongArgs) -> Result<()> {
     clean_dead_nodes();
-    let link = ControllerLink::open(&a.run_id, waiting(a.busy_poll))?;
+    let link = ControllerLink::open(&a.run_id, a.waiting.waiting())?;
     let until = std::time::Instant::now() + Duration::from_secs(a.seconds);
     while std::time::Instant::now() < until && !link.stop_requested() {
         link.wait(Duration::from_millis(50))?;

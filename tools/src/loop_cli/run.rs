@@ -7,7 +7,7 @@ use std::time::Duration;
 
 use anyhow::{Context, Result, bail};
 use clap::Args;
-use vnplv_controller::ipc::RunId;
+use vnplv_link::RunId;
 use vnplv_simulator::eval::MissionResult;
 use vnplv_simulator::ipc::RunRecord;
 use vnplv_simulator::mission::parse_missions_per_bin;
@@ -47,7 +47,7 @@ pub struct RunArgs {
     #[arg(long, value_enum, default_value_t = ModeArg::Lockstep)]
     pub mode: ModeArg,
     /// Real-time period, milliseconds (1 to an hour), for --mode realtime [default: 20].
-    #[arg(long, value_name = "MS", value_parser = vnplv_controller::ipc::millis_arg())]
+    #[arg(long, value_name = "MS", value_parser = vnplv_link::parse_millis)]
     pub period_ms: Option<u64>,
     /// The traffic shield of greedy and controller policies (as `vnplv eval --shield`)
     /// [default: on; not read with --policy random].
@@ -62,9 +62,8 @@ pub struct RunArgs {
     /// Draw the map, routes and tracks (coloured by outcome) into this PNG.
     #[arg(long, value_name = "FILE")]
     pub png: Option<PathBuf>,
-    /// Spin instead of blocking on wake-ups, in both nodes (latency runs; burns two CPUs).
-    #[arg(long)]
-    pub busy_poll: bool,
+    #[command(flatten)]
+    pub waiting: vnplv_link::WaitingArgs,
     /// Run the nodes on these CPUs: `A` puts both on A (fastest with blocking waits, as they
     /// take turns), `A,B` the simulator on A and the controller on B (--busy-poll needs two);
     /// default: where the OS puts them.
@@ -390,7 +389,7 @@ pub fn node_args(a: &RunArgs, policy: &str) -> (Vec<String>, Vec<String>) {
         "--shield".into(),
         shield.into(),
     ];
-    if a.busy_poll {
+    if a.waiting.busy_poll {
         sim.push("--busy-poll".into());
         controller.push("--busy-poll".into());
     }
@@ -427,7 +426,7 @@ pub fn check(a: &RunArgs, policy: &str) -> Result<()> {
         bail!("--paper-data is only read with --obstacles paper");
     }
     if let Some(c) = a.cpus
-        && a.busy_poll
+        && a.waiting.busy_poll
         && c.sim == c.controller
     {
         bail!(

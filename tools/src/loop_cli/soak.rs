@@ -8,7 +8,7 @@ use std::time::{Duration, Instant};
 use anyhow::{Result, bail};
 use clap::Args;
 use serde::Serialize;
-use vnplv_controller::ipc::RunId;
+use vnplv_link::RunId;
 use vnplv_simulator::ipc::LoopStats;
 use vnplv_tools::child::rss_kib;
 
@@ -51,11 +51,10 @@ pub struct SoakArgs {
     #[arg(long, value_enum, default_value_t = ModeArg::Lockstep)]
     pub mode: ModeArg,
     /// Real-time period, milliseconds (1 to an hour), for --mode realtime [default: 20].
-    #[arg(long, value_name = "MS", value_parser = vnplv_controller::ipc::millis_arg())]
+    #[arg(long, value_name = "MS", value_parser = vnplv_link::parse_millis)]
     pub period_ms: Option<u64>,
-    /// Spin instead of blocking on wake-ups, in both nodes.
-    #[arg(long)]
-    pub busy_poll: bool,
+    #[command(flatten)]
+    pub waiting: vnplv_link::WaitingArgs,
     /// Run the nodes on these CPUs: `A` both on A, `A,B` the simulator on A and the controller
     /// on B (as `vnplv run --cpus`).
     #[arg(long, value_name = "A[,B]")]
@@ -118,7 +117,7 @@ pub fn soak(a: SoakArgs, progress: &mut dyn FnMut(usize, usize)) -> Result<Soak>
         run_id: None,
         json: false,
         png: None,
-        busy_poll: a.busy_poll,
+        waiting: a.waiting,
         cpus: a.cpus,
         controller_wait_s: a.controller_wait_s,
     };

@@ -1,17 +1,10 @@
-//! [`Pilot`]: what a controller process steers with — the onboard [`Controller`], or any
-//! other policy a test or an evaluation wants to sail through the same loop.
+//! The onboard [`Controller`] as the controller process's [`Pilot`] (feature `ipc`).
+
+use vnplv_link::Pilot;
 
 use crate::controller::Controller;
 use crate::interfaces::{Command, MissionMessage, Observation};
 use crate::q_engine::QEngine;
-
-/// Turns mission orders and observations into commands.
-pub trait Pilot {
-    /// A mission order arrived (already validated): plan it.
-    fn start(&mut self, mission: &MissionMessage);
-    /// The command for a validated observation.
-    fn step(&mut self, obs: &Observation) -> Command;
-}
 
 impl<E: QEngine, const N: usize> Pilot for Controller<'_, E, N> {
     fn start(&mut self, mission: &MissionMessage) {

@@ -4,10 +4,6 @@
 //! once, so recording neither allocates nor grows the process. Values below 1,024 ns are exact;
 //! above, each power of two is cut into 64 buckets (1.6% resolution), up to 2⁴⁰ ns (18 min).
 
-// The crate is `no_std`; this module is `std` (feature `ipc`).
-use std::prelude::rust_2024::*;
-use std::vec;
-
 use serde::Serialize;
 
 const EXACT: usize = 1024;

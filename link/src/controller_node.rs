@@ -1,17 +1,13 @@
 //! The controller process's loop: wait for the simulator's wake-up, answer each
 //! observation, keep the heartbeats going, and notice the simulator's loss.
 
-// The crate is `no_std`; this module is `std` (feature `ipc`).
-use std::format;
-use std::prelude::rust_2024::*;
-
 use std::time::{Duration, Instant};
 
-use super::link::{CommandStamp, ControllerLink, LinkError, Waiting, clean_dead_nodes};
-use super::liveness::{Heard, Liveness, own_heartbeat};
-use super::pilot::Pilot;
-use super::run_id::RunId;
 use crate::interfaces::{Command, ControllerStatus, NodeHealth, NodeRole, Observation};
+use crate::liveness::{Heard, Liveness, own_heartbeat};
+use crate::pilot::Pilot;
+use crate::ports::{CommandStamp, ControllerLink, LinkError, Waiting, clean_dead_nodes};
+use crate::run_id::RunId;
 
 /// What the controller does when the simulator falls silent.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -269,7 +265,7 @@ pub fn run_controller_node(
 mod tests {
     use super::*;
     use crate::interfaces::{Heartbeat, MissionKind, MissionMessage};
-    use crate::ipc::SimLink;
+    use crate::ports::SimLink;
 
     /// A pilot that logs what it is given and, while it steps one mission's observation,
     /// publishes the next mission's order and first observation, as a simulator a tick ahead

@@ -1,9 +1,5 @@
 //! [`RunId`]: the name that keeps one run's services apart from every other run's.
 
-// The crate is `no_std`; this module is `std` (feature `ipc`).
-use std::format;
-use std::prelude::rust_2024::*;
-
 /// Longest run id, bytes: iceoryx2 service names are bounded, and the longest suffix here
 /// (`/heartbeat/controller`) must still fit.
 pub const MAX_RUN_ID_LEN: usize = 64;

@@ -5,10 +5,6 @@
 //! starts first creates them and the other opens them; a service left by a killed process is
 //! reopened, its dead ports removed by [`clean_dead_nodes`] first.
 
-// The crate is `no_std`; this module is `std` (feature `ipc`).
-use std::format;
-use std::prelude::rust_2024::*;
-
 use core::cell::Cell;
 use std::time::{Duration, Instant};
 
@@ -19,8 +15,8 @@ use iceoryx2::port::publisher::Publisher;
 use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::prelude::*;
 
-use super::run_id::RunId;
 use crate::interfaces::{Command, Heartbeat, MissionMessage, Observation};
+use crate::run_id::RunId;
 
 type Svc = ipc::Service;
 
@@ -67,11 +63,21 @@ fn err<E: std::fmt::Debug>(what: impl Into<String>) -> impl FnOnce(E) -> LinkErr
 
 /// Most ports of one kind on a service: the live pair, a restarted peer whose dead
 /// predecessor is not cleaned yet, and a test's probe.
-const MAX_PORTS: usize = 4;
+pub const MAX_PORTS: usize = 4;
 /// Samples a subscriber holds; the oldest is overwritten (a late peer wants the newest).
-const BUFFER: usize = 4;
+pub const BUFFER: usize = 4;
+/// Samples a new subscriber is handed from before it joined: none, as a command or an
+/// observation of another tick is no answer.
+pub const HISTORY: usize = 0;
 /// Nodes on a service: both processes, restarts and probes.
-const MAX_NODES: usize = 8;
+pub const MAX_NODES: usize = 8;
+/// The iceoryx2 release both sides must run: it refuses a service another one created. The
+/// workspace pins it (`iceoryx2 = "0.10"` resolves to it in `Cargo.lock`); a test checks the
+/// two agree.
+pub const ICEORYX2_VERSION: &str = "0.10.0";
+/// The type name of the `command` service's user header, [`CommandStamp`]: 8 bytes, aligned
+/// to 8.
+pub const COMMAND_HEADER_TYPE_NAME: &str = "vnplv.CommandStamp.v1";
 
 /// Removes the shared-memory resources of every dead iceoryx2 node on this machine (a process
 /// killed with its ports open); returns how many were cleaned.
@@ -113,7 +119,7 @@ macro_rules! pubsub {
             .publish_subscribe::<$payload>()
             .enable_safe_overflow(true)
             .subscriber_max_buffer_size(BUFFER)
-            .history_size(0)
+            .history_size(HISTORY)
             .max_publishers(MAX_PORTS)
             .max_subscribers(MAX_PORTS)
             .max_nodes(MAX_NODES)

@@ -1,8 +1,5 @@
 //! [`Liveness`]: a peer's heartbeats, and when its silence counts as loss.
 
-// The crate is `no_std`; this module is `std` (feature `ipc`).
-use std::prelude::rust_2024::*;
-
 use std::sync::OnceLock;
 use std::time::{Duration, Instant, SystemTime};
 
