@@ -30,9 +30,9 @@
 //!
 //! **VVN**: `Gemm 64 → Relu → Gemm 64 → Relu → Gemm 8` on the four inputs.
 //!
-//! The initialisers are named as in [`VNPLV_TENSORS`] and [`VVN_TENSORS`]; a weights blob
-//! ([`crate::interfaces::weights_file`]) carries the same tensors under the same names and
-//! layouts.
+//! The initialisers are named as in [`VNPLV_TENSORS_V1`] (a view of `C` channels:
+//! [`Family::tensors`]) and [`VVN_TENSORS`]; a weights blob ([`crate::interfaces::weights_file`])
+//! carries the same tensors under the same names and layouts.
 
 use crate::interfaces::local_view::{BASE_CHANNELS, MAX_CHANNELS, VIEW_SIZE, ViewLayout};
 

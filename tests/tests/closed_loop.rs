@@ -84,10 +84,13 @@ fn a_realtime_run_keeps_a_two_millisecond_period_instead_of_overrunning_it() {
         misses * 10 < ticks,
         "{misses} of {ticks} ticks missed: {ipc}"
     );
-    // Sailing took about a period a tick, not several.
+    // Sailing took about a period a tick, not the 8 ms or more the jiffy-kept wait took. The
+    // bound is twice the period, half the broken loop's: 1.5 periods failed once (3.2 ms a
+    // tick) with seven CPU-bound processes on two cores, where the simulator's own physics
+    // overran its period.
     let sailing_ms = ipc["sailing_ns"].as_u64().unwrap() / 1_000_000;
     assert!(
-        sailing_ms < ticks * 2 * 3 / 2,
+        sailing_ms < ticks * 2 * 2,
         "{sailing_ms} ms for {ticks} ticks"
     );
 }

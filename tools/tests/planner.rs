@@ -1,6 +1,8 @@
 //! The planner on the shipped Halifax map: Floyd–Warshall against Dijkstra and the naive loop,
 //! next-hop paths against their costs, and land-safe routes over thousands of random pairs.
 
+mod water_cells;
+
 use std::path::PathBuf;
 use std::sync::OnceLock;
 
@@ -213,19 +215,7 @@ fn planner(p: &Planned) -> RoutePlanner<'_> {
 /// Centres of every water cell of the map, metres.
 fn water_cells(p: &Planned) -> &'static [[f32; 2]] {
     static W: OnceLock<Vec<[f32; 2]>> = OnceLock::new();
-    W.get_or_init(|| {
-        let g = p.map.grid().unwrap();
-        let mut v = Vec::new();
-        for row in 0..g.height() {
-            for col in 0..g.width() {
-                if !g.is_land_cell(i64::from(col), i64::from(row)) {
-                    let (x, y) = g.cell_centre(vnplv_interfaces::Cell { col, row });
-                    v.push([x, y]);
-                }
-            }
-        }
-        v
-    })
+    W.get_or_init(|| water_cells::water_cell_centres(&p.map.grid().unwrap()))
 }
 
 proptest! {

@@ -3,6 +3,8 @@
 //! of the coarse graph lies in water, Floyd–Warshall agrees with Dijkstra, and routes between
 //! random water points stay in water.
 
+mod water_cells;
+
 use std::path::PathBuf;
 use std::sync::OnceLock;
 
@@ -112,9 +114,9 @@ fn floyd_equals_dijkstra_from_sampled_sources() {
     }
     for s in (0..n).step_by(97) {
         let dj = dijkstra(&dg, idx[s], None, |e| *e.weight());
-        for t in 0..n {
+        for (t, node) in idx.iter().enumerate() {
             let fw = p.dist[s * n + t];
-            match dj.get(&idx[t]) {
+            match dj.get(node) {
                 Some(d) => assert!(
                     (f64::from(fw) - d).abs() <= 1e-3 * d.max(1.0),
                     "{s}->{t}: {fw} against {d}"
@@ -128,19 +130,7 @@ fn floyd_equals_dijkstra_from_sampled_sources() {
 /// Centres of every water cell of the map, metres.
 fn water_cells(p: &Planned) -> &'static [[f32; 2]] {
     static W: OnceLock<Vec<[f32; 2]>> = OnceLock::new();
-    W.get_or_init(|| {
-        let g = p.map.grid().unwrap();
-        let mut v = Vec::new();
-        for row in 0..g.height() {
-            for col in 0..g.width() {
-                if !g.is_land_cell(i64::from(col), i64::from(row)) {
-                    let (x, y) = g.cell_centre(vnplv_interfaces::Cell { col, row });
-                    v.push([x, y]);
-                }
-            }
-        }
-        v
-    })
+    W.get_or_init(|| water_cells::water_cell_centres(&p.map.grid().unwrap()))
 }
 
 proptest! {
