@@ -557,6 +557,7 @@ fn in_real_time_the_last_command_holds_for_two_missed_periods_and_the_third_stop
     };
     assert!(v(11) > 0.8 * v(10) && v(12) > 0.8 * v(10), "{speed:?}");
     assert!(v(13) < 0.5 * v(12), "{speed:?}");
+    let _ = std::fs::remove_dir_all(&f.dir);
 }
 
 #[test]
@@ -582,6 +583,7 @@ fn a_tick_still_owed_when_a_signal_stops_the_simulator_is_counted_lost() {
     });
     assert!(stopped && !status.success(), "{status}");
     assert_eq!(r["ipc"]["lost_ticks"], 1, "{}", r["ipc"]);
+    let _ = std::fs::remove_dir_all(&f.dir);
 }
 
 #[test]
