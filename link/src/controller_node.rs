@@ -9,13 +9,14 @@ use crate::pilot::Pilot;
 use crate::ports::{CommandStamp, ControllerLink, LinkError, Waiting, clean_dead_nodes};
 use crate::run_id::RunId;
 
-/// What the controller does when the simulator falls silent.
+/// What the controller does when the simulator falls silent (`--on-sim-lost`, feature `cli`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 pub enum SimLostPolicy {
     /// Report it and keep waiting for a simulator to come back (the default).
     #[default]
     Wait,
-    /// Report it and exit.
+    /// Report it and exit (the binaries exit with status 3).
     Exit,
 }
 

@@ -32,8 +32,8 @@ struct Cli {
     /// When the simulator falls silent: keep waiting for it, or exit with status 3. A
     /// simulator that says it is stopping (its missions sailed, or Ctrl-C) ends the controller
     /// with status 0 either way: it is done, not lost.
-    #[arg(long, value_enum, default_value = "wait")]
-    on_sim_lost: OnSimLost,
+    #[arg(long, value_enum, default_value_t = SimLostPolicy::Wait)]
+    on_sim_lost: SimLostPolicy,
     /// Heartbeat interval, milliseconds (1 to an hour).
     #[arg(long, default_value_t = 10, value_name = "MS", value_parser = parse_millis)]
     heartbeat_ms: u64,
@@ -46,12 +46,6 @@ struct Cli {
     startup_timeout_ms: u64,
     #[command(flatten)]
     waiting: vnplv_link::WaitingArgs,
-}
-
-#[derive(Debug, Clone, Copy, clap::ValueEnum)]
-enum OnSimLost {
-    Wait,
-    Exit,
 }
 
 fn main() -> ExitCode {
@@ -84,10 +78,7 @@ fn run(cli: Cli) -> Result<ControllerExit> {
         heartbeat: Duration::from_millis(cli.heartbeat_ms),
         sim_timeout: Duration::from_millis(cli.sim_timeout_ms),
         startup_timeout: Some(Duration::from_millis(cli.startup_timeout_ms)),
-        on_sim_lost: match cli.on_sim_lost {
-            OnSimLost::Wait => SimLostPolicy::Wait,
-            OnSimLost::Exit => SimLostPolicy::Exit,
-        },
+        on_sim_lost: cli.on_sim_lost,
         ..ControllerNodeOptions::new(cli.run_id)
     };
     let (exit, stats) = run_controller_node(&opts, &mut controller, &mut |e| {

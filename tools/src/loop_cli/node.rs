@@ -45,15 +45,6 @@ pub enum ModeArg {
     Realtime,
 }
 
-/// What to do when the simulator is lost.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
-pub enum OnSimLost {
-    /// Keep waiting for it.
-    Wait,
-    /// Exit with status 3.
-    Exit,
-}
-
 /// The simulator process.
 #[derive(Debug, Args)]
 pub struct SimArgs {
@@ -141,8 +132,8 @@ pub struct ControllerArgs {
     #[arg(long, value_enum, default_value_t = vnplv_tools::eval_cmd::Switch::On)]
     pub shield: vnplv_tools::eval_cmd::Switch,
     /// When the simulator falls silent.
-    #[arg(long, value_enum, default_value_t = OnSimLost::Wait)]
-    pub on_sim_lost: OnSimLost,
+    #[arg(long, value_enum, default_value_t = SimLostPolicy::Wait)]
+    pub on_sim_lost: SimLostPolicy,
     /// Simulator heartbeat silence after which it is lost, milliseconds.
     #[arg(long, default_value_t = 500, value_name = "MS", value_parser = parse_millis)]
     pub sim_timeout_ms: u64,
@@ -266,10 +257,7 @@ fn controller(a: ControllerArgs) -> Result<u8> {
         waiting: a.waiting.waiting(),
         sim_timeout: Duration::from_millis(a.sim_timeout_ms),
         startup_timeout: Some(Duration::from_millis(a.startup_timeout_ms)),
-        on_sim_lost: match a.on_sim_lost {
-            OnSimLost::Wait => SimLostPolicy::Wait,
-            OnSimLost::Exit => SimLostPolicy::Exit,
-        },
+        on_sim_lost: a.on_sim_lost,
         ..ControllerNodeOptions::new(a.run_id)
     };
     let mut log = |e: &str| eprintln!("vnplv-controller: {e}");
