@@ -1,7 +1,9 @@
 //! The planner on the shipped Halifax map: Floyd–Warshall against Dijkstra and the naive loop,
 //! next-hop paths against their costs, and land-safe routes over thousands of random pairs.
 
-mod water_cells;
+mod planned_map;
+
+use planned_map::Planned;
 
 use std::path::PathBuf;
 use std::sync::OnceLock;
@@ -10,21 +12,11 @@ use petgraph::algo::dijkstra;
 use petgraph::graph::{DiGraph, NodeIndex};
 use proptest::prelude::*;
 use vnplv_interfaces::{LandGrid, NextHop, RouteBuffers, RouteError, RoutePlanner, WaypointTable};
-use vnplv_tools::bbox::BBox;
 use vnplv_tools::floyd_warshall;
-use vnplv_tools::map_file_io::MapFile;
 use vnplv_tools::nav_graph::{GraphOptions, NavGraph};
-use vnplv_tools::plan::{PlanOptions, plan};
 
 fn halifax() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../data/halifax")
-}
-
-struct Planned {
-    map: MapFile,
-    graph: NavGraph,
-    dist: Vec<f32>,
-    table: Vec<u8>,
 }
 
 /// Halifax planned once for all tests of this file, at the default 0.002°.
@@ -34,30 +26,11 @@ fn planned() -> &'static Planned {
 }
 
 fn planned_at(grid_deg: f64) -> Planned {
-    let map = MapFile::open(&halifax()).unwrap();
-    let grid = map.grid().unwrap();
-    let frame = map.frame().unwrap();
-    let bbox = BBox::from_array(grid.header().bbox).unwrap();
     let opts = GraphOptions {
         grid_deg,
         ..GraphOptions::default()
     };
-    let graph = NavGraph::build(&grid, &frame, bbox, opts).unwrap();
-    let dist = floyd_warshall::blocked(&graph.initial_costs(), graph.nodes.len());
-    let (table, _) = plan(
-        &map,
-        PlanOptions {
-            graph: opts,
-            ..PlanOptions::default()
-        },
-    )
-    .unwrap();
-    Planned {
-        map,
-        graph,
-        dist,
-        table,
-    }
+    Planned::new(&halifax(), opts)
 }
 
 fn petgraph_of(g: &NavGraph) -> DiGraph<(), f64> {
@@ -215,7 +188,7 @@ fn planner(p: &Planned) -> RoutePlanner<'_> {
 /// Centres of every water cell of the map, metres.
 fn water_cells(p: &Planned) -> &'static [[f32; 2]] {
     static W: OnceLock<Vec<[f32; 2]>> = OnceLock::new();
-    W.get_or_init(|| water_cells::water_cell_centres(&p.map.grid().unwrap()))
+    W.get_or_init(|| planned_map::water_cell_centres(&p.map.grid().unwrap()))
 }
 
 proptest! {

@@ -3,7 +3,9 @@
 //! of the coarse graph lies in water, Floyd–Warshall agrees with Dijkstra, and routes between
 //! random water points stay in water.
 
-mod water_cells;
+mod planned_map;
+
+use planned_map::Planned;
 
 use std::path::PathBuf;
 use std::sync::OnceLock;
@@ -12,11 +14,7 @@ use petgraph::algo::dijkstra;
 use petgraph::graph::{DiGraph, NodeIndex};
 use proptest::prelude::*;
 use vnplv_interfaces::{RouteBuffers, RouteError, RoutePlanner, WaypointTable};
-use vnplv_tools::bbox::BBox;
-use vnplv_tools::floyd_warshall;
-use vnplv_tools::map_file_io::MapFile;
-use vnplv_tools::nav_graph::{GraphOptions, NavGraph};
-use vnplv_tools::plan::{PlanOptions, plan};
+use vnplv_tools::nav_graph::GraphOptions;
 
 /// The options `data/halifax-wide/regenerate.sh` plans with.
 const OPTIONS: GraphOptions = GraphOptions {
@@ -26,39 +24,13 @@ const OPTIONS: GraphOptions = GraphOptions {
     coarsen: 8,
 };
 
-struct Planned {
-    map: MapFile,
-    graph: NavGraph,
-    dist: Vec<f32>,
-    table: Vec<u8>,
-}
-
 fn planned() -> &'static Planned {
     static P: OnceLock<Planned> = OnceLock::new();
     P.get_or_init(|| {
-        let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../data/halifax-wide");
-        let map = MapFile::open(&dir).unwrap();
-        let grid = map.grid().unwrap();
-        let frame = map.frame().unwrap();
-        let bbox = BBox::from_array(grid.header().bbox).unwrap();
         assert_eq!(GraphOptions::default().near_weight, OPTIONS.near_weight);
         assert_eq!(GraphOptions::default().far_weight, OPTIONS.far_weight);
-        let graph = NavGraph::build(&grid, &frame, bbox, OPTIONS).unwrap();
-        let dist = floyd_warshall::blocked(&graph.initial_costs(), graph.nodes.len());
-        let (table, _) = plan(
-            &map,
-            PlanOptions {
-                graph: OPTIONS,
-                ..PlanOptions::default()
-            },
-        )
-        .unwrap();
-        Planned {
-            map,
-            graph,
-            dist,
-            table,
-        }
+        let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../data/halifax-wide");
+        Planned::new(&dir, OPTIONS)
     })
 }
 
@@ -130,7 +102,7 @@ fn floyd_equals_dijkstra_from_sampled_sources() {
 /// Centres of every water cell of the map, metres.
 fn water_cells(p: &Planned) -> &'static [[f32; 2]] {
     static W: OnceLock<Vec<[f32; 2]>> = OnceLock::new();
-    W.get_or_init(|| water_cells::water_cell_centres(&p.map.grid().unwrap()))
+    W.get_or_init(|| planned_map::water_cell_centres(&p.map.grid().unwrap()))
 }
 
 proptest! {
